@@ -1,0 +1,32 @@
+"""Small linear-algebra helpers shared by the impact mathematics."""
+
+import numpy as np
+
+
+def skew(p):
+    """The skew-symmetric matrix p^ with p^ x = p cross x."""
+    p = np.asarray(p, dtype=float).reshape(3)
+    return np.array([[0.0, -p[2], p[1]],
+                     [p[2], 0.0, -p[0]],
+                     [-p[1], p[0], 0.0]])
+
+
+def unit_vector(v, name="vector"):
+    """v / ||v||; raises ValueError naming `name` if v is zero or not finite."""
+    v = np.asarray(v, dtype=float).reshape(-1)
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} {v.tolist()} is not finite")
+    norm = np.linalg.norm(v)
+    if norm < 1e-12:
+        raise ValueError(f"{name} {v.tolist()} is zero; it has no direction")
+    return v / norm
+
+
+def tangent_basis(n):
+    """Two unit vectors (t1, t2) with (t1, t2, n) a right-handed orthonormal frame."""
+    n = unit_vector(n, "normal")
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(helper, n)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return t1, t2
