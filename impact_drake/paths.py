@@ -1,0 +1,9 @@
+"""Where the project's files live."""
+
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+MODELS_DIR = REPO_ROOT / "models"
+DIAGRAMS_DIR = REPO_ROOT / "diagrams"
+PACKAGE_XML = MODELS_DIR / "package.xml"
+PACKAGE_NAME = "impact_drake_models"
