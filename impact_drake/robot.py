@@ -1,0 +1,242 @@
+"""The robot's kinematics and inertia at the impact point, from a MultibodyPlant.
+
+This is the only module that asks a MultibodyPlant for the mass matrix M, the
+contact-point Jacobian J and the composite-rigid-body (CRB) inertia. Everything
+downstream (jump prediction, impulse polyhedra, the QP) takes plain arrays from
+an `ImpactPointKinematics`.
+
+Conventions: every vector and matrix is in world coordinates W; velocities are
+Drake's generalized velocities v (for a floating base, v starts with the base
+body's spatial velocity, angular first, expressed in world).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    JacobianWrtVariable, ModelInstanceIndex, RigidBody)
+
+
+@dataclass(frozen=True)
+class ImpactPointKinematics:
+    """The robot's state, inertia and contact-point kinematics at one instant.
+
+    Fields (all in world coordinates W):
+      q: (nq,) generalized positions of the whole plant.
+      v: (nv,) generalized velocities of the whole plant.
+      M: (nv, nv) joint-space (generalized) mass matrix, as
+        `MultibodyPlant.CalcMassMatrix` gives it.
+      J: (3, nv) translational Jacobian of the contact point C w.r.t. v,
+        measured and expressed in world: v_WC = J v. For a floating base,
+        Drake's v contains the base twist, so J is exactly the QP paper's
+        eq. (38) floating-base Jacobian [Ad^-1_{g_Be}, J_Be] (its
+        translational rows, in world coordinates): the first six columns map
+        the base velocity, the others the joints of the chain.
+      Jdot_v: (3,) the bias acceleration J̇ v of the contact point, so that
+        a_WC = J v̇ + Jdot_v.
+      contact_point_W: (3,) position of C in world.
+      contact_velocity_W: (3,) velocity of C in world, equal to J v.
+      mass: total mass of the robot's moving bodies (the CRB).
+      com_W: (3,) centre of mass of the moving bodies.
+      inertia_com_W: (3, 3) rotational inertia of the moving bodies, locked
+        into one composite rigid body, about com_W.
+      actuated_velocity_indices: (na,) int indices into v of the actuated
+        joints' velocities, in the plant's actuation (u) order. For a floating
+        base these exclude the six base velocities.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    M: np.ndarray
+    J: np.ndarray
+    Jdot_v: np.ndarray
+    contact_point_W: np.ndarray
+    contact_velocity_W: np.ndarray
+    mass: float
+    com_W: np.ndarray
+    inertia_com_W: np.ndarray
+    actuated_velocity_indices: np.ndarray
+
+    @property
+    def com_to_contact_W(self):
+        """p_cp: the vector from the CRB's centre of mass to the contact point."""
+        return self.contact_point_W - self.com_W
+
+
+def _model_instance_list(plant, model_instances):
+    if model_instances is None:
+        return [ModelInstanceIndex(i) for i in range(plant.num_model_instances())]
+    try:
+        return list(model_instances)
+    except TypeError:
+        return [model_instances]
+
+
+def _resolve_body(plant, body, model_instances):
+    if isinstance(body, RigidBody):
+        return body
+    if model_instances is None:
+        return plant.GetBodyByName(body)
+    matches = [plant.GetBodyByName(body, m) for m in model_instances
+               if plant.HasBodyNamed(body, m)]
+    if len(matches) != 1:
+        raise ValueError(f"body {body!r} is in {len(matches)} of the given "
+                         "model instances; expected exactly one")
+    return matches[0]
+
+
+def moving_body_indices(plant, model_instances=None):
+    """Indices of the bodies of `model_instances` not welded to the world.
+
+    A body counts as moving unless its path to the world is only weld joints;
+    a floating-base body is moving. `model_instances` is a ModelInstanceIndex,
+    a sequence of them, or None for every model instance of the plant.
+    """
+    instances = set(_model_instance_list(plant, model_instances))
+    welded = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
+    indices = []
+    for instance in instances:
+        for index in plant.GetBodyIndices(instance):
+            if index not in welded:
+                indices.append(index)
+    return sorted(indices)
+
+
+def actuated_velocity_indices(plant, model_instances=None):
+    """Indices into v of the actuated joints' velocities, in actuation order."""
+    instances = set(_model_instance_list(plant, model_instances))
+    indices = []
+    for actuator_index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(actuator_index)
+        if actuator.model_instance() not in instances:
+            continue
+        joint = actuator.joint()
+        start = joint.velocity_start()
+        indices.extend(range(start, start + joint.num_velocities()))
+    return np.array(indices, dtype=int)
+
+
+class RobotImpactModel:
+    """Evaluates `ImpactPointKinematics` for one contact point on a robot.
+
+    Constructed once from a finalized plant; `Calc(q, v)` uses a private plant
+    context, `CalcFromContext(plant_context)` uses the caller's (e.g. inside a
+    LeafSystem). The CRB is taken over the moving bodies of `model_instances`
+    (None: the whole plant); bodies welded to the world are excluded.
+
+    Args:
+      plant: a finalized MultibodyPlant (double).
+      contact_body: the body carrying the contact point, as a RigidBody or
+        its name (looked up within `model_instances` when given).
+      p_BC: (3,) the contact point C in the body frame B.
+      model_instances: a ModelInstanceIndex, a sequence of them, or None.
+    """
+
+    def __init__(self, plant: MultibodyPlant, contact_body, p_BC,
+                 model_instances=None):
+        if not plant.is_finalized():
+            raise ValueError("RobotImpactModel needs a finalized plant")
+        self._plant = plant
+        instances = (None if model_instances is None
+                     else _model_instance_list(plant, model_instances))
+        self._body = _resolve_body(plant, contact_body, instances)
+        self._frame_B = self._body.body_frame()
+        self._world = plant.world_frame()
+        self._p_BC = np.asarray(p_BC, dtype=float).reshape(3, 1).copy()
+        self._moving = moving_body_indices(plant, instances)
+        if not self._moving:
+            raise ValueError("the model instances have no moving body")
+        self._actuated = actuated_velocity_indices(plant, instances)
+        self._actuated.flags.writeable = False
+        self._context = plant.CreateDefaultContext()
+
+    @property
+    def plant(self):
+        return self._plant
+
+    @property
+    def contact_body(self):
+        return self._body
+
+    @property
+    def p_BC(self):
+        return self._p_BC.reshape(3).copy()
+
+    @property
+    def moving_body_indices(self):
+        """The BodyIndex list the CRB is summed over (world-welded excluded)."""
+        return list(self._moving)
+
+    @property
+    def actuated_velocity_indices(self):
+        return self._actuated
+
+    def Calc(self, q, v):
+        """Sets q, v (whole plant) in the private context and evaluates."""
+        self._plant.SetPositions(self._context, q)
+        self._plant.SetVelocities(self._context, v)
+        return self.CalcFromContext(self._context)
+
+    def CalcFromContext(self, plant_context):
+        """Evaluates at the state of `plant_context` (a context of the plant)."""
+        plant, frame_B, world = self._plant, self._frame_B, self._world
+        v = plant.GetVelocities(plant_context)
+        J = plant.CalcJacobianTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, frame_B, self._p_BC,
+            world, world)
+        Jdot_v = plant.CalcBiasTranslationalAcceleration(
+            plant_context, JacobianWrtVariable.kV, frame_B, self._p_BC,
+            world, world)
+        p_WC = plant.CalcPointsPositions(plant_context, frame_B, self._p_BC,
+                                         world)
+        # CRB: the moving bodies' spatial inertia about Wo, shifted to the COM.
+        M_SWo_W = plant.CalcSpatialInertia(plant_context, world, self._moving)
+        com_W = M_SWo_W.get_com()
+        M_SScm_W = M_SWo_W.Shift(com_W)
+        return ImpactPointKinematics(
+            q=plant.GetPositions(plant_context),
+            v=v,
+            M=plant.CalcMassMatrix(plant_context),
+            J=J,
+            Jdot_v=Jdot_v.reshape(3),
+            contact_point_W=p_WC.reshape(3),
+            contact_velocity_W=J @ v,
+            mass=float(M_SWo_W.get_mass()),
+            com_W=com_W,
+            inertia_com_W=M_SScm_W.CalcRotationalInertia().CopyToFullMatrix3(),
+            actuated_velocity_indices=self._actuated,
+        )
+
+
+def _select(values, select, model_instance):
+    return values if model_instance is None else select(model_instance, values)
+
+
+def joint_position_limits(plant, model_instance=None):
+    """(lower, upper) position limits, (nq,) or the model instance's share.
+
+    Unlimited entries are -inf / +inf (e.g. a floating base).
+    """
+    return (_select(plant.GetPositionLowerLimits(),
+                    plant.GetPositionsFromArray, model_instance),
+            _select(plant.GetPositionUpperLimits(),
+                    plant.GetPositionsFromArray, model_instance))
+
+
+def joint_velocity_limits(plant, model_instance=None):
+    """(lower, upper) velocity limits, (nv,) or the model instance's share."""
+    return (_select(plant.GetVelocityLowerLimits(),
+                    plant.GetVelocitiesFromArray, model_instance),
+            _select(plant.GetVelocityUpperLimits(),
+                    plant.GetVelocitiesFromArray, model_instance))
+
+
+def joint_effort_limits(plant, model_instance=None):
+    """Actuator effort limits (nu,), in actuation order; |u_i| <= limit_i.
+
+    Drake's effort limits are symmetric (JointActuator.effort_limit());
+    +inf where unspecified. With `model_instance`, only its actuators.
+    """
+    return _select(plant.GetEffortUpperLimits(), plant.GetActuationFromArray,
+                   model_instance)
