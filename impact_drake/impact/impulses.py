@@ -1,0 +1,70 @@
+"""Task-space impact impulses, jump paper Sec. III-A and IV-A.
+
+Sign convention: the contact normal n points out of the wall toward the
+robot. An approaching tool has n . v^- < 0, and the impulse the wall applies
+to the robot points along +n (iota_n > 0).
+"""
+
+import numpy as np
+
+from impact_drake.impact.inverse_inertia import as_matrix, as_vector, cholesky_solve
+from impact_drake.impact.linalg import unit_vector
+
+
+class SeparatingVelocityError(ValueError):
+    """The pre-impact contact velocity does not approach the wall: no impact."""
+
+
+def check_restitution(restitution):
+    """`restitution` as a float in [0, 1]; ValueError naming the bad value otherwise."""
+    c_r = float(restitution)
+    if not (0.0 <= c_r <= 1.0):
+        raise ValueError(f"restitution must be in [0, 1], got {restitution!r}")
+    return c_r
+
+
+def velocity_jump(v_minus, restitution):
+    """Task-space velocity jump dv = -(1 + c_r) v^- (jump paper, below eq. 1)."""
+    v_minus = as_vector(v_minus, 3, "v_minus")
+    return -(1.0 + check_restitution(restitution)) * v_minus
+
+
+def normal_impulse(W, normal, v_minus, restitution):
+    """Normal impulse iota = iota_n n, iota_n = -(1 + c_r) v_n^- / (n^T W n) (eq. 12).
+
+    W is a 3 x 3 inverse inertia matrix (W_gm or W_crb), `normal` the contact
+    normal (normalised here; a zero normal raises ValueError), v_minus the
+    pre-impact contact-point velocity, all in the same coordinates.
+    Raises SeparatingVelocityError when n . v_minus >= 0.
+    """
+    W = as_matrix(W, (3, 3), "W")
+    n = unit_vector(normal, "normal")
+    v_minus = as_vector(v_minus, 3, "v_minus")
+    c_r = check_restitution(restitution)
+    v_n = float(n @ v_minus)
+    if v_n >= 0.0:
+        raise SeparatingVelocityError(
+            f"the tool is separating from the wall (n . v_minus = {v_n:.6g} >= 0): "
+            "there is no impact")
+    n_W_n = float(n @ W @ n)
+    if not n_W_n > 0.0:
+        raise ValueError(f"W is not positive definite along the normal: n^T W n = {n_W_n:.6g}")
+    iota_n = -(1.0 + c_r) * v_n / n_W_n
+    return iota_n * n
+
+
+def classical_impulse(W_gm, v_minus, restitution):
+    """Classical impulse iota_c = (J M^-1 J^T)^-1 dv, dv = -(1 + c_r) v^- (eq. 5).
+
+    `W_gm` is J M^-1 J^T (see inverse_inertia_gm). Returns the full 3-vector;
+    the jump paper (Sec. VI) ignores its tangential part, for which see
+    `normal_component`.
+    """
+    return cholesky_solve(W_gm, velocity_jump(v_minus, restitution), "W_gm")
+
+
+def normal_component(iota, normal):
+    """The normal part (n . iota) n of an impulse, n normalised (jump paper Sec. VI)."""
+    iota = as_vector(iota, 3, "iota")
+    n = unit_vector(normal, "normal")
+    return float(n @ iota) * n

@@ -1,0 +1,119 @@
+"""Inverse inertia matrices (IIMs) W at the contact point, jump paper Sec. IV-C.
+
+Two variants:
+
+* ``inverse_inertia_gm``: generalized-momentum IIM  W_gm = J M^-1 J^T (eq. 22).
+* ``inverse_inertia_crb``: composite-rigid-body IIM
+  W_crb = 1/m 1 - R_cp^T p^_cp I^-1 p^_cp R_cp (eq. 20).
+
+The module also holds the small validation and Cholesky helpers shared by
+``impulses``, ``predictions`` and ``metrics`` (pure numpy, no Drake).
+"""
+
+import numpy as np
+
+from impact_drake.impact.linalg import skew
+
+# Relative tolerance for the symmetry check of matrices that should be
+# symmetric (a mass matrix from Drake is symmetric to rounding only).
+_SYMMETRY_RTOL = 1e-9
+
+
+def as_vector(value, size, name):
+    """`value` as a finite float vector of length `size`; ValueError naming it otherwise."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 1 or array.shape[0] != size:
+        raise ValueError(f"{name} must be a vector of length {size}, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} {array.tolist()} is not finite")
+    return array
+
+
+def as_matrix(value, shape, name):
+    """`value` as a finite 2-D float array; `shape` entries that are None match any size."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 2 or any(want is not None and got != want
+                              for got, want in zip(array.shape, shape)):
+        wanted = " x ".join("n" if s is None else str(s) for s in shape)
+        raise ValueError(f"{name} must be a {wanted} matrix, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} has non-finite entries: {array.tolist()}")
+    return array
+
+
+def as_positive_scalar(value, name):
+    """`value` as a finite float > 0; ValueError naming it otherwise."""
+    scalar = float(value)
+    if not np.isfinite(scalar) or scalar <= 0.0:
+        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
+    return scalar
+
+
+def cholesky_factor(A, name):
+    """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
+
+    Raises ValueError naming `A` when it is not square, not symmetric, or not
+    positive definite.
+    """
+    A = as_matrix(A, (None, None), name)
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"{name} must be square, got shape {A.shape}")
+    scale = max(1.0, float(np.max(np.abs(A))))
+    asymmetry = float(np.max(np.abs(A - A.T)))
+    if asymmetry > _SYMMETRY_RTOL * scale:
+        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+    try:
+        return np.linalg.cholesky(0.5 * (A + A.T))
+    except np.linalg.LinAlgError:
+        eigenvalues = np.linalg.eigvalsh(0.5 * (A + A.T))
+        raise ValueError(f"{name} is not positive definite: smallest eigenvalue "
+                         f"{eigenvalues[0]:.3e}") from None
+
+
+def cholesky_solve(A, B, name):
+    """X = A^-1 B for symmetric positive-definite A, by Cholesky (no explicit inverse)."""
+    L = cholesky_factor(A, name)
+    return np.linalg.solve(L.T, np.linalg.solve(L, B))
+
+
+def inverse_inertia_gm(M, J):
+    """Generalized-momentum IIM W_gm = J M^-1 J^T (jump paper eq. 22).
+
+    M is the nv x nv symmetric positive-definite joint-space inertia matrix,
+    J the 3 x nv translational contact-point Jacobian. With M = L L^T and
+    X = L^-1 J^T, W_gm = X^T X, which is symmetric by construction.
+    """
+    L = cholesky_factor(M, "M")
+    J = as_matrix(J, (3, L.shape[0]), "J")
+    X = np.linalg.solve(L, J.T)
+    return X.T @ X
+
+
+def rigid_body_inverse_inertia(mass, inertia_com, r):
+    """Point inverse inertia of one rigid body: 1/m 1 - r^ I^-1 r^.
+
+    `inertia_com` is the rotational inertia about the centre of mass and `r`
+    the point's offset from the centre of mass, both in the same coordinates.
+    This is eq. 20 of the jump paper with R_cp = identity and p_cp = r.
+    """
+    mass = as_positive_scalar(mass, "mass")
+    inertia_com = as_matrix(inertia_com, (3, 3), "inertia_com")
+    r = as_vector(r, 3, "r")
+    # -r^ I^-1 r^ = (r^)^T I^-1 r^ = X^T X with X = L^-1 r^ and I = L L^T.
+    L = cholesky_factor(inertia_com, "inertia_com")
+    X = np.linalg.solve(L, skew(r))
+    return np.eye(3) / mass + X.T @ X
+
+
+def inverse_inertia_crb(mass, com_W, inertia_com_W, contact_point_W):
+    """Composite-rigid-body IIM W_crb = 1/m 1 - R_cp^T p^_cp I^-1 p^_cp R_cp (eq. 20).
+
+    All inputs are in world coordinates: `mass` and `inertia_com_W` are the
+    robot's composite-rigid-body mass and rotational inertia about its centre
+    of mass `com_W`; `contact_point_W` is the contact point. The centroidal
+    frame then has world orientation, so R_cp = identity, and
+    p_cp = contact_point_W - com_W (the QP paper's p_cp = p - c).
+    """
+    com_W = as_vector(com_W, 3, "com_W")
+    contact_point_W = as_vector(contact_point_W, 3, "contact_point_W")
+    return rigid_body_inverse_inertia(mass, inertia_com_W, contact_point_W - com_W)

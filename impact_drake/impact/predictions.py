@@ -1,0 +1,135 @@
+"""Predictions of the impact-induced joint velocity jump, jump paper Sec. III-A and IV.
+
+* classical:   dq_c   = M^-1 J^T iota_c                      (eq. 6 / eq. 3)
+* task space:  dq     = J^T (J J^T)^-1 W iota                 (eq. 17)
+  with W = W_crb, iota = iota_crb  (eq. 21) or W = W_gm, iota = iota_gm (eq. 23).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from impact_drake.impact.impulses import (
+    check_restitution, classical_impulse, normal_impulse)
+from impact_drake.impact.inverse_inertia import (
+    as_matrix, as_vector, cholesky_solve, inverse_inertia_gm)
+from impact_drake.impact.linalg import unit_vector
+
+
+class SingularConfigurationError(ValueError):
+    """The contact Jacobian is (near) singular: J J^T cannot be solved reliably."""
+
+
+def check_not_singular(J, max_condition=1e8):
+    """Raise SingularConfigurationError if cond(J J^T) > max_condition (assumption 5).
+
+    Returns the condition number of J J^T otherwise.
+    """
+    J = as_matrix(J, (None, None), "J")
+    max_condition = float(max_condition)
+    if not max_condition >= 1.0:
+        raise ValueError(f"max_condition must be >= 1, got {max_condition!r}")
+    condition = float(np.linalg.cond(J @ J.T))
+    if not condition <= max_condition:  # also catches inf / nan
+        raise SingularConfigurationError(
+            f"J is singular or near singular: cond(J J^T) = {condition:.3e} "
+            f"> max_condition = {max_condition:.3e}")
+    return condition
+
+
+def predict_classical(M, J, impulse):
+    """Classical joint velocity jump dq_c = M^-1 J^T iota (eq. 6 / eq. 3), by Cholesky."""
+    M = as_matrix(M, (None, None), "M")
+    J = as_matrix(J, (3, M.shape[0]), "J")
+    impulse = as_vector(impulse, 3, "impulse")
+    return cholesky_solve(M, J.T @ impulse, "M")
+
+
+def predict_task_space(J, W, impulse):
+    """Task-space joint velocity jump dq = J^T (J J^T)^-1 W iota (eq. 17).
+
+    With W = W_crb this is eq. 21, with W = W_gm eq. 23. Raises
+    SingularConfigurationError when J J^T is ill-conditioned.
+    """
+    J = as_matrix(J, (3, None), "J")
+    W = as_matrix(W, (3, 3), "W")
+    impulse = as_vector(impulse, 3, "impulse")
+    check_not_singular(J)
+    return J.T @ cholesky_solve(J @ J.T, W @ impulse, "J J^T")
+
+
+def _read_only(array):
+    array = np.array(array, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class JumpPredictions:
+    """The three joint-velocity-jump predictions of the jump paper, with their inputs.
+
+    Arrays are read-only copies. impulse_classical is iota_c (eq. 5),
+    impulse_gm / impulse_crb are eq. 12 with W_gm / W_crb; dq_classical is
+    eq. 6, dq_gm eq. 23, dq_crb eq. 21.
+    """
+
+    W_gm: np.ndarray
+    W_crb: np.ndarray
+    impulse_classical: np.ndarray
+    impulse_gm: np.ndarray
+    impulse_crb: np.ndarray
+    dq_classical: np.ndarray
+    dq_gm: np.ndarray
+    dq_crb: np.ndarray
+
+    def __post_init__(self):
+        for name in ("W_gm", "W_crb", "impulse_classical", "impulse_gm", "impulse_crb",
+                     "dq_classical", "dq_gm", "dq_crb"):
+            object.__setattr__(self, name, _read_only(getattr(self, name)))
+
+
+def predict_jumps(M, J, W_crb, normal, v_minus, restitution, measured_impulse=None):
+    """All three joint-velocity-jump predictions of the jump paper (eqs. 6, 21, 23).
+
+    M: nv x nv joint-space inertia; J: 3 x nv translational contact Jacobian;
+    W_crb: the CRB inverse inertia (eq. 20); normal, v_minus: contact normal
+    and pre-impact contact velocity, in the same coordinates as J's rows
+    (that v_minus equals J qdot^- is the caller's job); restitution in [0, 1].
+
+    Impulses: iota_gm and iota_crb are eq. 12 with W_gm (eq. 22) and W_crb.
+    The classical prediction uses the full classical impulse iota_c of eq. 5,
+    tangential part included, as the CLI's JSON reports it; the jump paper's
+    Sec. VI ignores that tangential part, which a caller can reproduce with
+    ``predict_classical(M, J, normal_component(p.impulse_classical, normal))``.
+
+    With `measured_impulse` (Sec. VI-A), all three predictions use it instead
+    of the calculated impulses, and every impulse_* field equals it; v_minus
+    is then only validated, and a separating v_minus is not an error.
+
+    Raises ValueError for bad inputs, SingularConfigurationError for a
+    singular J, SeparatingVelocityError when n . v_minus >= 0 and no
+    measured impulse is given.
+    """
+    W_gm = inverse_inertia_gm(M, J)
+    check_not_singular(J)
+    W_crb = as_matrix(W_crb, (3, 3), "W_crb")
+    n = unit_vector(normal, "normal")
+    v_minus = as_vector(v_minus, 3, "v_minus")
+    check_restitution(restitution)
+    if measured_impulse is None:
+        impulse_classical = classical_impulse(W_gm, v_minus, restitution)
+        impulse_gm = normal_impulse(W_gm, n, v_minus, restitution)
+        impulse_crb = normal_impulse(W_crb, n, v_minus, restitution)
+    else:
+        measured = as_vector(measured_impulse, 3, "measured_impulse")
+        impulse_classical = impulse_gm = impulse_crb = measured
+    return JumpPredictions(
+        W_gm=W_gm,
+        W_crb=W_crb,
+        impulse_classical=impulse_classical,
+        impulse_gm=impulse_gm,
+        impulse_crb=impulse_crb,
+        dq_classical=predict_classical(M, J, impulse_classical),
+        dq_gm=predict_task_space(J, W_gm, impulse_gm),
+        dq_crb=predict_task_space(J, W_crb, impulse_crb),
+    )
