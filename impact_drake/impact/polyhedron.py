@@ -1,0 +1,373 @@
+"""The impulse polyhedron of the QP paper (Sec. 4.1, eqs. 6-12) and its
+projections onto the robot quantities the QP constrains (eqs. 13-18, 27).
+
+Pure numpy. Everything is in world coordinates: `normal` points out of the
+wall toward the robot, an approaching contact point has v_n^- = n.v^- < 0 and
+the impulse on the robot has n.iota > 0 (the paper's contact frame F_p with
+its z axis along n).
+
+The polyhedron is the discretised friction cone {K_mu lambda, lambda >= 0}
+(eq. 7) cut by the two planes of restitution (eqs. 10-11)
+
+    c_lo |v_n^-| <= v_n^+ = v_n^- + n^T W iota <= c_hi |v_n^-|.
+
+Its 2N vertices are where the N generator rays meet the two planes, so they
+are found in closed form and are linear in the approach speed -v_n^- (the
+property the QP uses to write the constraints linear in q_ddot, Sec. 5.3).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .impulses import SeparatingVelocityError, check_restitution
+from .inverse_inertia import (
+    as_matrix, as_positive_scalar, as_vector, cholesky_factor, cholesky_solve)
+from .linalg import skew, tangent_basis as _default_tangent_basis, unit_vector
+from .predictions import check_not_singular
+
+#: Peak-force heuristic f <= a iota / dt of eq. 14, with the values the QP
+#: paper chose for the Panda (Sec. 6.1.2): a = 3, dt = 18 ms.
+DEFAULT_PEAK_FACTOR = 3.0
+DEFAULT_IMPACT_DURATION = 0.018
+
+#: Bounds on the coefficient of restitution used in the QP paper (Sec. 6.1.2).
+DEFAULT_RESTITUTION = (0.0, 0.3)
+
+APPROXIMATIONS = ("outer", "inner")
+
+
+# --------------------------------------------------------------------------
+# Validation helpers (the shared ones live in inverse_inertia and impulses)
+
+
+def _num_generators(value):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"num_generators={value!r} must be an integer >= 3")
+    if value < 3:
+        raise ValueError(f"num_generators={value!r} must be >= 3 "
+                         "(fewer rays do not span a 3D cone)")
+    return int(value)
+
+
+def _restitution(value):
+    """(c_lo, c_hi) with 0 <= c_lo <= c_hi <= 1; ValueError naming the bad value."""
+    try:
+        c_lo, c_hi = value
+    except (TypeError, ValueError):
+        raise ValueError(f"restitution={value!r} must be a pair (c_lo, c_hi)") from None
+    c_lo, c_hi = check_restitution(c_lo), check_restitution(c_hi)
+    if c_lo > c_hi:
+        raise ValueError(f"restitution c_lo={c_lo!r} exceeds c_hi={c_hi!r}")
+    return c_lo, c_hi
+
+
+def _tangents(n, tangents):
+    """The (t1, t2) pair as a 2x3 array, checked orthonormal and normal to n."""
+    if tangents is None:
+        return np.vstack(_default_tangent_basis(n))
+    T = as_matrix(np.vstack([np.asarray(t, dtype=float).reshape(-1)
+                             for t in tangents]), (2, 3), "tangent_basis")
+    frame = np.vstack([T, n])
+    if not np.allclose(frame @ frame.T, np.eye(3), atol=1e-9):
+        raise ValueError(f"tangent_basis {T.tolist()} is not two orthonormal "
+                         f"vectors perpendicular to the normal {n.tolist()}")
+    return T
+
+
+def _frozen(a):
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+# --------------------------------------------------------------------------
+# Friction cone (eq. 7)
+
+
+def friction_cone_generators(normal, tangent_basis, mu, num_generators,
+                             approximation="outer"):
+    """The matrix K_mu (3 x N) of eq. 7: one ray direction per column.
+
+    Column i is k_i = n + mu_eff (cos th_i t1 + sin th_i t2), th_i = 2 pi i / N,
+    so every ray has unit normal component. `approximation` chooses mu_eff:
+
+    - "outer" (default): mu / cos(pi / N). The N-gon circumscribes the
+      Coulomb cone ||iota_t|| <= mu iota_n (eq. 6), so every Coulomb-feasible
+      impulse lies inside: the conservative choice for worst-case bounds.
+    - "inner": mu, the N-gon inscribed in the cone (eq. 7 read literally).
+
+    `tangent_basis` is (t1, t2), orthonormal and perpendicular to `normal`, or
+    None for `linalg.tangent_basis(normal)`.
+    """
+    n = unit_vector(normal, "normal")
+    T = _tangents(n, tangent_basis)
+    mu = as_positive_scalar(mu, "friction coefficient mu")
+    N = _num_generators(num_generators)
+    if approximation not in APPROXIMATIONS:
+        raise ValueError(f"approximation={approximation!r} must be one of "
+                         f"{APPROXIMATIONS}")
+    mu_eff = mu / np.cos(np.pi / N) if approximation == "outer" else mu
+    theta = 2.0 * np.pi * np.arange(N) / N
+    directions = np.column_stack([np.cos(theta), np.sin(theta)]) @ T  # N x 3
+    return n[:, None] + mu_eff * directions.T
+
+
+# --------------------------------------------------------------------------
+# The impulse polyhedron (eq. 12)
+
+
+@dataclass(frozen=True, eq=False)
+class ImpulsePolyhedron:
+    """The set of impulses X_iota (eq. 12), in both V- and H-representation.
+
+    Build it with `ImpulsePolyhedron.build(...)`; all arrays are read-only.
+
+    Fields:
+      W (3x3): inverse inertia matrix at the contact point (Delta v = W iota).
+      normal (3,): unit contact normal n, out of the wall.
+      tangents (2x3): rows t1, t2 used to place the generators.
+      v_minus (3,): pre-impact contact-point velocity v^-.
+      v_n (float): n . v^- (< 0, approaching).
+      friction (float): Coulomb coefficient mu.
+      restitution (c_lo, c_hi): bounds on the coefficient of restitution.
+      approximation ("outer" | "inner"): see `friction_cone_generators`.
+      generators (3xN): K_mu, column i the ray k_i.
+      vertex_coefficients (2N x 3): vertices per unit approach speed, so
+        vertices = (-v_n) * vertex_coefficients. Row i < N is on ray k_i at the
+        c_lo plane, row N + i on ray k_i at the c_hi plane.
+      vertices (2N x 3): same ordering: rows 0..N-1 the c_lo ring (the face
+        nearer the apex), rows N..2N-1 the c_hi ring.
+      A (N+2 x 3), b (N+2): A iota <= b with unit rows. Row i < N is the cone
+        face through the apex spanned by k_i and k_{(i+1) mod N} (b = 0); row N
+        is the c_lo plane (-n^T W iota <= (1 + c_lo) v_n, scaled), row N+1 the
+        c_hi plane (n^T W iota <= -(1 + c_hi) v_n, scaled).
+    """
+
+    W: np.ndarray
+    normal: np.ndarray
+    tangents: np.ndarray
+    v_minus: np.ndarray
+    v_n: float
+    friction: float
+    restitution: tuple
+    approximation: str
+    generators: np.ndarray
+    vertex_coefficients: np.ndarray
+    vertices: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+
+    @classmethod
+    def build(cls, W, normal, v_minus, mu, restitution=DEFAULT_RESTITUTION,
+              num_generators=8, approximation="outer", tangent_basis=None):
+        """Intersects the friction cone (eq. 7) with the restitution planes
+        (eqs. 10-11) for the pre-impact contact velocity `v_minus`.
+
+        Raises SeparatingVelocityError (a ValueError) if n . v_minus >= 0, and
+        ValueError for any other bad input, or when some generator ray never
+        reaches the planes (n^T W k_i <= 0: friction so high for this W's
+        coupling that the set is unbounded).
+        """
+        cholesky_factor(W, "W")  # symmetric positive definite, or ValueError
+        W = as_matrix(W, (3, 3), "W")
+        n = unit_vector(normal, "normal")
+        v_minus = as_vector(v_minus, 3, "v_minus")
+        v_n = float(n @ v_minus)
+        if not v_n < 0.0:
+            raise SeparatingVelocityError(
+                f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
+                "negative: the contact point is not approaching the wall")
+        c_lo, c_hi = _restitution(restitution)
+        T = _tangents(n, tangent_basis)
+        K = friction_cone_generators(n, T, mu, num_generators, approximation)
+        N = K.shape[1]
+
+        # n^T W iota = w . iota: the normal velocity change due to iota.
+        w = W.T @ n
+        reach = w @ K  # n^T W k_i, the normal velocity jump per unit of ray i
+        tiny = 1e-12 * np.linalg.norm(W) * np.linalg.norm(K, axis=0)
+        if np.any(reach <= tiny):
+            i = int(np.argmin(reach))
+            raise ValueError(
+                f"impulse set is unbounded: generator {i} (k = {K[:, i].tolist()}) "
+                f"has n^T W k = {reach[i]!r} <= 0, so that ray never reaches "
+                f"the planes of restitution; friction mu={mu!r} is too high "
+                "for the coupling in W")
+        # Ray i meets the plane n^T W iota = -(1 + c) v_n at s = -(1+c) v_n / reach_i.
+        per_speed = K.T / reach[:, None]  # N x 3, the ray points with w . x = 1
+        coefficients = np.vstack([(1.0 + c_lo) * per_speed,
+                                  (1.0 + c_hi) * per_speed])
+
+        faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
+        faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
+        faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+        w_unit = w / np.linalg.norm(w)
+        A = np.vstack([faces, -w_unit, w_unit])
+        b = np.concatenate([np.zeros(N),
+                            [(1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n]])
+        b[N:] /= np.linalg.norm(w)
+
+        return cls(W=_frozen(W), normal=_frozen(n), tangents=_frozen(T),
+                   v_minus=_frozen(v_minus), v_n=v_n,
+                   friction=float(mu), restitution=(c_lo, c_hi),
+                   approximation=approximation, generators=_frozen(K),
+                   vertex_coefficients=_frozen(coefficients),
+                   vertices=_frozen(-v_n * coefficients),
+                   A=_frozen(A), b=_frozen(b))
+
+    @property
+    def num_generators(self):
+        return self.generators.shape[1]
+
+    @property
+    def normal_velocity_map(self):
+        """The row n^T W (3,): n^T W iota is the normal velocity jump (eq. 10)."""
+        return self.normal @ self.W
+
+    def contains(self, iota, tol=1e-9):
+        """Whether A iota <= b + tol * scale, scale = max(||iota||, max |b|).
+
+        The rows of A are unit vectors, so A iota - b are signed distances in
+        impulse units (N s); `tol` is relative to the size of the impulse or of
+        the polyhedron, whichever is larger, and so is unit-free.
+        """
+        iota = as_vector(iota, 3, "iota")
+        scale = max(np.linalg.norm(iota), np.abs(self.b).max())
+        return bool(np.all(self.A @ iota <= self.b + tol * scale))
+
+    # Projections (eqs. 13-18), each the vertex set of the projected polyhedron:
+    # rows are the images of `vertices`, in the same order.
+
+    def velocity_jump_vertices(self):
+        """Contact-velocity jumps W iota (eq. 13), 2N x 3."""
+        return project_vertices(self.vertices, self.W)
+
+    def force_vertices(self, peak_factor=DEFAULT_PEAK_FACTOR,
+                       impact_duration=DEFAULT_IMPACT_DURATION):
+        """Peak contact forces a iota / dt (eq. 14), 2N x 3."""
+        return project_vertices(
+            self.vertices, impulse_to_force(peak_factor, impact_duration))
+
+    def joint_velocity_jump_vertices(self, J):
+        """Joint-velocity jumps J^T (J J^T)^-1 W iota (eq. 15), 2N x n."""
+        return project_vertices(self.vertices,
+                                impulse_to_joint_velocity(J, self.W))
+
+    def torque_vertices(self, J, peak_factor=DEFAULT_PEAK_FACTOR,
+                        impact_duration=DEFAULT_IMPACT_DURATION):
+        """Impulsive joint torques J^T a iota / dt (eq. 16), 2N x n."""
+        return project_vertices(
+            self.vertices, impulse_to_torque(J, peak_factor, impact_duration))
+
+    def com_velocity_vertices(self, mass):
+        """COM-velocity jumps iota / m (eq. 17, R_cp = I in world), 2N x 3."""
+        return project_vertices(self.vertices, impulse_to_com_velocity(mass))
+
+    def angular_momentum_vertices(self, contact_point_W, com_W):
+        """Centroidal angular-momentum jumps (p - c)^ iota (eq. 18), 2N x 3."""
+        return project_vertices(
+            self.vertices, impulse_to_angular_momentum(contact_point_W, com_W))
+
+
+# --------------------------------------------------------------------------
+# The special Jacobians of eq. 27: Delta d = J_Delta_d iota, in world frame.
+
+
+def impulse_to_force(peak_factor=DEFAULT_PEAK_FACTOR,
+                     impact_duration=DEFAULT_IMPACT_DURATION):
+    """a / dt * I (3x3): impulse to peak contact force (eq. 14)."""
+    a = as_positive_scalar(peak_factor, "peak_factor")
+    dt = as_positive_scalar(impact_duration, "impact_duration")
+    return (a / dt) * np.eye(3)
+
+
+def impulse_to_joint_velocity(J, W):
+    """J^T (J J^T)^-1 W (n x 3): impulse to joint-velocity jump (eq. 15).
+
+    J (3 x n) is the translational contact Jacobian in world coordinates; it
+    must have full row rank (assumption A.7: no singular configuration).
+    """
+    J = as_matrix(J, (3, None), "J")
+    W = as_matrix(W, (3, 3), "W")
+    check_not_singular(J)  # SingularConfigurationError, a ValueError
+    return J.T @ cholesky_solve(J @ J.T, W, "J J^T")
+
+
+def impulse_to_torque(J, peak_factor=DEFAULT_PEAK_FACTOR,
+                      impact_duration=DEFAULT_IMPACT_DURATION):
+    """J^T a / dt (n x 3): impulse to impulsive joint torque (eqs. 14, 16)."""
+    return as_matrix(J, (3, None), "J").T @ impulse_to_force(peak_factor,
+                                                     impact_duration)
+
+
+def impulse_to_com_velocity(mass):
+    """I / m (3x3): impulse to COM-velocity jump (eq. 17, R_cp = I in world)."""
+    return np.eye(3) / as_positive_scalar(mass, "mass")
+
+
+def impulse_to_angular_momentum(contact_point_W, com_W):
+    """(p - c)^ (3x3): impulse to centroidal angular-momentum jump (eq. 18)."""
+    p = as_vector(contact_point_W, 3, "contact_point_W")
+    c = as_vector(com_W, 3, "com_W")
+    return skew(p - c)
+
+
+def project_vertices(vertices, M):
+    """Rows M v for each row v of `vertices`: the image of a vertex set under
+    the linear map M (k x 3). The image of the polyhedron is their hull."""
+    return np.asarray(vertices, dtype=float) @ np.asarray(M, dtype=float).T
+
+
+def bounds(vertices):
+    """(lower, upper): the component-wise min and max over the rows.
+
+    A linear function of the impulse takes its extremes over the polyhedron at
+    vertices, so these are the tight per-component bounds of the projected set.
+    """
+    V = np.asarray(vertices, dtype=float)
+    if V.ndim != 2 or V.shape[0] == 0:
+        raise ValueError(f"vertices has shape {V.shape}; expected a non-empty "
+                         "(k, d) array")
+    return V.min(axis=0), V.max(axis=0)
+
+
+# --------------------------------------------------------------------------
+# All six projections at once
+
+
+@dataclass(frozen=True, eq=False)
+class PolyhedronProjections:
+    """The vertex sets of eqs. 13-18; rows follow `ImpulsePolyhedron.vertices`.
+
+    Field names are the JSON keys used by the CLI (`as_dict`).
+    """
+
+    velocity_jump_vertices: np.ndarray     # W iota, eq. 13 (2N x 3)
+    force_vertices: np.ndarray             # a iota / dt, eq. 14 (2N x 3)
+    dq_vertices: np.ndarray                # J^T (J J^T)^-1 W iota, eq. 15 (2N x n)
+    torque_vertices: np.ndarray            # J^T a iota / dt, eq. 16 (2N x n)
+    com_velocity_vertices: np.ndarray      # iota / m, eq. 17 (2N x 3)
+    angular_momentum_vertices: np.ndarray  # (p - c)^ iota, eq. 18 (2N x 3)
+
+    def as_dict(self):
+        """{key: nested lists}, ready for json.dump."""
+        return {name: np.asarray(getattr(self, name)).tolist()
+                for name in self.__dataclass_fields__}
+
+
+def project_polyhedron(poly, J, mass, com_W, contact_point_W,
+                       peak_factor=DEFAULT_PEAK_FACTOR,
+                       impact_duration=DEFAULT_IMPACT_DURATION):
+    """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections."""
+    return PolyhedronProjections(
+        velocity_jump_vertices=_frozen(poly.velocity_jump_vertices()),
+        force_vertices=_frozen(poly.force_vertices(peak_factor,
+                                                   impact_duration)),
+        dq_vertices=_frozen(poly.joint_velocity_jump_vertices(J)),
+        torque_vertices=_frozen(poly.torque_vertices(J, peak_factor,
+                                                     impact_duration)),
+        com_velocity_vertices=_frozen(poly.com_velocity_vertices(mass)),
+        angular_momentum_vertices=_frozen(
+            poly.angular_momentum_vertices(contact_point_W, com_W)),
+    )
