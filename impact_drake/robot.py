@@ -240,3 +240,34 @@ def joint_effort_limits(plant, model_instance=None):
     """
     return _select(plant.GetEffortUpperLimits(), plant.GetActuationFromArray,
                    model_instance)
+
+
+@dataclass(frozen=True)
+class FrameKinematics:
+    """Pose and spatial Jacobian of one frame F, for task-space controllers.
+
+    Fields: X_WF (RigidTransform); J (6, nv), rows [angular; translational],
+    V_WF = J v, measured and expressed in world; Jdot_v (6,), the spatial
+    bias acceleration, so that A_WF = J v̇ + Jdot_v.
+    """
+
+    X_WF: object
+    J: np.ndarray
+    Jdot_v: np.ndarray
+
+
+def CalcFrameKinematics(plant, plant_context, frame):
+    """Evaluates a FrameKinematics for `frame` at the state of `plant_context`."""
+    world = plant.world_frame()
+    J = plant.CalcJacobianSpatialVelocity(
+        plant_context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+    bias = plant.CalcBiasSpatialAcceleration(
+        plant_context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+    return FrameKinematics(X_WF=frame.CalcPoseInWorld(plant_context), J=J,
+                           Jdot_v=np.concatenate([bias.rotational(), bias.translational()]))
+
+
+def CalcGravityCompensation(plant, plant_context, model_instance):
+    """The actuation u that cancels gravity for `model_instance`: -B^T tau_g."""
+    tau_g = plant.CalcGravityGeneralizedForces(plant_context)
+    return -plant.GetVelocitiesFromArray(model_instance, tau_g)

@@ -1,0 +1,182 @@
+"""Builds the simulation Diagram from a Scenario.
+
+AddMultibodyPlant(config) -> ProcessModelDirectives -> wall contact
+properties -> Finalize -> controller, gravity compensation, force sensor,
+impact detector, loggers -> Meshcat (optional).
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import (
+    MeshcatVisualizer, MeshcatVisualizerParams, ProximityProperties, Role, RoleAssign)
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from impact_drake.paths import PACKAGE_XML
+from impact_drake.robot import RobotImpactModel
+from impact_drake.scenario import (
+    ImpactAwareQpConfig, ReferenceControllerConfig, ScenarioError, resolve_model_path)
+from impact_drake.systems.contact_force_sensor import ContactForceSensor
+from impact_drake.systems.gravity_compensation import GravityCompensation
+from impact_drake.systems.impact_detector import ImpactDetector
+from impact_drake.systems.reference_controller import ToolVelocityReferenceController
+
+
+@dataclasses.dataclass
+class SimulationDiagram:
+    """The built Diagram and the handles a caller needs to run and read it."""
+    diagram: object
+    plant: object
+    scene_graph: object
+    robot: object             # ModelInstanceIndex of the arm
+    tool_frame: object        # the tool-tip Frame (contact point)
+    impact_model: RobotImpactModel
+    wall_normal_W: np.ndarray
+    wall_point_W: np.ndarray
+    controller: object
+    detector: ImpactDetector
+    loggers: dict             # name -> VectorLogSink
+    visualizer: object = None
+    polyhedron_builder: object = None
+
+
+def wall_pose(wall_config):
+    """X_WWall from the scenario's wall block."""
+    return RigidTransform(RollPitchYaw(np.radians(wall_config.rpy_deg)),
+                          np.asarray(wall_config.translation, float))
+
+
+def _load_directives(scenario):
+    directives = LoadModelDirectives(str(resolve_model_path(scenario.directives)))
+    wall_body = f"{scenario.wall_model}::{scenario.wall_model}"
+    for directive in directives.directives:
+        if directive.add_weld is not None and directive.add_weld.child == wall_body:
+            directive.add_weld.X_PC = Transform(wall_pose(scenario.wall))
+            return directives
+    raise ScenarioError(f"directives '{scenario.directives}' have no weld of '{wall_body}'")
+
+
+def _apply_wall_contact(plant, scene_graph, wall_instance, wall_config):
+    """Replaces the wall's friction, stiffness and dissipation with the scenario's."""
+    inspector = scene_graph.model_inspector()
+    for body_index in plant.GetBodyIndices(wall_instance):
+        for geometry_id in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
+            props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
+            friction = CoulombFriction(wall_config.friction, wall_config.friction)
+            for group, name, value in (
+                    ("material", "coulomb_friction", friction),
+                    ("material", "point_contact_stiffness", wall_config.stiffness),
+                    ("material", "hunt_crossley_dissipation", wall_config.dissipation)):
+                if props.HasProperty(group, name):
+                    props.UpdateProperty(group, name, value)
+                else:
+                    props.AddProperty(group, name, value)
+            scene_graph.AssignRole(plant.get_source_id(), geometry_id, props,
+                                   RoleAssign.kReplace)
+
+
+def _add_meshcat(builder, plant, scene_graph, meshcat, config):
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder, scene_graph, meshcat,
+        MeshcatVisualizerParams(publish_period=config.publish_period, role=Role.kIllustration))
+    if config.show_contact_forces:
+        ContactVisualizer.AddToBuilder(
+            builder, plant, meshcat,
+            ContactVisualizerParams(publish_period=config.publish_period,
+                                    newtons_per_meter=200.0, radius=0.004))
+    meshcat.SetCameraPose(np.asarray(config.camera_position, float),
+                          np.asarray(config.camera_target, float))
+    return visualizer
+
+
+def MakeSimulationDiagram(scenario, meshcat=None):
+    """Builds the Diagram of `scenario`; draws it in `meshcat` when given."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    ProcessModelDirectives(_load_directives(scenario), plant, parser)
+    for name in (scenario.robot_model, scenario.wall_model):
+        if not plant.HasModelInstanceNamed(name):
+            raise ScenarioError(f"directives '{scenario.directives}' have no model '{name}'")
+    robot = plant.GetModelInstanceByName(scenario.robot_model)
+    wall = plant.GetModelInstanceByName(scenario.wall_model)
+    _apply_wall_contact(plant, scene_graph, wall, scenario.wall)
+    plant.Finalize()
+
+    if plant.num_positions(robot) != len(scenario.initial_q):
+        raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
+                            f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
+    tool_body = plant.GetBodyByName(scenario.contact_body)
+    tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
+    X_BT = tool_frame.GetFixedPoseInBodyFrame()
+    impact_model = RobotImpactModel(plant, tool_body, X_BT.translation(),
+                                    model_instances=[robot, tool_body.model_instance()])
+    X_WWall = wall_pose(scenario.wall)
+    normal_W = X_WWall.rotation().matrix()[:, 2].copy()
+
+    gravity = builder.AddSystem(GravityCompensation(plant, robot))
+    gravity.set_name("gravity_compensation")
+    builder.Connect(plant.get_state_output_port(robot), gravity.get_input_port())
+    builder.Connect(gravity.get_output_port(), plant.get_actuation_input_port(robot))
+
+    sensor = builder.AddSystem(ContactForceSensor(plant, [tool_body]))
+    sensor.set_name("contact_force_sensor")
+    builder.Connect(plant.get_contact_results_output_port(), sensor.get_input_port())
+
+    detector_config = scenario.impact_detector
+    detector = builder.AddSystem(ImpactDetector(
+        plant.num_actuated_dofs(robot), rules=detector_config.rules,
+        force_threshold=detector_config.force_threshold,
+        torque_threshold=detector_config.torque_threshold,
+        torque_joints=detector_config.torque_joints))
+    detector.set_name("impact_detector")
+    builder.Connect(sensor.get_output_port(), detector.GetInputPort("contact_force_W"))
+    builder.Connect(plant.get_net_actuation_output_port(robot),
+                    detector.GetInputPort("joint_torque"))
+    builder.Connect(gravity.get_output_port(), detector.GetInputPort("reference_torque"))
+
+    controller_config = scenario.controller
+    if isinstance(controller_config, ReferenceControllerConfig):
+        direction = (controller_config.approach_direction_W
+                     if controller_config.approach_direction_W is not None else -normal_W)
+        controller = builder.AddSystem(ToolVelocityReferenceController(
+            plant, robot, tool_frame, direction, scenario.initial_q, controller_config))
+    else:
+        raise ScenarioError(f"controller {type(controller_config).__name__} is not available")
+    controller.set_name("controller")
+    builder.Connect(detector.GetOutputPort("impact_detected"),
+                    controller.GetInputPort("impact_detected"))
+    builder.Connect(controller.GetOutputPort("desired_state"),
+                    plant.get_desired_state_input_port(robot))
+
+    period = scenario.plant_config.time_step
+    loggers = {
+        "state": LogVectorOutput(plant.get_state_output_port(robot), builder, period),
+        "contact_force_W": LogVectorOutput(sensor.get_output_port(), builder, period),
+        "desired_state": LogVectorOutput(controller.GetOutputPort("desired_state"),
+                                         builder, period),
+        "impact_state": LogVectorOutput(detector.GetOutputPort("impact_state"),
+                                        builder, period),
+        "net_actuation": LogVectorOutput(plant.get_net_actuation_output_port(robot),
+                                         builder, period),
+    }
+    for name, logger in loggers.items():
+        logger.set_name(f"log_{name}")
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = _add_meshcat(builder, plant, scene_graph, meshcat, scenario.visualization)
+    diagram = builder.Build()
+    diagram.set_name("impact_drake")
+    return SimulationDiagram(
+        diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot,
+        tool_frame=tool_frame, impact_model=impact_model, wall_normal_W=normal_W,
+        wall_point_W=X_WWall.translation().copy(), controller=controller,
+        detector=detector, loggers=loggers, visualizer=visualizer)

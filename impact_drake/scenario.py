@@ -1,0 +1,214 @@
+"""Typed scenarios: the dataclasses a `diagrams/*.yaml` file is loaded into.
+
+A scenario names everything one simulation needs: the plant configuration,
+the scene directives, the initial joint positions, the wall, the controller
+and the visualisation. `LoadScenario` reads a file with Drake's
+`yaml_load_typed`; unknown keys, wrong types and missing files raise
+`ScenarioError`, whose message names the key or the file.
+"""
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from impact_drake.paths import PACKAGE_NAME, REPO_ROOT
+
+NUM_JOINTS = 7
+
+
+class ScenarioError(ValueError):
+    """A scenario file or value that cannot be used; the message says which."""
+
+
+@dataclasses.dataclass
+class WallConfig:
+    """The compliant wall: pose of its contact face and contact parameters.
+
+    The wall frame sits on the contact face; its +z axis is the outward normal,
+    pointing toward the robot. Stiffness (N/m) and Hunt-Crossley dissipation
+    (s/m) are those of compliant point contact; the tool tip is rigid.
+    """
+    translation: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.83, 0.0, 0.70])
+    rpy_deg: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, -90.0, 0.0])
+    friction: float = 0.279
+    stiffness: float = 8.0e4
+    dissipation: float = 20.0
+
+
+@dataclasses.dataclass
+class ReferenceControllerConfig:
+    """The simple reference controller: drive the tool at `approach_speed`
+    against the wall normal, pull back on detection (see
+    systems/reference_controller.py)."""
+    approach_speed: float = 0.15
+    approach_direction_W: typing.Optional[typing.List[float]] = None
+    ramp_time: float = 0.1
+    retract_speed: float = 0.1
+    retract_duration: float = 0.2
+    orientation_gain: float = 5.0
+    posture_gain: float = 1.0
+    control_period: float = 0.001
+
+
+@dataclasses.dataclass
+class ImpactAwareQpConfig:
+    """The impact-aware task-space QP (the QP paper eqs. 34-36)."""
+    impact_aware: bool = True
+    reference_velocity: float = 0.5
+    weights: typing.Dict[str, float] = dataclasses.field(default_factory=lambda: {
+        "contact_velocity": 100.0, "orientation": 10.0, "posture": 1.0,
+        "regularization": 1e-4})
+    task_gains: typing.Dict[str, float] = dataclasses.field(default_factory=lambda: {
+        "contact_velocity": 50.0, "orientation": 50.0, "posture_kp": 10.0,
+        "posture_kd": 6.0})
+    friction: typing.Optional[float] = None
+    restitution: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.3])
+    num_generators: int = 8
+    approximation: str = "outer"
+    inverse_inertia: str = "crb"
+    peak_factor: float = 3.0
+    impact_duration: float = 0.018
+    impulsive_torque_bounds: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+    acceleration_limit: float = 15.0
+    aware_distance: float = 0.08
+    expected_wall_offset: float = 0.0
+    robust: bool = False
+    centroidal_constraints: bool = False
+    retract_speed: float = 0.1
+    retract_duration: float = 0.2
+    control_period: float = 0.001
+
+
+@dataclasses.dataclass
+class ImpactDetectorConfig:
+    """Impact detection rules: the QP paper's joint-torque rule
+    sum_{i=5,6} |tau_i - tau_i^ref| > torque_threshold, and a contact-force
+    threshold (newtons). `rules` lists the active ones."""
+    rules: typing.List[str] = dataclasses.field(default_factory=lambda: ["force"])
+    force_threshold: float = 20.0
+    torque_threshold: float = 2.5
+    torque_joints: typing.List[int] = dataclasses.field(default_factory=lambda: [5, 6])
+
+
+@dataclasses.dataclass
+class MeshcatConfig:
+    """Meshcat settings; `camera_*` are world positions in metres."""
+    publish_period: float = 1.0 / 64.0
+    show_contact_forces: bool = True
+    camera_position: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [1.2, -1.6, 1.2])
+    camera_target: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.5, 0.0, 0.5])
+    show_polyhedron: bool = True
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One runnable simulation."""
+    plant_config: MultibodyPlantConfig = dataclasses.field(
+        default_factory=lambda: MultibodyPlantConfig(
+            time_step=0.0005, discrete_contact_approximation="similar",
+            contact_model="point"))
+    directives: str = f"package://{PACKAGE_NAME}/panda_wall.dmd.yaml"
+    robot_model: str = "panda"
+    contact_body: str = "impact_tool"
+    tool_tip_frame: str = "tool_tip"
+    wall_model: str = "wall"
+    initial_q: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.2, 0.0, -1.6, 0.0, 3.371, 0.785])
+    wall: WallConfig = dataclasses.field(default_factory=WallConfig)
+    controller: typing.Union[ReferenceControllerConfig, ImpactAwareQpConfig] = \
+        dataclasses.field(default_factory=ReferenceControllerConfig)
+    impact_detector: ImpactDetectorConfig = dataclasses.field(
+        default_factory=ImpactDetectorConfig)
+    duration: float = 1.0
+    visualization: MeshcatConfig = dataclasses.field(default_factory=MeshcatConfig)
+
+
+def resolve_model_path(path):
+    """A `package://impact_drake_models/...` URL or a repo-relative path, as an
+    absolute Path; raises ScenarioError naming the file if it does not exist."""
+    prefix = f"package://{PACKAGE_NAME}/"
+    if path.startswith(prefix):
+        resolved = REPO_ROOT / "models" / path[len(prefix):]
+    else:
+        resolved = Path(path)
+        if not resolved.is_absolute():
+            resolved = REPO_ROOT / resolved
+    if not resolved.is_file():
+        raise ScenarioError(f"directives file '{path}' not found (looked at {resolved})")
+    return resolved
+
+
+def _require_vector(name, value, length):
+    if len(value) != length:
+        raise ScenarioError(f"'{name}' must have {length} entries, got {len(value)}: {value}")
+    if not all(math.isfinite(float(x)) for x in value):
+        raise ScenarioError(f"'{name}' must be finite, got {value}")
+
+
+def ValidateScenario(scenario):
+    """Checks values that the YAML schema cannot; raises ScenarioError."""
+    resolve_model_path(scenario.directives)
+    _require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
+    _require_vector("wall.translation", scenario.wall.translation, 3)
+    _require_vector("wall.rpy_deg", scenario.wall.rpy_deg, 3)
+    if scenario.wall.friction <= 0:
+        raise ScenarioError(f"'wall.friction' must be > 0, got {scenario.wall.friction}")
+    if scenario.wall.stiffness <= 0 or scenario.wall.dissipation < 0:
+        raise ScenarioError("'wall.stiffness' must be > 0 and 'wall.dissipation' >= 0, "
+                            f"got {scenario.wall.stiffness}, {scenario.wall.dissipation}")
+    if not scenario.duration > 0:
+        raise ScenarioError(f"'duration' must be > 0, got {scenario.duration}")
+    if scenario.plant_config.time_step <= 0:
+        raise ScenarioError("'plant_config.time_step' must be > 0: PD-controlled "
+                            "actuators need a discrete plant")
+    approximation = scenario.plant_config.discrete_contact_approximation
+    if approximation not in ("sap", "similar", "lagged"):
+        raise ScenarioError(
+            f"'plant_config.discrete_contact_approximation' is '{approximation}'; "
+            "the PD-controlled actuators need a SAP-based one: sap, similar or lagged")
+    unknown_rules = set(scenario.impact_detector.rules) - {"force", "torque"}
+    if unknown_rules or not scenario.impact_detector.rules:
+        raise ScenarioError(f"'impact_detector.rules' must be a non-empty subset of "
+                            f"[force, torque], got {scenario.impact_detector.rules}")
+    controller = scenario.controller
+    if isinstance(controller, ImpactAwareQpConfig):
+        lo, hi = controller.restitution
+        if not 0 <= lo <= hi <= 1:
+            raise ScenarioError(f"'controller.restitution' must satisfy 0 <= lo <= hi <= 1, "
+                                f"got {controller.restitution}")
+        _require_vector("controller.impulsive_torque_bounds",
+                        controller.impulsive_torque_bounds, NUM_JOINTS)
+        if controller.approximation not in ("outer", "inner"):
+            raise ScenarioError(f"'controller.approximation' must be outer or inner, "
+                                f"got '{controller.approximation}'")
+        if controller.inverse_inertia not in ("crb", "gm"):
+            raise ScenarioError(f"'controller.inverse_inertia' must be crb or gm, "
+                                f"got '{controller.inverse_inertia}'")
+    return scenario
+
+
+def LoadScenario(filename=None, data=None):
+    """Loads and validates a scenario from a YAML file or string."""
+    if filename is not None and not Path(filename).is_file():
+        raise ScenarioError(f"scenario file '{filename}' not found")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(filename) if filename else None,
+                                   data=data, defaults=Scenario())
+    except (RuntimeError, TypeError, ValueError) as error:
+        where = f"'{filename}'" if filename else "the scenario"
+        raise ScenarioError(f"{where}: {error}") from None
+    return ValidateScenario(scenario)
+
+
+def scenario_name(path):
+    """The scenario's name for output files: the YAML file's stem."""
+    return Path(path).stem

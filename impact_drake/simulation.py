@@ -1,0 +1,112 @@
+"""Runs a scenario's Diagram and collects its logs and summary."""
+
+import dataclasses
+import sys
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from impact_drake.analysis import first_impact_interval
+from impact_drake.diagram import MakeSimulationDiagram
+
+
+@dataclasses.dataclass
+class SimulationResult:
+    """Logged signals of one run, as (n, N) arrays sampled at `times`."""
+    scenario: object
+    built: object             # the SimulationDiagram
+    times: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_desired: np.ndarray
+    v_desired: np.ndarray
+    contact_force_W: np.ndarray
+    net_actuation: np.ndarray
+    tool_position_W: np.ndarray
+    tool_velocity_W: np.ndarray
+    impact_detected: bool
+    impact_time: float
+    wall_time: float
+    sim_duration: float
+
+    @property
+    def tool_normal_velocity(self):
+        """n . v_tool over time (m/s); negative while approaching the wall."""
+        return self.built.wall_normal_W @ self.tool_velocity_W
+
+
+def _tool_kinematics(built, q, v):
+    model = built.impact_model
+    positions, velocities = np.empty((3, q.shape[1])), np.empty((3, q.shape[1]))
+    for k in range(q.shape[1]):
+        kinematics = model.Calc(q[:, k], v[:, k])
+        positions[:, k] = kinematics.contact_point_W
+        velocities[:, k] = kinematics.contact_velocity_W
+    return positions, velocities
+
+
+def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=False):
+    """Builds and runs `scenario` for `duration` (default: the scenario's)."""
+    built = MakeSimulationDiagram(scenario, meshcat=meshcat)
+    duration = scenario.duration if duration is None else float(duration)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant_context = built.plant.GetMyMutableContextFromRoot(context)
+    built.plant.SetPositions(plant_context, built.robot, scenario.initial_q)
+    if record and built.visualizer is not None:
+        built.visualizer.StartRecording(set_transforms_while_recording=False)
+    simulator.Initialize()
+    steps = 20
+    start = time.perf_counter()
+    for i in range(1, steps + 1):
+        simulator.AdvanceTo(duration * i / steps)
+        if progress:
+            elapsed = time.perf_counter() - start
+            print(f"\r  simulating {duration * i / steps:6.3f} / {duration:.3f} s "
+                  f"[{'#' * i}{'.' * (steps - i)}] {elapsed:5.1f} s wall",
+                  end="", file=sys.stderr, flush=True)
+    wall_time = time.perf_counter() - start
+    if progress:
+        print(file=sys.stderr)
+    if record and built.visualizer is not None:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+
+    def log(name):
+        return built.loggers[name].FindLog(context)
+
+    state = log("state")
+    n = built.plant.num_positions(built.robot)
+    q, v = state.data()[:n], state.data()[n:]
+    desired = log("desired_state").data()
+    impact_state = log("impact_state").data()
+    tool_p, tool_v = _tool_kinematics(built, q, v)
+    detected = bool(impact_state[0, -1] > 0.5)
+    return SimulationResult(
+        scenario=scenario, built=built, times=state.sample_times(), q=q, v=v,
+        q_desired=desired[:n], v_desired=desired[n:],
+        contact_force_W=log("contact_force_W").data(), net_actuation=log("net_actuation").data(),
+        tool_position_W=tool_p, tool_velocity_W=tool_v, impact_detected=detected,
+        impact_time=float(impact_state[1, -1]) if detected else None,
+        wall_time=wall_time, sim_duration=duration)
+
+
+def Summarize(result):
+    """The summary dictionary written to `<scenario>.summary.json` (SI units)."""
+    interval = first_impact_interval(result.times, result.contact_force_W)
+    plant, robot = result.built.plant, result.built.robot
+    v_limits = plant.GetVelocitiesFromArray(robot, plant.GetVelocityUpperLimits())
+    return {
+        "sim_duration": result.sim_duration,
+        "wall_time": result.wall_time,
+        "real_time_factor": result.sim_duration / result.wall_time,
+        "impact_detected": result.impact_detected,
+        "impact_time": result.impact_time,
+        "peak_contact_force": float(np.linalg.norm(result.contact_force_W, axis=0).max()),
+        "impulse_W": interval.impulse_W.tolist() if interval else [0.0, 0.0, 0.0],
+        "impact_duration": interval.duration if interval else 0.0,
+        "contact_start_time": interval.start if interval else None,
+        "joint_velocity_limits": v_limits.tolist(),
+        "max_abs_joint_velocity": np.abs(result.v).max(axis=1).tolist(),
+    }

@@ -1,0 +1,101 @@
+"""ToolVelocityReferenceController: drive the tool into the wall, pull back."""
+
+import numpy as np
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from impact_drake.impact.linalg import unit_vector
+from impact_drake.robot import CalcFrameKinematics
+
+
+def damped_pseudo_inverse(J, damping=1e-4):
+    """J^T (J J^T + damping^2 I)^-1, a pseudo-inverse that stays finite near
+    singular configurations."""
+    JJt = J @ J.T
+    return J.T @ np.linalg.solve(JJt + damping**2 * np.eye(JJt.shape[0]), np.eye(JJt.shape[0]))
+
+
+def orientation_error_W(R_WD, R_WT):
+    """The rotation vector (world) that takes orientation R_WT to R_WD."""
+    aa = (R_WD @ R_WT.transpose()).ToAngleAxis()
+    return aa.axis() * aa.angle()
+
+
+class ToolVelocityReferenceController(LeafSystem):
+    """A kinematic (joint-velocity) reference controller, as the papers' Panda
+    runs it: at every control tick it solves the tool-tip twist command for
+    joint velocities, integrates them into the PD desired state (q_d, v_d),
+    and never reads the measured state.
+
+    Phases: approach along `approach_direction_W` at `approach_speed` (ramped
+    over `ramp_time`), holding the initial tool orientation and the initial
+    approach line; once `impact_detected` is 1, retract along the opposite
+    direction at `retract_speed` for `retract_duration`, then hold.
+
+    Input port `impact_detected` (1,).
+    Output port `desired_state` (2 n,): [q_d; v_d] for the plant's PD actuators.
+    """
+
+    def __init__(self, plant, model_instance, tool_frame, approach_direction_W,
+                 initial_q, config):
+        super().__init__()
+        self._plant = plant
+        self._instance = model_instance
+        self._tool_frame = tool_frame
+        self._plant_context = plant.CreateDefaultContext()
+        self._direction = unit_vector(approach_direction_W, "approach direction")
+        self._config = config
+        self._n = plant.num_velocities(model_instance)
+        self._q0 = np.asarray(initial_q, float)
+        plant.SetPositions(self._plant_context, model_instance, self._q0)
+        X_WT0 = tool_frame.CalcPoseInWorld(self._plant_context)
+        self._R_WT0 = X_WT0.rotation()
+        self._p_WT0 = X_WT0.translation()
+        self._v_max = plant.GetVelocityUpperLimits()
+        self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
+        # State: [q_d (n), v_d (n), retract start time (1; -1 before)].
+        initial = np.concatenate([self._q0, np.zeros(self._n), [-1.0]])
+        self._state = self.DeclareDiscreteState(BasicVector(initial))
+        self.DeclarePeriodicDiscreteUpdateEvent(config.control_period, 0.0, self._update)
+        self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired,
+                                     {self.discrete_state_ticket(self._state)})
+
+    def tool_speed_command(self, time, retract_start):
+        """The commanded tool-tip speed along the approach direction (m/s;
+        negative while retracting)."""
+        c = self._config
+        if retract_start < 0:
+            ramp = 1.0 if c.ramp_time <= 0 else min(1.0, time / c.ramp_time)
+            return c.approach_speed * (3 * ramp**2 - 2 * ramp**3)
+        if time - retract_start < c.retract_duration:
+            return -c.retract_speed
+        return 0.0
+
+    def _update(self, context, discrete_state):
+        c, n = self._config, self._n
+        x = context.get_discrete_state(self._state).get_value()
+        q_d, retract_start = x[:n], x[2 * n]
+        time = context.get_time()
+        if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
+            retract_start = time
+        self._plant.SetPositions(self._plant_context, self._instance, q_d)
+        tool = CalcFrameKinematics(self._plant, self._plant_context, self._tool_frame)
+        p_WT = tool.X_WF.translation()
+        lateral = p_WT - self._p_WT0
+        lateral -= self._direction * (self._direction @ lateral)
+        v_lin = (self.tool_speed_command(time, retract_start) * self._direction
+                 - c.orientation_gain * lateral)
+        w = c.orientation_gain * orientation_error_W(self._R_WT0, tool.X_WF.rotation())
+        J = tool.J
+        J_pinv = damped_pseudo_inverse(J)
+        posture = c.posture_gain * (self._q0 - q_d)
+        v_d = J_pinv @ np.concatenate([w, v_lin]) + (np.eye(n) - J_pinv @ J) @ posture
+        scale = np.max(np.abs(v_d) / self._v_max)
+        if scale > 1.0:
+            v_d /= scale
+        discrete_state.set_value(self._state, np.concatenate(
+            [q_d + v_d * c.control_period, v_d, [retract_start]]))
+
+    def _calc_desired(self, context, output):
+        x = context.get_discrete_state(self._state).get_value()
+        output.SetFromVector(x[:2 * self._n])
