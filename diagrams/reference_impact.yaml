@@ -6,10 +6,10 @@ plant_config:
   discrete_contact_approximation: similar
   contact_model: point
 directives: package://impact_drake_models/panda_wall.dmd.yaml
-initial_q: [0.0, 0.2, 0.0, -1.6, 0.0, 3.371, 0.785]
+initial_q: [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]
 wall:
-  translation: [0.83, 0.0, 0.70]
-  rpy_deg: [0.0, -90.0, 0.0]
+  translation: [0.6, 0.0, 0.15]
+  rpy_deg: [0.0, 0.0, 0.0]
   friction: 0.279
   stiffness: 8.0e4
   dissipation: 20.0
@@ -25,5 +25,5 @@ duration: 1.0
 visualization:
   publish_period: 0.015625
   show_contact_forces: true
-  camera_position: [1.3, -1.5, 1.2]
-  camera_target: [0.5, 0.0, 0.5]
+  camera_position: [1.1, -1.1, 0.8]
+  camera_target: [0.35, 0.0, 0.35]

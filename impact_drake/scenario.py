@@ -33,9 +33,9 @@ class WallConfig:
     (s/m) are those of compliant point contact; the tool tip is rigid.
     """
     translation: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.83, 0.0, 0.70])
+        default_factory=lambda: [0.6, 0.0, 0.15])
     rpy_deg: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.0, -90.0, 0.0])
+        default_factory=lambda: [0.0, 0.0, 0.0])
     friction: float = 0.279
     stiffness: float = 8.0e4
     dissipation: float = 20.0
@@ -103,9 +103,9 @@ class MeshcatConfig:
     publish_period: float = 1.0 / 64.0
     show_contact_forces: bool = True
     camera_position: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [1.2, -1.6, 1.2])
+        default_factory=lambda: [1.1, -1.1, 0.8])
     camera_target: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.5, 0.0, 0.5])
+        default_factory=lambda: [0.35, 0.0, 0.35])
     show_polyhedron: bool = True
 
 
@@ -122,7 +122,7 @@ class Scenario:
     tool_tip_frame: str = "tool_tip"
     wall_model: str = "wall"
     initial_q: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.0, 0.2, 0.0, -1.6, 0.0, 3.371, 0.785])
+        default_factory=lambda: [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785])
     wall: WallConfig = dataclasses.field(default_factory=WallConfig)
     controller: typing.Union[ReferenceControllerConfig, ImpactAwareQpConfig] = \
         dataclasses.field(default_factory=ReferenceControllerConfig)

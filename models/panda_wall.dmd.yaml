@@ -23,5 +23,5 @@ directives:
     parent: world
     child: wall::wall
     X_PC:
-      translation: [0.75, 0.0, 0.45]
-      rotation: !Rpy { deg: [0.0, -90.0, 0.0] }
+      translation: [0.6, 0.0, 0.15]
+      rotation: !Rpy { deg: [0.0, 0.0, 0.0] }

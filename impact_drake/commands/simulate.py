@@ -1,0 +1,63 @@
+"""`impact-drake simulate`: run a scenario's diagram, write replay, summary, plots."""
+
+import sys
+import time
+from pathlib import Path
+
+from impact_drake.commands.common import UsageError, MakeMeshcat, write_json
+from impact_drake.scenario import LoadScenario, scenario_name
+
+
+def add_parser(sub):
+    simulate = sub.add_parser("simulate", help="run a scenario's simulation diagram")
+    simulate.add_argument("scenario", help="scenario YAML, e.g. diagrams/experiment1.yaml")
+    simulate.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
+    simulate.add_argument("--meshcat", action="store_true",
+                          help="serve live Meshcat, print its URL, keep serving after the run")
+    simulate.add_argument("--record", help="Meshcat replay HTML (default: OUT/<scenario>.html)")
+    simulate.add_argument("--summary", help="summary JSON (default: OUT/<scenario>.summary.json)")
+    simulate.add_argument("--plots", help="directory for PNG plots (default: OUT)")
+    simulate.add_argument("--out", default="out", help="output directory (default: out)")
+    simulate.set_defaults(func=run)
+
+
+def run(args):
+    from impact_drake.plots import WriteSimulationPlots
+    from impact_drake.simulation import RunSimulation, Summarize
+
+    scenario = LoadScenario(args.scenario)
+    if args.duration is not None and not args.duration > 0:
+        raise UsageError(f"--duration must be > 0, got {args.duration}")
+    name = scenario_name(args.scenario)
+    out = Path(args.out)
+    record = Path(args.record) if args.record else out / f"{name}.html"
+    summary_path = Path(args.summary) if args.summary else out / f"{name}.summary.json"
+    plots_dir = Path(args.plots) if args.plots else out
+    meshcat = MakeMeshcat()
+    if args.meshcat:
+        print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
+    print(f"Simulating {args.scenario} ...", file=sys.stderr)
+    result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration, record=True)
+    summary = Summarize(result)
+    record.parent.mkdir(parents=True, exist_ok=True)
+    record.write_text(meshcat.StaticHtml())
+    write_json(summary_path, summary)
+    plots = WriteSimulationPlots(result, plots_dir, name)
+    print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
+          f"{summary['impact_detected']}; impulse_W "
+          f"{[round(x, 4) for x in summary['impulse_W']]} N s; "
+          f"impact duration {summary['impact_duration'] * 1e3:.1f} ms; "
+          f"peak force {summary['peak_contact_force']:.1f} N")
+    print(f"Meshcat replay: {record}")
+    print(f"Summary:        {summary_path}")
+    for plot in plots:
+        print(f"Plot:           {plot}")
+    if args.meshcat:
+        print(f"Serving Meshcat at {meshcat.web_url()} (the replay is loaded); "
+              "press Ctrl-C to stop.", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0
