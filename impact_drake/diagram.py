@@ -95,9 +95,23 @@ def _add_meshcat(builder, plant, scene_graph, meshcat, config):
     return visualizer
 
 
-def MakeSimulationDiagram(scenario, meshcat=None):
-    """Builds the Diagram of `scenario`; draws it in `meshcat` when given."""
-    builder = DiagramBuilder()
+@dataclasses.dataclass
+class ScenarioPlant:
+    """The finalized plant of a scenario and the names resolved in it."""
+    plant: object
+    scene_graph: object
+    robot: object             # ModelInstanceIndex of the arm
+    tool_body: object         # the contact body
+    tool_frame: object        # the tool-tip Frame (contact point)
+    impact_model: RobotImpactModel
+    wall_normal_W: np.ndarray  # out of the wall, toward the robot
+    wall_point_W: np.ndarray   # a point on the wall's contact face
+
+
+def MakeScenarioPlant(scenario, builder=None):
+    """Adds the scenario's plant and SceneGraph to `builder` (a new one if
+    None), loads its directives, applies the wall block and finalizes."""
+    builder = DiagramBuilder() if builder is None else builder
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
@@ -109,17 +123,35 @@ def MakeSimulationDiagram(scenario, meshcat=None):
     wall = plant.GetModelInstanceByName(scenario.wall_model)
     _apply_wall_contact(plant, scene_graph, wall, scenario.wall)
     plant.Finalize()
-
     if plant.num_positions(robot) != len(scenario.initial_q):
         raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
                             f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
+    for kind, name, has in (("body", scenario.contact_body, plant.HasBodyNamed),
+                            ("frame", scenario.tool_tip_frame, plant.HasFrameNamed)):
+        if not has(name):
+            raise ScenarioError(f"the scene has no {kind} named '{name}'")
     tool_body = plant.GetBodyByName(scenario.contact_body)
     tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
-    X_BT = tool_frame.GetFixedPoseInBodyFrame()
-    impact_model = RobotImpactModel(plant, tool_body, X_BT.translation(),
-                                    model_instances=[robot, tool_body.model_instance()])
+    if tool_frame.body().index() != tool_body.index():
+        raise ScenarioError(f"frame '{scenario.tool_tip_frame}' is not on body "
+                            f"'{scenario.contact_body}'")
+    impact_model = RobotImpactModel(
+        plant, tool_body, tool_frame.GetFixedPoseInBodyFrame().translation(),
+        model_instances=[robot, tool_body.model_instance()])
     X_WWall = wall_pose(scenario.wall)
-    normal_W = X_WWall.rotation().matrix()[:, 2].copy()
+    return ScenarioPlant(
+        plant=plant, scene_graph=scene_graph, robot=robot, tool_body=tool_body,
+        tool_frame=tool_frame, impact_model=impact_model,
+        wall_normal_W=X_WWall.rotation().matrix()[:, 2].copy(),
+        wall_point_W=X_WWall.translation().copy())
+
+
+def MakeSimulationDiagram(scenario, meshcat=None):
+    """Builds the Diagram of `scenario`; draws it in `meshcat` when given."""
+    builder = DiagramBuilder()
+    scene = MakeScenarioPlant(scenario, builder)
+    plant, scene_graph, robot = scene.plant, scene.scene_graph, scene.robot
+    tool_body, tool_frame, normal_W = scene.tool_body, scene.tool_frame, scene.wall_normal_W
 
     gravity = builder.AddSystem(GravityCompensation(plant, robot))
     gravity.set_name("gravity_compensation")
@@ -177,6 +209,6 @@ def MakeSimulationDiagram(scenario, meshcat=None):
     diagram.set_name("impact_drake")
     return SimulationDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot,
-        tool_frame=tool_frame, impact_model=impact_model, wall_normal_W=normal_W,
-        wall_point_W=X_WWall.translation().copy(), controller=controller,
+        tool_frame=tool_frame, impact_model=scene.impact_model, wall_normal_W=normal_W,
+        wall_point_W=scene.wall_point_W, controller=controller,
         detector=detector, loggers=loggers, visualizer=visualizer)
