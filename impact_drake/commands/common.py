@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import numpy as np
+
 
 class UsageError(ValueError):
     """Bad command-line input; the message says which."""
@@ -20,3 +22,25 @@ def MakeMeshcat():
     """A Meshcat server on a free local port (offline: no CDN, no network)."""
     from pydrake.geometry import Meshcat, MeshcatParams
     return Meshcat(MeshcatParams(port=0))
+
+
+def parse_vector(text, length, flag):
+    """`text` ("x1,x2,...") as a finite float array of `length` entries.
+
+    Raises UsageError naming `flag` and the value: wrong count, an entry that
+    is not a number, or NaN / inf.
+    """
+    entries = [entry.strip() for entry in str(text).split(",")]
+    if len(entries) != length:
+        raise UsageError(f"{flag} needs {length} comma-separated numbers, "
+                         f"got {len(entries)} in '{text}'")
+    values = []
+    for entry in entries:
+        try:
+            values.append(float(entry))
+        except ValueError:
+            raise UsageError(f"{flag} '{text}': '{entry}' is not a number") from None
+    array = np.array(values)
+    if not np.all(np.isfinite(array)):
+        raise UsageError(f"{flag} '{text}' has a non-finite entry (NaN or inf)")
+    return array
