@@ -1,0 +1,87 @@
+"""ToolVelocityReferenceController: approach along -n, retract on detection."""
+
+import numpy as np
+import pytest
+
+from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.robot import CalcFrameKinematics
+from impact_drake.systems.reference_controller import (
+    ToolVelocityReferenceController, damped_pseudo_inverse)
+
+
+@pytest.fixture(scope="module")
+def scene(reference_scenario):
+    return MakeScenarioPlant(reference_scenario)
+
+
+def _controller(scene, scenario):
+    controller = ToolVelocityReferenceController(
+        scene.plant, scene.robot, scene.tool_frame, -scene.wall_normal_W,
+        scenario.initial_q, scenario.controller)
+    return controller, controller.CreateDefaultContext()
+
+
+def _tick(controller, context, time, detected):
+    context.SetTime(time)
+    controller.GetInputPort("impact_detected").FixValue(context, [float(detected)])
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    context.SetDiscreteState(update.get_vector().get_value())
+    return controller.GetOutputPort("desired_state").Eval(context)
+
+
+def _tool_velocity(scene, desired):
+    plant_context = scene.plant.CreateDefaultContext()
+    scene.plant.SetPositions(plant_context, scene.robot, desired[:7])
+    tool = CalcFrameKinematics(scene.plant, plant_context, scene.tool_frame)
+    return tool.J @ desired[7:]
+
+
+def test_initial_output_is_the_initial_state(scene, reference_scenario):
+    controller, context = _controller(scene, reference_scenario)
+    desired = controller.GetOutputPort("desired_state").Eval(context)
+    np.testing.assert_array_equal(desired, np.concatenate([reference_scenario.initial_q,
+                                                           np.zeros(7)]))
+
+
+def test_approach_then_retract_along_the_normal(scene, reference_scenario):
+    config = reference_scenario.controller
+    controller, context = _controller(scene, reference_scenario)
+    n = scene.wall_normal_W
+    desired = None
+    for k in range(1, 201):           # 0.2 s, past the ramp
+        desired = _tick(controller, context, k * 1e-3, detected=False)
+    twist = _tool_velocity(scene, desired)
+    np.testing.assert_allclose(twist[3:], -config.approach_speed * n, atol=1e-3)
+    np.testing.assert_allclose(twist[:3], 0.0, atol=1e-3)
+    desired = _tick(controller, context, 0.201, detected=True)
+    twist = _tool_velocity(scene, desired)
+    np.testing.assert_allclose(twist[3:], config.retract_speed * n, atol=2e-3)
+    # After the retract duration the command holds still.
+    t = 0.201 + config.retract_duration + 0.002
+    desired = _tick(controller, context, t, detected=True)
+    assert np.linalg.norm(_tool_velocity(scene, desired)[3:]) < 5e-3
+
+
+def test_desired_position_integrates_desired_velocity(scene, reference_scenario):
+    controller, context = _controller(scene, reference_scenario)
+    first = _tick(controller, context, 0.05, detected=False)
+    second = _tick(controller, context, 0.051, detected=False)
+    np.testing.assert_allclose(second[:7] - first[:7],
+                               second[7:] * reference_scenario.controller.control_period,
+                               atol=1e-15)
+
+
+def test_ramp_is_smooth_and_reaches_the_speed(scene, reference_scenario):
+    controller, _ = _controller(scene, reference_scenario)
+    config = reference_scenario.controller
+    assert controller.tool_speed_command(0.0, -1.0) == 0.0
+    assert controller.tool_speed_command(config.ramp_time / 2, -1.0) == pytest.approx(
+        config.approach_speed / 2)
+    assert controller.tool_speed_command(2 * config.ramp_time, -1.0) == config.approach_speed
+
+
+def test_damped_pseudo_inverse_is_a_right_inverse_when_full_rank():
+    J = np.random.default_rng(0).normal(size=(6, 7))
+    np.testing.assert_allclose(J @ damped_pseudo_inverse(J), np.eye(6), atol=1e-6)
+    singular = np.vstack([J[:5], J[4]])
+    assert np.all(np.isfinite(damped_pseudo_inverse(singular)))

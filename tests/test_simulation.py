@@ -1,0 +1,64 @@
+"""A short run of the reference scenario: the impact produces a force peak, a
+positive normal impulse and lasts as long as the real Panda's (10-25 ms)."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from impact_drake.cli import main
+from impact_drake.simulation import RunSimulation, Summarize
+
+SUMMARY_KEYS = {"sim_duration", "wall_time", "real_time_factor", "impact_detected",
+                "impact_time", "peak_contact_force", "impulse_W", "impact_duration",
+                "joint_velocity_limits", "max_abs_joint_velocity"}
+
+
+@pytest.fixture(scope="module")
+def impact_run(reference_scenario):
+    scenario = dataclasses.replace(reference_scenario, duration=0.75)
+    return RunSimulation(scenario, progress=False)
+
+
+def test_impact_force_impulse_and_duration(impact_run):
+    summary = Summarize(impact_run)
+    n = impact_run.built.wall_normal_W
+    assert summary["impact_detected"]
+    assert summary["peak_contact_force"] > 20.0
+    impulse = np.asarray(summary["impulse_W"])
+    assert n @ impulse > 0.1                               # pushes the tool away
+    assert np.linalg.norm(impulse - (n @ impulse) * n) < 0.279 * (n @ impulse) + 1e-9
+    assert 0.010 <= summary["impact_duration"] <= 0.025
+    assert summary["contact_start_time"] <= summary["impact_time"] + 1e-3
+    # Before contact the tool approached at the commanded speed.
+    speed = impact_run.scenario.controller.approach_speed
+    k = np.searchsorted(impact_run.times, summary["contact_start_time"]) - 2
+    assert impact_run.tool_normal_velocity[k] == pytest.approx(-speed, rel=0.05)
+
+
+def test_joint_velocities_within_limits(impact_run):
+    summary = Summarize(impact_run)
+    assert np.all(np.asarray(summary["max_abs_joint_velocity"])
+                  < np.asarray(summary["joint_velocity_limits"]))
+    assert np.all(np.isfinite(impact_run.v))
+
+
+def test_simulate_command_writes_replay_summary_and_plots(tmp_path, capsys):
+    from impact_drake.paths import DIAGRAMS_DIR
+    scenario = DIAGRAMS_DIR / "reference_impact.yaml"
+    assert main(["simulate", str(scenario), "--duration", "0.6", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "reference_impact.summary.json").read_text())
+    assert SUMMARY_KEYS <= summary.keys()
+    html = (tmp_path / "reference_impact.html").read_text()
+    assert "<html" in html.lower() and len(html) > 100_000
+    for name in ("contact_force", "tool_normal_velocity", "joint_velocities"):
+        assert (tmp_path / f"reference_impact.{name}.png").stat().st_size > 10_000
+    assert "Meshcat replay" in capsys.readouterr().out
+
+
+def test_bad_duration_exits_2(tmp_path, capsys):
+    from impact_drake.paths import DIAGRAMS_DIR
+    code = main(["simulate", str(DIAGRAMS_DIR / "reference_impact.yaml"),
+                 "--duration", "-1", "--out", str(tmp_path)])
+    assert code == 2 and "--duration" in capsys.readouterr().err
