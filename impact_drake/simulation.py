@@ -46,14 +46,18 @@ def _tool_kinematics(built, q, v):
     return positions, velocities
 
 
-def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=False):
-    """Builds and runs `scenario` for `duration` (default: the scenario's)."""
+def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=False,
+                  initial_v=None):
+    """Builds and runs `scenario` for `duration` (default: the scenario's),
+    from the robot's `initial_v` (default: at rest)."""
     built = MakeSimulationDiagram(scenario, meshcat=meshcat)
     duration = scenario.duration if duration is None else float(duration)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     plant_context = built.plant.GetMyMutableContextFromRoot(context)
     built.plant.SetPositions(plant_context, built.robot, scenario.initial_q)
+    if initial_v is not None:
+        built.plant.SetVelocities(plant_context, built.robot, initial_v)
     if record and built.visualizer is not None:
         built.visualizer.StartRecording(set_transforms_while_recording=False)
     simulator.Initialize()
