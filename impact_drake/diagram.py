@@ -179,7 +179,8 @@ def MakeSimulationDiagram(scenario, meshcat=None):
         direction = (controller_config.approach_direction_W
                      if controller_config.approach_direction_W is not None else -normal_W)
         controller = builder.AddSystem(ToolVelocityReferenceController(
-            plant, robot, tool_frame, direction, scenario.initial_q, controller_config))
+            plant, robot, tool_frame, direction, scenario.initial_q, controller_config,
+            retract_direction_W=normal_W))
     else:
         raise ScenarioError(f"controller {type(controller_config).__name__} is not available")
     controller.set_name("controller")

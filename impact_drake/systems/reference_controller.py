@@ -29,21 +29,25 @@ class ToolVelocityReferenceController(LeafSystem):
 
     Phases: approach along `approach_direction_W` at `approach_speed` (ramped
     over `ramp_time`), holding the initial tool orientation and the initial
-    approach line; once `impact_detected` is 1, retract along the opposite
-    direction at `retract_speed` for `retract_duration`, then hold.
+    approach line; once `impact_detected` is 1, retract along
+    `retract_direction_W` (default: opposite the approach; the jump paper
+    Sec. V pulls back along the contact normal) at `retract_speed` for
+    `retract_duration`, then hold.
 
     Input port `impact_detected` (1,).
     Output port `desired_state` (2 n,): [q_d; v_d] for the plant's PD actuators.
     """
 
     def __init__(self, plant, model_instance, tool_frame, approach_direction_W,
-                 initial_q, config):
+                 initial_q, config, retract_direction_W=None):
         super().__init__()
         self._plant = plant
         self._instance = model_instance
         self._tool_frame = tool_frame
         self._plant_context = plant.CreateDefaultContext()
         self._direction = unit_vector(approach_direction_W, "approach direction")
+        self._retract_direction = (-self._direction if retract_direction_W is None else
+                                   unit_vector(retract_direction_W, "retract direction"))
         self._config = config
         self._n = plant.num_velocities(model_instance)
         self._q0 = np.asarray(initial_q, float)
@@ -61,8 +65,9 @@ class ToolVelocityReferenceController(LeafSystem):
                                      {self.discrete_state_ticket(self._state)})
 
     def tool_speed_command(self, time, retract_start):
-        """The commanded tool-tip speed along the approach direction (m/s;
-        negative while retracting)."""
+        """The commanded tool-tip speed (m/s): along the approach direction
+        while approaching; negative while retracting, i.e. along the retract
+        direction."""
         c = self._config
         if retract_start < 0:
             ramp = 1.0 if c.ramp_time <= 0 else min(1.0, time / c.ramp_time)
@@ -83,7 +88,8 @@ class ToolVelocityReferenceController(LeafSystem):
         p_WT = tool.X_WF.translation()
         lateral = p_WT - self._p_WT0
         lateral -= self._direction * (self._direction @ lateral)
-        v_lin = (self.tool_speed_command(time, retract_start) * self._direction
+        axis = self._direction if retract_start < 0 else -self._retract_direction
+        v_lin = (self.tool_speed_command(time, retract_start) * axis
                  - c.orientation_gain * lateral)
         w = c.orientation_gain * orientation_error_W(self._R_WT0, tool.X_WF.rotation())
         J = tool.J
