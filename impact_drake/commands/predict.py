@@ -1,0 +1,150 @@
+"""`impact-drake predict`: the jump paper's three joint-velocity-jump predictions
+(classical eq. 6, GM eq. 23, CRB eq. 21) at one robot configuration."""
+
+import json
+import os
+import sys
+
+import numpy as np
+
+from impact_drake.commands.common import UsageError, parse_vector
+from impact_drake.impact.impulses import check_restitution
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
+from impact_drake.impact.linalg import unit_vector
+from impact_drake.impact.metrics import condition_number, stick_coefficient
+from impact_drake.impact.predictions import SingularConfigurationError, predict_jumps
+from impact_drake.paths import DEFAULT_SCENARIO, REPO_ROOT
+from impact_drake.scenario import LoadScenario, resolve_model_path
+
+
+def add_parser(sub):
+    predict = sub.add_parser(
+        "predict", help="joint-velocity-jump predictions at one configuration",
+        description="Classical (eq. 6), GM (eq. 23) and CRB (eq. 21) predictions of the "
+                    "impact-induced joint velocity jump. Every vector is in world "
+                    "coordinates; write a value that starts with a minus sign as "
+                    "--normal=-1,0,0.")
+    predict.add_argument("--scenario", default=str(DEFAULT_SCENARIO),
+                         help="scenario YAML (default: %(default)s)")
+    predict.add_argument("--q", required=True, help="joint positions q1,...,q7 (rad)")
+    predict.add_argument("--velocity", required=True,
+                         help="tool-tip velocity just before impact vx,vy,vz (m/s)")
+    predict.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall toward "
+                                          "the robot (default: the scenario wall's)")
+    predict.add_argument("--restitution", default="0",
+                         help="coefficient of restitution in [0, 1] (default: 0)")
+    predict.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    predict.set_defaults(func=run)
+
+
+def _robot_joint_names(plant, robot):
+    """The names of the robot's single-dof joints, in the robot's position order."""
+    joints = [plant.get_joint(index) for index in plant.GetJointIndices(robot)]
+    joints = sorted((j for j in joints if j.num_positions() == 1),
+                    key=lambda j: j.position_start())
+    return [j.name() for j in joints]
+
+
+def _warn_joint_limits(plant, robot, q):
+    from impact_drake.robot import joint_position_limits
+    lower, upper = joint_position_limits(plant, robot)
+    names = _robot_joint_names(plant, robot)
+    for name, value, lo, hi in zip(names, q, lower, upper):
+        if not lo <= value <= hi:
+            print(f"warning: --q: {name} = {value:g} is outside its limits "
+                  f"[{lo:g}, {hi:g}]; predicting anyway", file=sys.stderr)
+
+
+def run(args):
+    from impact_drake.diagram import MakeScenarioPlant
+
+    velocity = parse_vector(args.velocity, 3, "--velocity")
+    restitution = parse_vector(args.restitution, 1, "--restitution")[0]
+    try:
+        check_restitution(restitution)
+    except ValueError:
+        raise UsageError(f"--restitution must be in [0, 1], got {restitution:g}") from None
+    normal = None
+    if args.normal is not None:
+        normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
+
+    scenario = LoadScenario(args.scenario)
+    scene = MakeScenarioPlant(scenario)
+    plant, robot = scene.plant, scene.robot
+    q = parse_vector(args.q, plant.num_positions(robot), "--q")
+    normal = scene.wall_normal_W if normal is None else normal
+    if not float(normal @ velocity) < 0.0:
+        raise UsageError(
+            f"--velocity {velocity.tolist()} has n . v = {normal @ velocity:g} >= 0 along "
+            f"the normal {normal.tolist()}: the tool is separating from the wall, "
+            "there is no impact")
+    _warn_joint_limits(plant, robot, q)
+
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, robot, q)
+    k = scene.impact_model.CalcFromContext(context)
+    W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
+    try:
+        p = predict_jumps(k.M, k.J, W_crb, normal, velocity, restitution)
+    except SingularConfigurationError as error:
+        raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
+    joints = k.actuated_velocity_indices
+    data = {
+        "q": q.tolist(),
+        "model_directives": os.path.relpath(resolve_model_path(scenario.directives),
+                                            REPO_ROOT),
+        "contact_body": scene.tool_body.name(),
+        "contact_point_B": scene.impact_model.p_BC.tolist(),
+        "contact_point_W": k.contact_point_W.tolist(),
+        "normal_W": normal.tolist(),
+        "mass": k.mass,
+        "com_W": k.com_W.tolist(),
+        "cond_M": condition_number(k.M),
+        "W_gm": p.W_gm.tolist(),
+        "W_crb": p.W_crb.tolist(),
+        "impulse_classical": p.impulse_classical.tolist(),
+        "impulse_gm": p.impulse_gm.tolist(),
+        "impulse_crb": p.impulse_crb.tolist(),
+        "dq_classical": p.dq_classical[joints].tolist(),
+        "dq_gm": p.dq_gm[joints].tolist(),
+        "dq_crb": p.dq_crb[joints].tolist(),
+        "stick_coefficient_crb": stick_coefficient(p.W_crb, normal),
+    }
+    if args.json:
+        print(json.dumps(data, indent=2))
+    else:
+        actuated_joints = [plant.get_joint_actuator(i).joint().name()
+                           for i in plant.GetJointActuatorIndices(robot)]
+        print(_table(data, velocity, restitution, actuated_joints))
+    return 0
+
+
+def _row(label, values, width=11, fmt="{:+.5f}"):
+    return f"{label:<22}" + "".join(f"{fmt.format(x):>{width}}" for x in values)
+
+
+def _table(data, velocity, restitution, joint_names):
+    """The human-readable report of `data` (the JSON dict)."""
+    n = np.asarray(data["normal_W"])
+    lines = [
+        f"model: {data['model_directives']}; contact body {data['contact_body']}, "
+        f"point B {np.round(data['contact_point_B'], 4).tolist()}",
+        _row("q (rad)", data["q"], width=9, fmt="{:+.3f}"),
+        _row("contact point W (m)", data["contact_point_W"]),
+        _row("normal W", data["normal_W"]),
+        _row("velocity W (m/s)", velocity),
+        f"v_n^- = {n @ velocity:+.5f} m/s, restitution {restitution:g}; CRB mass "
+        f"{data['mass']:.4f} kg, COM W {np.round(data['com_W'], 4).tolist()}",
+        f"cond(M) = {data['cond_M']:.4e}; stick coefficient (CRB, eq. 27) = "
+        f"{data['stick_coefficient_crb']:.4f}",
+        "",
+        _row("impulse (N s)", ["x", "y", "z", "along n"], fmt="{}"),
+    ]
+    for name in ("classical", "gm", "crb"):
+        impulse = np.asarray(data[f"impulse_{name}"])
+        lines.append(_row(f"  {name}", [*impulse, n @ impulse]))
+    lines += ["", _row("joint jump (rad/s)", ["classical", "gm", "crb"], width=13, fmt="{}")]
+    for i, name in enumerate(joint_names):
+        lines.append(_row(f"  {name}", [data[f"dq_{kind}"][i]
+                                        for kind in ("classical", "gm", "crb")], width=13))
+    return "\n".join(lines)
