@@ -16,7 +16,7 @@ from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import DiscreteTimeIntegrator, LogVectorOutput
 
 from impact_drake.paths import PACKAGE_XML
 from impact_drake.robot import RobotImpactModel
@@ -25,6 +25,8 @@ from impact_drake.scenario import (
 from impact_drake.systems.contact_force_sensor import ContactForceSensor
 from impact_drake.systems.gravity_compensation import GravityCompensation
 from impact_drake.systems.impact_detector import ImpactDetector
+from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
+from impact_drake.systems.impulse_polyhedron_visualizer import ImpulsePolyhedronVisualizer
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
 
@@ -93,6 +95,42 @@ def _add_meshcat(builder, plant, scene_graph, meshcat, config):
     meshcat.SetCameraPose(np.asarray(config.camera_position, float),
                           np.asarray(config.camera_target, float))
     return visualizer
+
+
+def _add_polyhedron_builder(builder, scene, scenario):
+    """The impulse polyhedron at the arm's state (QP paper eq. 12), with the QP
+    controller's parameters when it is an ImpactAwareQpConfig, else the QP
+    paper's (c_r in [0, 0.3], N_mu = 8, outer, W_crb, a = 3, dt = 18 ms) and
+    the wall's friction."""
+    parameters = {"friction": scenario.wall.friction}
+    config = scenario.controller
+    if isinstance(config, ImpactAwareQpConfig):
+        parameters.update(
+            restitution=config.restitution, num_generators=config.num_generators,
+            approximation=config.approximation, inverse_inertia=config.inverse_inertia,
+            peak_factor=config.peak_factor, impact_duration=config.impact_duration)
+        if config.friction is not None:
+            parameters["friction"] = config.friction
+    polyhedron = builder.AddSystem(ImpulsePolyhedronBuilder(
+        scene.plant, scene.robot, scene.impact_model, scene.wall_normal_W, **parameters))
+    polyhedron.set_name("impulse_polyhedron_builder")
+    builder.Connect(scene.plant.get_state_output_port(scene.robot),
+                    polyhedron.GetInputPort("robot_state"))
+    return polyhedron
+
+
+def _add_polyhedron_visualizer(builder, polyhedron, sensor, meshcat, scenario):
+    """Draws the polyhedron and the impulse integrated from the contact force."""
+    impulse = builder.AddSystem(DiscreteTimeIntegrator(3, scenario.plant_config.time_step))
+    impulse.set_name("measured_impulse")
+    builder.Connect(sensor.get_output_port(), impulse.get_input_port())
+    visualizer = builder.AddSystem(ImpulsePolyhedronVisualizer(
+        meshcat, num_generators=polyhedron.parameters["num_generators"],
+        publish_period=scenario.visualization.publish_period))
+    visualizer.set_name("impulse_polyhedron_visualizer")
+    builder.Connect(polyhedron.GetOutputPort("impulse_polyhedron"),
+                    visualizer.GetInputPort("impulse_polyhedron"))
+    builder.Connect(impulse.get_output_port(), visualizer.GetInputPort("measured_impulse_W"))
 
 
 @dataclasses.dataclass
@@ -173,6 +211,7 @@ def MakeSimulationDiagram(scenario, meshcat=None):
     builder.Connect(plant.get_net_actuation_output_port(robot),
                     detector.GetInputPort("joint_torque"))
     builder.Connect(gravity.get_output_port(), detector.GetInputPort("reference_torque"))
+    polyhedron = _add_polyhedron_builder(builder, scene, scenario)
 
     controller_config = scenario.controller
     if isinstance(controller_config, ReferenceControllerConfig):
@@ -206,10 +245,13 @@ def MakeSimulationDiagram(scenario, meshcat=None):
     visualizer = None
     if meshcat is not None:
         visualizer = _add_meshcat(builder, plant, scene_graph, meshcat, scenario.visualization)
+        if scenario.visualization.show_polyhedron:
+            _add_polyhedron_visualizer(builder, polyhedron, sensor, meshcat, scenario)
     diagram = builder.Build()
     diagram.set_name("impact_drake")
     return SimulationDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot,
         tool_frame=tool_frame, impact_model=scene.impact_model, wall_normal_W=normal_W,
         wall_point_W=scene.wall_point_W, controller=controller,
-        detector=detector, loggers=loggers, visualizer=visualizer)
+        detector=detector, loggers=loggers, visualizer=visualizer,
+        polyhedron_builder=polyhedron)
