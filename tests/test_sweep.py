@@ -1,0 +1,228 @@
+"""The benchmark sweep: the dq° window, the protocol, determinism, a mini sweep."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from impact_drake import cli
+from impact_drake.analysis import measured_velocity_jump
+from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.robot import CalcFrameKinematics
+from impact_drake.sweep import (
+    BenchmarkError, LoadBenchmark, MakeImpactJobs, RunSweep, _scenario)
+from impact_drake.systems.reference_controller import ToolVelocityReferenceController
+
+BENCHMARK = DIAGRAMS_DIR / "benchmark.yaml"
+DT = 0.0005
+
+
+# --- the dq° window (jump paper Sec. V-A) on synthetic signals --------------
+
+def _ramp_signal(v0, jump, t_contact, rise, noise=0.0, seed=0, t_end=0.1):
+    """v(t): v0 before t_contact, a linear ramp of `rise` seconds to v0 + jump."""
+    times = np.arange(0.0, t_end, DT)
+    fraction = np.clip((times - t_contact) / rise, 0.0, 1.0)
+    v = v0 + jump * fraction
+    return times, v + np.random.default_rng(seed).normal(0.0, noise, times.size)
+
+
+def test_window_recovers_a_noisy_ramp_jump():
+    noise = 2e-4
+    times, v = _ramp_signal(0.3, -0.45, t_contact=0.05, rise=0.012, noise=noise)
+    dq, v_pre = measured_velocity_jump(times, v[None, :], detection_time=0.053)
+    # The window starts 5 ms before detection: 2 ms before the contact.
+    assert v_pre[0] == pytest.approx(0.3, abs=5 * noise)
+    # Extremum of a noisy plateau: within a few noise sigmas of the true jump.
+    assert dq[0] == pytest.approx(-0.45, abs=10 * noise)
+
+
+def test_extremum_rule_takes_the_signed_peak_of_each_joint():
+    times = np.arange(0.0, 0.1, DT)
+    t_d = 0.05
+    after = times - (t_d - 0.001)
+    overshoot = np.where(after < 0, 0.0, 0.5 * np.sin(np.clip(after, 0, None) * 200.0)
+                         * np.exp(-np.clip(after, 0, None) * 50.0))
+    step_down = np.where(times < t_d, 1.0, -0.2)
+    velocities = np.vstack([overshoot, step_down])
+    dq, v_pre = measured_velocity_jump(times, velocities, t_d)
+    window = (times >= t_d - 0.005 - 1e-12) & (times <= t_d + 0.020 + 1e-12)
+    peak = np.argmax(np.abs(overshoot[window]))
+    assert dq[0] == overshoot[window][peak]       # the peak, not the settled value
+    assert dq[0] > 0.1 and dq[0] > overshoot[window][-1]
+    assert dq[1] == pytest.approx(-1.2)           # signed: a drop is negative
+    np.testing.assert_array_equal(v_pre, [0.0, 1.0])
+
+
+def test_window_ignores_changes_outside_it():
+    times = np.arange(0.0, 0.1, DT)
+    t_d = 0.03
+    late = np.where(times < t_d + 0.021, 0.0, 5.0)      # after the 20 ms
+    early = np.where(times < t_d - 0.0055, 7.0, 0.0)    # before the 5 ms
+    dq, _ = measured_velocity_jump(times, np.vstack([late, early]), t_d)
+    np.testing.assert_array_equal(dq, [0.0, 0.0])
+
+
+def test_window_with_too_few_samples_is_an_error():
+    times = np.arange(0.0, 0.01, DT)
+    with pytest.raises(ValueError, match="samples"):
+        measured_velocity_jump(times, np.zeros((1, times.size)), detection_time=1.0)
+
+
+def _mini_benchmark_file(tmp_path):
+    """Configuration (a) at one normal and one tangential velocity: 2 impacts."""
+    a = LoadBenchmark(BENCHMARK).configurations[0]
+    path = tmp_path / "mini.yaml"
+    path.write_text(f"""
+scenario: {DIAGRAMS_DIR / 'reference_impact.yaml'}
+configurations:
+- name: {a.name}
+  initial_q: {list(a.initial_q)}
+normal_velocities: [0.15]
+repetitions: 1
+seed: 7
+tangential:
+  configuration: {a.name}
+  normal_velocity: 0.12
+  tangential_velocities: [0.06]
+""")
+    return path
+
+
+# --- the protocol ---------------------------------------------------------
+
+def test_the_full_benchmark_is_250_impacts_with_seeded_perturbations():
+    benchmark = LoadBenchmark(BENCHMARK)
+    jobs = MakeImpactJobs(benchmark)
+    assert len(jobs) == 250
+    assert [j.index for j in jobs] == list(range(250))
+    assert sum(j.set == "tangential" for j in jobs) == 100
+    nominal = {c.name: np.asarray(c.initial_q) for c in benchmark.configurations}
+    for job in (jobs[0], jobs[137], jobs[249]):
+        rng = np.random.default_rng(benchmark.seed + job.index)
+        np.testing.assert_allclose(
+            np.asarray(job.initial_q) - nominal[job.configuration],
+            rng.normal(0.0, benchmark.perturbation.q_std, 7), rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(job.initial_v,
+                                      rng.normal(0.0, benchmark.perturbation.v_std, 7))
+
+
+def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
+    benchmark = LoadBenchmark(BENCHMARK)
+    job = next(j for j in MakeImpactJobs(benchmark)
+               if j.set == "tangential" and j.tangential_velocity == 0.12)
+    scenario = _scenario(job.scenario)
+    scene = MakeScenarioPlant(scenario)
+    n = scene.wall_normal_W
+    velocity = -0.12 * n + 0.12 * np.array([0.0, 1.0, 0.0])
+    np.testing.assert_allclose(job.approach_speed * np.asarray(job.approach_direction_W),
+                               velocity, atol=1e-12)
+    config = dataclasses.replace(scenario.controller, approach_speed=job.approach_speed)
+    controller = ToolVelocityReferenceController(
+        scene.plant, scene.robot, scene.tool_frame, job.approach_direction_W,
+        job.initial_q, config, retract_direction_W=n)
+    context = controller.CreateDefaultContext()
+
+    def tick(time, detected):
+        context.SetTime(time)
+        controller.GetInputPort("impact_detected").FixValue(context, [float(detected)])
+        update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+        context.SetDiscreteState(update.get_vector().get_value())
+        desired = controller.GetOutputPort("desired_state").Eval(context)
+        plant_context = scene.plant.CreateDefaultContext()
+        scene.plant.SetPositions(plant_context, scene.robot, desired[:7])
+        return CalcFrameKinematics(scene.plant, plant_context, scene.tool_frame).J @ desired[7:]
+
+    for k in range(1, 201):
+        twist = tick(k * 1e-3, detected=False)
+    np.testing.assert_allclose(twist[3:], velocity, atol=1e-3)
+    twist = tick(0.201, detected=True)
+    np.testing.assert_allclose(twist[3:], config.retract_speed * n, atol=2e-3)
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("repetitions: 1", "repetitions: 0", "repetitions"),
+    ("normal_velocities: [0.15]", "normal_velocities: [0.1, -0.2]", "normal_velocities"),
+    ("seed: 7", "seed: 7\nbogus_key: 1", "bogus_key"),
+    ("  configuration: a", "  configuration: z", "tangential.configuration"),
+    ("seed: 7", "seed: 7\nprediction:\n  approximation: middle", "prediction.approximation"),
+    ("seed: 7", "seed: 7\nmeasurement:\n  settle_time: 0.01", "measurement.settle_time"),
+    ("configurations:", "scenario: missing.yaml\nconfigurations:", "scenario"),
+])
+def test_bad_benchmark_names_the_key(tmp_path, old, new, key):
+    path = _mini_benchmark_file(tmp_path)
+    text = path.read_text()
+    if key == "scenario":
+        text = text.replace(text.splitlines()[1] + "\n", "")
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(BenchmarkError, match=key.replace(".", r"\.")):
+        LoadBenchmark(path)
+
+
+def test_cli_bad_benchmark_exits_2(tmp_path, capsys):
+    path = _mini_benchmark_file(tmp_path)
+    path.write_text(path.read_text().replace("repetitions: 1", "repetitions: 0"))
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "'repetitions'" in capsys.readouterr().err
+    assert cli.main(["sweep", str(BENCHMARK), "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err
+    assert cli.main(["sweep", str(tmp_path / "nope.yaml")]) == 2
+    assert "nope.yaml" in capsys.readouterr().err
+
+
+# --- a mini sweep: 1 normal + 1 tangential impact -------------------------
+
+@pytest.fixture(scope="module")
+def mini(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("sweep")
+    path = _mini_benchmark_file(tmp_path)
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(path), "--out", str(out), "--jobs", "2"]) == 0
+    return path, out
+
+
+def test_mini_sweep_writes_results_table_and_figures(mini):
+    _, out = mini
+    results = json.loads((out / "results.json").read_text())
+    assert set(results) == {"benchmark", "extremum_rule", "summary", "cells", "impacts", "run"}
+    assert results["run"]["num_impacts"] == 2
+    assert [i["set"] for i in results["impacts"]] == ["normal", "tangential"]
+    impact = results["impacts"][0]
+    for key in ("contact", "pre_impact", "post_impact", "measured", "commanded_change",
+                "predictions", "max_velocity_ratio"):
+        assert key in impact
+    predictions = impact["predictions"]
+    assert set(predictions["calculated_impulse"]) == {"crb", "classical", "gm",
+                                                      "classical_full"}
+    assert set(predictions["measured_impulse"]) == {"crb", "classical", "gm"}
+    assert isinstance(predictions["measured_impulse_in_polyhedron"], bool)
+    # The Table I classical impulse is the normal part of iota_c: along +z.
+    iota = predictions["calculated_impulse"]["classical"]["impulse_W"]
+    assert iota[0] == 0.0 and iota[1] == 0.0 and iota[2] > 0.0
+    crb = predictions["calculated_impulse"]["crb"]
+    assert crb["average_error"] == pytest.approx(np.mean(np.abs(crb["absolute_error"])))
+    assert impact["contact"]["impulse_W"][2] > 0
+    assert 0.005 < impact["contact"]["duration"] < 0.03
+    assert impact["max_velocity_ratio"] < 1.0
+    summary = results["summary"]
+    assert summary["normal"]["best_model"] in ("crb", "classical", "gm")
+    table = (out / "table.md").read_text()
+    for text in ("Table I", "Tangential set", "81.98", "Error reduction of CRB", "Honesty",
+                 "(0.0455)"):     # the paper's CRB (a) 0.15 m/s cell, beside ours
+        assert text in table
+    for name in ("fig4_average_error", "fig5_impulse_robustness", "fig8_measured_dq",
+                 "fig9_dq_std", "fig10_error_classical", "fig11_error_crb", "fig12_error_gm"):
+        assert (out / f"{name}.png").stat().st_size > 10_000
+
+
+def test_results_do_not_depend_on_the_number_of_processes(mini):
+    path, out = mini
+    with_two = json.loads((out / "results.json").read_text())
+    with_one = json.loads(json.dumps(RunSweep(LoadBenchmark(path), num_jobs=1,
+                                              progress=False)))
+    assert with_one["impacts"] == with_two["impacts"]
+    assert with_one["cells"] == with_two["cells"]
+    assert with_one["summary"] == with_two["summary"]
