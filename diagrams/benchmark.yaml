@@ -17,7 +17,7 @@ scenario: reference_impact.yaml
 # simulation at 0.18 m/s: the impact happens, max |v_i| / limit_i stays below
 # 0.3, and J J^T (3 x 3, tool tip) has condition number 10-14, far from
 # singular; the 6 x 7 tool Jacobian's smallest singular value is >= 0.11.
-# cond(M) is 440-820 (the paper's real Panda: 2944-3991, eq. 9).
+# cond(M) is 440-840 (the paper's real Panda: 2944-3991, eq. 9).
 configurations:
 # (a) compact, in the robot's sagittal plane: tip at (0.45, 0.00), elbow
 #     folded (q4 = -2.54), shoulder upright (q2 = -0.10).
@@ -58,6 +58,9 @@ perturbation:
 
 measurement:
   # dq° window around the detection time (Sec. V-A): 5 ms before, 20 ms after.
+  # Extremum rule (analysis.measured_velocity_jump): per joint, the signed
+  # change from the window's first sample to the sample where |v_i - v_i(t0)|
+  # is largest in the window.
   window_before: 0.005
   window_after: 0.020
   # The impact interval: ||f|| above this many newtons.

@@ -520,7 +520,7 @@ def _reduction(classical, crb):
     return 100.0 * (1.0 - crb / classical)
 
 
-def Summarize(benchmark, cells, records):
+def SummarizeSweep(benchmark, cells, records):
     """Overall figures: mean Table I errors per model and set, the CRB
     reduction over classical, the best model, impulse and state statistics."""
     models = MODELS + ("classical_full",)
@@ -605,7 +605,7 @@ def RunSweep(benchmark, num_jobs=None, progress=True):
     return {
         "benchmark": dataclasses.asdict(benchmark),
         "extremum_rule": EXTREMUM_RULE,
-        "summary": Summarize(benchmark, cells, records),
+        "summary": SummarizeSweep(benchmark, cells, records),
         "cells": cells,
         "impacts": records,
         "run": {"jobs": num_jobs or os.cpu_count(), "num_impacts": len(records),
@@ -673,10 +673,10 @@ def _honesty(summary):
         f"(position {position:.2f} on a scale GM = 0, CRB = 1), so during the contact the "
         f"simulated arm behaves "
         + ("like a composite rigid body. " if impulse_model == "crb" else
-           "like the GM model, not like a composite rigid body: Drake's joints are rigid "
-           "but driven by finite PD gains whose torques (clamped at the effort limits) are "
-           "small against the impact force, so the links move relative to each other "
-           "during the contact. ")
+           "like the GM model, not like a composite rigid body, consistent with Drake's "
+           "joints being rigid but driven by finite PD gains (their torques clamped at "
+           "the effort limits): the links move relative to each other during the "
+           "contact. ")
         + f"{100 * impulse['in_polyhedron_fraction']:.0f} % of the measured impulses lie "
         f"in the W_crb impulse polyhedron, {100 * impulse['in_polyhedron_gm_fraction']:.0f} "
         "% in the W_gm one.",
