@@ -486,6 +486,8 @@ def Aggregate(benchmark, records):
         impulse = np.array([r["contact"]["impulse_W"] for r in group]).mean(axis=0)
         kinematics = scene.impact_model.Calc(q.mean(axis=0), v.mean(axis=0))
         v_minus = kinematics.contact_velocity_W
+        predictions = EvaluatePredictions(kinematics, n, dq.mean(axis=0), impulse, friction,
+                                          benchmark.prediction)
         per_impact = {
             source: {m: _mean_std([r["predictions"][source][m]["average_error"]
                                    for r in group])
@@ -502,9 +504,12 @@ def Aggregate(benchmark, records):
             "measured_impulse_mean_W": _vec(impulse),
             "commanded_change_mean": {
                 "dq": _vec(commanded),
-                "average_error": average_prediction_error(commanded, dq.mean(axis=0))},
-            "predictions": EvaluatePredictions(kinematics, n, dq.mean(axis=0), impulse,
-                                               friction, benchmark.prediction),
+                "average_error": average_prediction_error(commanded, dq.mean(axis=0)),
+                # eq. 26 of each prediction against the command instead of dq°
+                "model_errors": {
+                    m: average_prediction_error(p["dq"], commanded)
+                    for m, p in predictions["calculated_impulse"].items()}},
+            "predictions": predictions,
             "per_impact_average_error": per_impact,
             "measured_impulse_in_polyhedron_fraction": float(np.mean(
                 [r["predictions"]["measured_impulse_in_polyhedron"] for r in group])),
@@ -549,6 +554,9 @@ def SummarizeSweep(benchmark, cells, records):
             "commanded_change_mean_average_error": float(np.mean(
                 [c["commanded_change_mean"]["average_error"] for c in cells
                  if c["set"] == kind])),
+            "model_errors_against_command": {m: float(np.mean(
+                [c["commanded_change_mean"]["model_errors"][m] for c in cells
+                 if c["set"] == kind])) for m in models},
         }
     all_cells = {m: float(np.mean([c["predictions"]["calculated_impulse"][m]["average_error"]
                                    for c in cells])) for m in models}
@@ -632,7 +640,7 @@ def _paper_value(model, configuration, velocity):
 def _table_i(cells):
     configurations = list(dict.fromkeys(c["configuration"] for c in cells))
     velocities = list(dict.fromkeys(c["normal_velocity"] for c in cells))
-    lines = ["| model | config | " + " | ".join(f"{v:g} m/s" for v in velocities) + " |",
+    lines = ["| model | config | " + " | ".join(f"{v:.2f} m/s" for v in velocities) + " |",
              "|---|---|" + "---|" * len(velocities)]
     for model, label in TABLE_MODELS:
         for name in configurations:
@@ -683,12 +691,14 @@ def _honesty(summary):
         f"The measured dq° window also contains the controller's switch from approach to "
         f"retract: the change of the desired joint velocity over the window matches dq° "
         f"with a mean average error of {commanded:.4f} rad/s, "
-        + (f"lower than any of the three models; the simulated PD tracks the retract "
+        + (f"lower than any of the three models: the simulated PD tracks the retract "
            f"command within the 20 ms window, so dq° here measures the kinematic "
-           f"controller more than the impact, and {names[best]}'s lead says which model "
-           f"is closest to that command, not how the arm absorbs the impact."
+           f"controller more than the impact."
            if commanded < table[best] else
-           f"higher than {names[best]}'s, so the impact, not the command, dominates dq°."),
+           f"higher than {names[best]}'s, so the impact, not the command, dominates dq°.")
+        + " Measured against that command instead of dq°, the errors are " + ", ".join(
+            f"{names[m]} {normal['model_errors_against_command'][m]:.4f}" for m in MODELS)
+        + " rad/s.",
         "Other differences from the paper: the simulated Panda has no joint elasticity, "
         "friction or sensor noise; its contact is a compliant point (Hunt-Crossley) "
         "rather than the real plate; detection is at "
@@ -747,7 +757,7 @@ def FormatTable(results):
             "|---|---|---|---|---|---|"]
         for c in tangential:
             lines.append(
-                f"| {c['tangential_velocity']:g} | {c['mean_tangential_speed']:.3f} | "
+                f"| {c['tangential_velocity']:.2f} | {c['mean_tangential_speed']:.3f} | "
                 + " | ".join(f"{_cell_error(c, m):.4f}"
                              for m in ("crb", "classical", "gm", "classical_full")) + " |")
         s = summary["tangential"]
