@@ -1,0 +1,141 @@
+"""The QP paper's H-1.1 in simulation: the impulse integrated from the
+contact force lies inside the impulse polyhedron (eq. 12) built from the
+pre-impact state, for the wall friction of the paper's two configurations
+(mu = 0.279, 0.114) and two approach speeds of the reference controller.
+
+What the simulation shows: the friction cone (eq. 7) and the upper plane of
+restitution (c_r = 0.3) hold, but every measured impulse lies below the lower
+plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here (the xfail
+below says why). And the wall's mu = 0.114 is not the contact's: Drake
+combines it with the tool's 0.279 (test_wall_friction_is_the_contact_friction).
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
+
+from impact_drake.analysis import first_impact_interval
+from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.simulation import RunSimulation
+
+FRICTIONS = (0.279, 0.114)
+SPEEDS = (0.1, 0.15)
+CASES = [(mu, speed) for mu in FRICTIONS for speed in SPEEDS]
+TOL = 1e-6   # relative, as ImpulsePolyhedron.contains
+
+
+@dataclasses.dataclass
+class Impact:
+    impulse_W: np.ndarray     # integrated contact force over the first contact, N s
+    snapshot: object          # the builder's output at the pre-impact state
+    speed: float
+
+
+def run_impact(reference_scenario, mu, speed):
+    """One approach of the reference scenario with wall friction `mu` at
+    `speed`; the tool tip starts 8 cm above the wall."""
+    scenario = dataclasses.replace(
+        reference_scenario, duration=0.08 / speed + 0.1,
+        wall=dataclasses.replace(reference_scenario.wall, friction=mu),
+        controller=dataclasses.replace(reference_scenario.controller, approach_speed=speed))
+    result = RunSimulation(scenario, progress=False)
+    interval = first_impact_interval(result.times, result.contact_force_W)
+    assert interval is not None and interval.end < result.times[-1], "contact did not end"
+    k = np.searchsorted(result.times, interval.start) - 1   # last sample before contact
+    builder = result.built.polyhedron_builder
+    context = builder.CreateDefaultContext()
+    builder.GetInputPort("robot_state").FixValue(
+        context, np.concatenate([result.q[:, k], result.v[:, k]]))
+    snapshot = builder.GetOutputPort("impulse_polyhedron").Eval(context)
+    return Impact(interval.impulse_W, snapshot, speed)
+
+
+@pytest.fixture(scope="module")
+def impacts(reference_scenario):
+    return {case: run_impact(reference_scenario, *case) for case in CASES}
+
+
+def rows_violated(poly, iota):
+    scale = max(np.linalg.norm(iota), np.abs(poly.b).max())
+    return poly.A @ iota - poly.b > TOL * scale
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_pre_impact_polyhedron_uses_the_scenario_and_the_approach(impacts, case):
+    mu, speed = case
+    poly = impacts[case].snapshot.polyhedron
+    assert poly is not None, impacts[case].snapshot.reason
+    assert poly.friction == mu and poly.restitution == (0.0, 0.3)
+    assert poly.num_generators == 8 and poly.approximation == "outer"
+    assert poly.v_n == pytest.approx(-speed, rel=0.05)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
+    """Rows 0..N-1 of A (the cone faces, eq. 7) and row N+1 (c_r = 0.3, eq. 11).
+
+    For mu = 0.114 this holds at these two speeds (|iota_t| / iota_n = 0.108,
+    0.077) although the contact's friction is 0.162 (see the last test); of 30
+    impacts at 0.06-0.24 m/s and 0-20 degrees, one (0.12 m/s, 0.125) does not.
+    """
+    impact = impacts[case]
+    poly = impact.snapshot.polyhedron
+    violated = rows_violated(poly, impact.impulse_W)
+    N = poly.num_generators
+    assert poly.normal @ impact.impulse_W > 0.0
+    assert not violated[:N].any() and not violated[N + 1]
+    # And Coulomb's cone itself (eq. 6), which the outer polygon contains.
+    iota_n = poly.normal @ impact.impulse_W
+    assert np.linalg.norm(impact.impulse_W - iota_n * poly.normal) <= case[0] * iota_n
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "The impulses lie below the c_r = 0 plane of the W_crb polyhedron: "
+    "n^T W_crb iota = 0.63-0.66 |v_n^-|. W_crb assumes the arm moves as one "
+    "locked composite rigid body (assumption A.3); the simulated PD joints "
+    "(kp 4000 N m/rad on joints 1-4) do not lock it during the 7.5-8 ms "
+    "compression of the compliant contact. The tool's momentum balance closes "
+    "with the free-joint W_gm instead: n^T W_gm iota_comp + n^T J M^-1 int du "
+    "= 0.139 + 0.008 = 0.147 m/s for |v_n^-| = 0.150 m/s, and M^-1 (J^T iota "
+    "+ int du) gives the joint-velocity change to within 10% (joint 6: -0.34 "
+    "vs -0.37 rad/s measured; the CRB eq. 15 gives -0.01). So the impulse is "
+    "GM-sized: 0.70 N s at 0.15 m/s, against 1.11-1.44 N s for W_crb."))
+@pytest.mark.parametrize("case", CASES)
+def test_h11_impulse_inside_the_polyhedron(impacts, case):
+    impact = impacts[case]
+    poly = impact.snapshot.polyhedron
+    violated = rows_violated(poly, impact.impulse_W)
+    implied_restitution = (poly.normal_velocity_map @ impact.impulse_W) / -poly.v_n - 1.0
+    assert not violated.any(), (
+        f"impulse {impact.impulse_W.round(4).tolist()} N s violates rows "
+        f"{np.flatnonzero(violated).tolist()} (N = {poly.num_generators}: cone faces "
+        f"0..N-1, c_lo plane N, c_hi plane N+1); implied c_r = {implied_restitution:.3f}")
+
+
+@pytest.mark.parametrize("mu", [
+    FRICTIONS[0],
+    pytest.param(FRICTIONS[1], marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "Drake combines the wall's mu with the tool's (impact_tool.sdf: 0.279) as "
+        "2 mu_1 mu_2 / (mu_1 + mu_2) = 0.162 for a wall of 0.114; measured in a "
+        "sliding run: |f_t| / f_n = 0.1619. The mu = 0.114 impacts above are in "
+        "a 0.162 wall.")))])
+def test_wall_friction_is_the_contact_friction(reference_scenario, mu):
+    """The friction Drake applies between the tool and the wall."""
+    scenario = dataclasses.replace(
+        reference_scenario, wall=dataclasses.replace(reference_scenario.wall, friction=mu))
+    scene = MakeScenarioPlant(scenario)
+    inspector = scene.scene_graph.model_inspector()
+
+    def surface(body):
+        geometry, = scene.plant.GetCollisionGeometriesForBody(body)
+        return inspector.GetProximityProperties(geometry).GetProperty(
+            "material", "coulomb_friction")
+
+    wall, = (scene.plant.get_body(index) for index in scene.plant.GetBodyIndices(
+        scene.plant.GetModelInstanceByName(scenario.wall_model)))
+    friction = CalcContactFrictionFromSurfaceProperties(surface(scene.tool_body),
+                                                        surface(wall))
+    assert friction.dynamic_friction() == pytest.approx(mu, rel=1e-12)
