@@ -24,6 +24,8 @@ from impact_drake.scenario import (
     ImpactAwareQpConfig, ReferenceControllerConfig, ScenarioError, resolve_model_path)
 from impact_drake.systems.contact_force_sensor import ContactForceSensor
 from impact_drake.systems.gravity_compensation import GravityCompensation
+from impact_drake.systems.impact_aware_qp_controller import (
+    QP_DEBUG_PORTS, ImpactAwareQpController)
 from impact_drake.systems.impact_detector import ImpactDetector
 from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 from impact_drake.systems.impulse_polyhedron_visualizer import ImpulsePolyhedronVisualizer
@@ -221,7 +223,12 @@ def MakeSimulationDiagram(scenario, meshcat=None):
             plant, robot, tool_frame, direction, scenario.initial_q, controller_config,
             retract_direction_W=normal_W))
     else:
-        raise ScenarioError(f"controller {type(controller_config).__name__} is not available")
+        controller = builder.AddSystem(ImpactAwareQpController(
+            plant, robot, scene.impact_model, tool_frame, normal_W,
+            scene.wall_point_W + controller_config.expected_wall_offset * normal_W,
+            scenario.initial_q, controller_config, scenario.wall.friction))
+        builder.Connect(plant.get_state_output_port(robot),
+                        controller.GetInputPort("robot_state"))
     controller.set_name("controller")
     builder.Connect(detector.GetOutputPort("impact_detected"),
                     controller.GetInputPort("impact_detected"))
@@ -239,6 +246,10 @@ def MakeSimulationDiagram(scenario, meshcat=None):
         "net_actuation": LogVectorOutput(plant.get_net_actuation_output_port(robot),
                                          builder, period),
     }
+    if isinstance(controller_config, ImpactAwareQpConfig):
+        for name in QP_DEBUG_PORTS:
+            loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder,
+                                            controller_config.control_period)
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 

@@ -80,7 +80,15 @@ class ImpactAwareQpConfig:
     aware_distance: float = 0.08
     expected_wall_offset: float = 0.0
     robust: bool = False
+    # The MathematicalProgram's solver: osqp, or clarabel (interior point).
+    solver: str = "osqp"
     centroidal_constraints: bool = False
+    # Bounds of eqs. 31-32 when centroidal_constraints is on (the paper gives
+    # none for a fixed base): |c_dot_xy| (m/s) and |L_c| (N m s), post-impact.
+    com_velocity_bounds: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.5, 0.5])
+    angular_momentum_bounds: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [2.0, 2.0, 2.0])
     retract_speed: float = 0.1
     retract_duration: float = 0.2
     control_period: float = 0.001

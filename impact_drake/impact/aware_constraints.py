@@ -1,0 +1,164 @@
+"""The QP paper's constraints as linear rows in joint accelerations (Sec. 3.2, 5).
+
+Pure numpy. The QP's decision variables are x = [q_ddot (n); lambda (N)]:
+joint accelerations and the impulse generators of the friction cone
+(iota = K_mu lambda, eq. 7). Each function returns `LinearRows`
+(lower <= A x <= upper) or bounds on q_ddot, for a controller to stack into
+one program and update in place every tick.
+
+Discrete time (control period dt), semi-implicit Euler, the scheme the
+controller integrates with:
+
+    v+ = v + q_ddot dt,    q+ = q + v+ dt.
+
+The pre-impact normal velocity at the next tick (Sec. 5.3) is linear in
+q_ddot: v_n^- = J_n v + dt (J_n q_ddot + n.Jdot v) = c0 + g . q_ddot. The
+paper drops the Jdot v term; it is kept here because it costs nothing.
+Signs (world frame): n points out of the wall toward the robot, an approaching
+tool has v_n^- < 0 and the approach speed is s = -v_n^- > 0.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Fraction of the acceleration limit the position-limit braking bound assumes,
+#: leaving the rest for the torque limits and the discretisation.
+BRAKING_FRACTION = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class LinearRows:
+    """lower <= A x <= upper, with x = [q_ddot; lambda]."""
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+def joint_acceleration_bounds(q, v, position_limits, velocity_limits, acceleration_limit,
+                              dt, braking_fraction=BRAKING_FRACTION):
+    """(lb, ub) on q_ddot from the joint position, velocity and acceleration
+    limits (QP paper Sec. 3.2, "by numerical derivation scheme"):
+
+      - |q_ddot| <= a_max;
+      - v_lo <= v + q_ddot dt <= v_hi;
+      - q_lo <= q + (v + q_ddot dt) dt <= q_hi;
+      - braking distance: v+ <= sqrt(2 a_b (q_hi - q - v dt)) and
+        v+ >= -sqrt(2 a_b (q - q_lo + v dt)), a_b = braking_fraction * a_max,
+        so the joint can always stop before its limit at a_b (the bound falls
+        by about a_b dt per tick while the joint can slow down by a_max dt).
+
+    The acceleration limit has priority: when the state is already outside
+    the safe set (the other bounds ask for more than a_max), the box is the
+    best effort inside [-a_max, a_max] (full braking), never empty.
+    `acceleration_limit` is a scalar; q, v and the limits are (n,) arrays
+    (infinite limits are allowed).
+    """
+    (q_lo, q_hi), (v_lo, v_hi) = position_limits, velocity_limits
+    a = float(acceleration_limit)
+    a_b = braking_fraction * a
+    q_next = q + v * dt  # q+ without the q_ddot dt^2 term
+    v_up = np.minimum(v_hi, np.sqrt(2.0 * a_b * np.maximum(q_hi - q_next, 0.0)))
+    v_down = np.maximum(v_lo, -np.sqrt(2.0 * a_b * np.maximum(q_next - q_lo, 0.0)))
+    ub = np.minimum(np.minimum((v_up - v) / dt, (q_hi - q_next) / dt**2), a)
+    lb = np.maximum(np.maximum((v_down - v) / dt, (q_lo - q_next) / dt**2), -a)
+    ub, lb = np.maximum(ub, -a), np.minimum(lb, a)
+    middle = 0.5 * (lb + ub)
+    crossed = lb > ub
+    return np.where(crossed, middle, lb), np.where(crossed, middle, ub)
+
+
+def torque_limit_rows(M, h, effort_limits, num_lambda):
+    """Joint torque limits (eq. 2) for a fixed base without sustained contact:
+    -tau_max <= M q_ddot + h <= tau_max, h = C v - tau_g (Coriolis and
+    gravity: the PD actuators' output and the gravity feed-forward share one
+    effort budget, clamped together by the plant)."""
+    M = np.asarray(M, float)
+    A = np.hstack([M, np.zeros((M.shape[0], num_lambda))])
+    return LinearRows(A, -effort_limits - h, effort_limits - h)
+
+
+def normal_velocity_prediction(J_n, v, normal_bias, dt):
+    """(c0, g) with v_n^-(t_k+1) = c0 + g . q_ddot (Sec. 5.3): c0 = J_n v +
+    dt n.Jdot v, g = dt J_n."""
+    J_n = np.asarray(J_n, float)
+    return float(J_n @ v + dt * normal_bias), dt * J_n
+
+
+def restitution_plane_rows(normal_reach, c0, g, restitution):
+    """The planes of restitution (eq. 33) with v_n^- = c0 + g . q_ddot:
+
+        -(1 + c_lo) v_n^- <= n^T W K lambda <= -(1 + c_hi) v_n^-,
+
+    as two rows [(1 + c) g, n^T W K] x >= / <= -(1 + c) c0. `normal_reach`
+    is the row n^T W K (N,). They admit lambda >= 0 only for v_n^- <= 0: while
+    they are active the tool is not allowed to move away from the wall.
+    """
+    c_lo, c_hi = restitution
+    A = np.vstack([np.concatenate([(1.0 + c_lo) * g, normal_reach]),
+                   np.concatenate([(1.0 + c_hi) * g, normal_reach])])
+    return LinearRows(A, np.array([-(1.0 + c_lo) * c0, -np.inf]),
+                      np.array([np.inf, -(1.0 + c_hi) * c0]))
+
+
+def lambda_form_rows(d, d_qdd, jump_map_K, lower, upper):
+    """Template (eqs. 26-28) with iota = K lambda: lower <= d + d_qdd q_ddot +
+    J_Delta K lambda <= upper, for one chosen impulse of the polyhedron.
+
+    d (m,): the quantity at t_k; d_qdd (m x n): its change with q_ddot until
+    t_k+1 (zero where the paper's d_k+1^- ~ d_tk is used); jump_map_K (m x N):
+    J_Delta_d K_mu, the special Jacobian of eq. 27 times the generators.
+    Eq. 29: d = q_dot, d_qdd = dt I, J_Delta = J^T (J J^T)^-1 W; eq. 30:
+    d = 0, J_Delta = J^T a / dt; eqs. 31-32: centroidal momentum / velocity.
+    """
+    A = np.hstack([np.asarray(d_qdd, float), np.asarray(jump_map_K, float)])
+    return LinearRows(A, np.asarray(lower, float) - d, np.asarray(upper, float) - d)
+
+
+def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
+    """The robust form: the template (eq. 28) at every vertex of the impulse
+    polyhedron instead of for one chosen lambda (beyond the papers).
+
+    The vertices are iota_j = s c_j with s = -v_n^- = -(c0 + g . q_ddot)
+    (`ImpulsePolyhedron.vertex_coefficients`), so the jump at vertex j is
+    s E_j with E = J_Delta c_j^T (`vertex_jumps`, m x 2N). For s >= 0,
+    `d + d_qdd q_ddot + s E_ij <= upper_i` for every j is the single row with
+    max_j E_ij (and min_j for the lower bound): 2 m one-sided rows, linear in
+    q_ddot only (lambda columns zero). A linear map takes its extremes over
+    the polyhedron at vertices, so the bound holds for every impulse in it.
+    """
+    E = np.asarray(vertex_jumps, float)
+    d_qdd = np.asarray(d_qdd, float)
+    e_max, e_min = E.max(axis=1), E.min(axis=1)
+    zeros = np.zeros((2 * E.shape[0], num_lambda))
+    A = np.hstack([np.vstack([d_qdd - np.outer(e_max, g), d_qdd - np.outer(e_min, g)]), zeros])
+    m = E.shape[0]
+    upper_rows = np.asarray(upper, float) - d + e_max * c0
+    lower_rows = np.asarray(lower, float) - d + e_min * c0
+    return LinearRows(A, np.concatenate([np.full(m, -np.inf), lower_rows]),
+                      np.concatenate([upper_rows, np.full(m, np.inf)]))
+
+
+def unit_speed_vertices(W, normal, generators, restitution):
+    """The impulse polyhedron's vertices per unit approach speed (2N x 3), in
+    the row order of `ImpulsePolyhedron.vertex_coefficients`: ray k_i meets
+    the plane n^T W iota = (1 + c) s (eqs. 10-12) at s (1 + c) k_i / (n^T W k_i).
+
+    The per-tick path of the controller, without `ImpulsePolyhedron.build`'s
+    input validation and H-representation; raises ValueError when a ray never
+    reaches the planes (n^T W k_i <= 0: the set is unbounded).
+    """
+    reach = (np.asarray(W, float).T @ normal) @ generators
+    if not np.all(reach > 0):
+        raise ValueError(f"impulse set is unbounded: n^T W k = {reach.tolist()} has an "
+                         "entry <= 0")
+    per_speed = generators.T / reach[:, None]
+    c_lo, c_hi = restitution
+    return np.vstack([(1.0 + c_lo) * per_speed, (1.0 + c_hi) * per_speed])
+
+
+def vertex_extremes(d, vertex_jumps, speed):
+    """max_j |d + speed E_ij| per row i: the largest magnitude of a post-impact
+    quantity over the polyhedron at approach speed `speed` (>= 0)."""
+    E = np.asarray(vertex_jumps, float)
+    return np.abs(np.asarray(d, float)[:, None] + max(speed, 0.0) * E).max(axis=1)
