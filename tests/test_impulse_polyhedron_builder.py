@@ -2,12 +2,15 @@
 fixed port values against ImpulsePolyhedron.build on the same W and v^- (QP
 paper eq. 12) and project_polyhedron (eqs. 13-18)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, project_polyhedron
+from impact_drake.scenario import ImpactAwareQpConfig
 from impact_drake.systems.impulse_polyhedron_builder import (
     ImpulsePolyhedronBuilder, PolyhedronSnapshot)
 
@@ -116,3 +119,24 @@ def test_zero_normal_input_gives_no_polyhedron_instead_of_raising(scene,
 def test_bad_parameters_raise_at_construction(scene, parameters, message):
     with pytest.raises(ValueError, match=message):
         make_builder(scene, **parameters)
+
+
+def test_simulation_diagram_builder_takes_the_qp_parameters_or_the_papers(
+        reference_scenario):
+    """MakeSimulationDiagram: the QP controller's polyhedron parameters when it
+    is the controller (friction None -> the wall's), else the QP paper's."""
+    built = MakeSimulationDiagram(reference_scenario)
+    assert built.polyhedron_builder.parameters == dict(
+        friction=0.279, restitution=(0.0, 0.3), num_generators=8, approximation="outer",
+        inverse_inertia="crb", peak_factor=3.0, impact_duration=0.018)
+    qp = ImpactAwareQpConfig(friction=None, restitution=[0.05, 0.25], num_generators=6,
+                             approximation="inner", inverse_inertia="gm",
+                             peak_factor=2.0, impact_duration=0.02)
+    scenario = dataclasses.replace(
+        reference_scenario, controller=qp,
+        wall=dataclasses.replace(reference_scenario.wall, friction=0.114))
+    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters == dict(
+        friction=0.114, restitution=(0.05, 0.25), num_generators=6, approximation="inner",
+        inverse_inertia="gm", peak_factor=2.0, impact_duration=0.02)
+    scenario = dataclasses.replace(scenario, controller=dataclasses.replace(qp, friction=0.2))
+    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters["friction"] == 0.2
