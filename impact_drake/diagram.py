@@ -66,23 +66,35 @@ def _load_directives(scenario):
     raise ScenarioError(f"directives '{scenario.directives}' have no weld of '{wall_body}'")
 
 
-def _apply_wall_contact(plant, scene_graph, wall_instance, wall_config):
-    """Replaces the wall's friction, stiffness and dissipation with the scenario's."""
+def _update_proximity_properties(plant, scene_graph, body, values):
+    """Sets `values` ({name: value} in group "material") on every collision
+    geometry of `body`, replacing what the model file had."""
     inspector = scene_graph.model_inspector()
+    for geometry_id in plant.GetCollisionGeometriesForBody(body):
+        props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
+        for name, value in values.items():
+            if props.HasProperty("material", name):
+                props.UpdateProperty("material", name, value)
+            else:
+                props.AddProperty("material", name, value)
+        scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
+
+
+def _apply_wall_contact(plant, scene_graph, wall_instance, tool_body, wall_config):
+    """Gives the wall the scenario's friction, stiffness and dissipation.
+
+    Drake combines the friction of two geometries as 2 mu1 mu2 / (mu1 + mu2),
+    so the tool gets the same friction: the contact's friction is then exactly
+    `wall.friction` (the papers' mu = 0.279 or 0.114).
+    """
+    friction = CoulombFriction(wall_config.friction, wall_config.friction)
     for body_index in plant.GetBodyIndices(wall_instance):
-        for geometry_id in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
-            props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
-            friction = CoulombFriction(wall_config.friction, wall_config.friction)
-            for group, name, value in (
-                    ("material", "coulomb_friction", friction),
-                    ("material", "point_contact_stiffness", wall_config.stiffness),
-                    ("material", "hunt_crossley_dissipation", wall_config.dissipation)):
-                if props.HasProperty(group, name):
-                    props.UpdateProperty(group, name, value)
-                else:
-                    props.AddProperty(group, name, value)
-            scene_graph.AssignRole(plant.get_source_id(), geometry_id, props,
-                                   RoleAssign.kReplace)
+        _update_proximity_properties(plant, scene_graph, plant.get_body(body_index), {
+            "coulomb_friction": friction,
+            "point_contact_stiffness": wall_config.stiffness,
+            "hunt_crossley_dissipation": wall_config.dissipation})
+    _update_proximity_properties(plant, scene_graph, tool_body,
+                                 {"coulomb_friction": friction})
 
 
 def _add_meshcat(builder, plant, scene_graph, meshcat, config):
@@ -161,16 +173,16 @@ def MakeScenarioPlant(scenario, builder=None):
             raise ScenarioError(f"directives '{scenario.directives}' have no model '{name}'")
     robot = plant.GetModelInstanceByName(scenario.robot_model)
     wall = plant.GetModelInstanceByName(scenario.wall_model)
-    _apply_wall_contact(plant, scene_graph, wall, scenario.wall)
-    plant.Finalize()
-    if plant.num_positions(robot) != len(scenario.initial_q):
-        raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
-                            f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
     for kind, name, has in (("body", scenario.contact_body, plant.HasBodyNamed),
                             ("frame", scenario.tool_tip_frame, plant.HasFrameNamed)):
         if not has(name):
             raise ScenarioError(f"the scene has no {kind} named '{name}'")
     tool_body = plant.GetBodyByName(scenario.contact_body)
+    _apply_wall_contact(plant, scene_graph, wall, tool_body, scenario.wall)
+    plant.Finalize()
+    if plant.num_positions(robot) != len(scenario.initial_q):
+        raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
+                            f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
     tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
     if tool_frame.body().index() != tool_body.index():
         raise ScenarioError(f"frame '{scenario.tool_tip_frame}' is not on body "

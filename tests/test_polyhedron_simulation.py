@@ -6,8 +6,9 @@ pre-impact state, for the wall friction of the paper's two configurations
 What the simulation shows: the friction cone (eq. 7) and the upper plane of
 restitution (c_r = 0.3) hold, but every measured impulse lies below the lower
 plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here (the xfail
-below says why). And the wall's mu = 0.114 is not the contact's: Drake
-combines it with the tool's 0.279 (test_wall_friction_is_the_contact_friction).
+below says why). The contact's friction is the wall's mu: the diagram gives
+the tool the same mu, because Drake combines the two surfaces' friction
+(test_wall_friction_is_the_contact_friction).
 """
 
 import dataclasses
@@ -115,13 +116,7 @@ def test_h11_impulse_inside_the_polyhedron(impacts, case):
         f"0..N-1, c_lo plane N, c_hi plane N+1); implied c_r = {implied_restitution:.3f}")
 
 
-@pytest.mark.parametrize("mu", [
-    FRICTIONS[0],
-    pytest.param(FRICTIONS[1], marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-        "Drake combines the wall's mu with the tool's (impact_tool.sdf: 0.279) as "
-        "2 mu_1 mu_2 / (mu_1 + mu_2) = 0.162 for a wall of 0.114; measured in a "
-        "sliding run: |f_t| / f_n = 0.1619. The mu = 0.114 impacts above are in "
-        "a 0.162 wall.")))])
+@pytest.mark.parametrize("mu", FRICTIONS)
 def test_wall_friction_is_the_contact_friction(reference_scenario, mu):
     """The friction Drake applies between the tool and the wall."""
     scenario = dataclasses.replace(
