@@ -12,7 +12,8 @@ from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.predictions import predict_jumps, predict_task_space
 
 
-def _median_us(function, repeats):
+def median_us(function, repeats):
+    """Median wall-clock microseconds of `function()` over `repeats` calls."""
     function()  # warm-up: caches, lazy imports
     samples = np.empty(repeats)
     for i in range(repeats):
@@ -48,9 +49,9 @@ def time_prediction(impact_model, q, velocity_W, normal_W, restitution=0.0, repe
 
     kinematics = impact_model.Calc(q, v)
     return {
-        "crb_with_plant_us": _median_us(lambda: crb(impact_model.Calc(q, v)), repeats),
-        "crb_math_us": _median_us(lambda: crb(kinematics), repeats),
-        "all_with_plant_us": _median_us(lambda: all_three(impact_model.Calc(q, v)), repeats),
-        "all_math_us": _median_us(lambda: all_three(kinematics), repeats),
-        "plant_evaluation_us": _median_us(lambda: impact_model.Calc(q, v), repeats),
+        "crb_with_plant_us": median_us(lambda: crb(impact_model.Calc(q, v)), repeats),
+        "crb_math_us": median_us(lambda: crb(kinematics), repeats),
+        "all_with_plant_us": median_us(lambda: all_three(impact_model.Calc(q, v)), repeats),
+        "all_math_us": median_us(lambda: all_three(kinematics), repeats),
+        "plant_evaluation_us": median_us(lambda: impact_model.Calc(q, v), repeats),
     }

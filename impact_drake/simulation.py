@@ -29,6 +29,7 @@ class SimulationResult:
     impact_time: float
     wall_time: float
     sim_duration: float
+    root_context: object = None   # the Diagram's context after the run
 
     @property
     def tool_normal_velocity(self):
@@ -93,7 +94,7 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
         contact_force_W=log("contact_force_W").data(), net_actuation=log("net_actuation").data(),
         tool_position_W=tool_p, tool_velocity_W=tool_v, impact_detected=detected,
         impact_time=float(impact_state[1, -1]) if detected else None,
-        wall_time=wall_time, sim_duration=duration)
+        wall_time=wall_time, sim_duration=duration, root_context=context)
 
 
 def Summarize(result):

@@ -1,0 +1,103 @@
+"""`impact-drake bench`: timing figures, printed (never asserted).
+
+  impact-drake bench [--scenario X.yaml] [--steps N] [--json]
+
+Runs the scenario's closed loop headless for N control ticks and reports the
+controller step time (median, p99, as a fraction of the control period), the
+polyhedron build time, the prediction time and the real-time factor. Medians:
+these machines are shared and noisy.
+"""
+
+import json
+import sys
+
+import numpy as np
+
+from impact_drake.benchmarks import median_us, time_prediction
+from impact_drake.commands.common import UsageError
+from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.scenario import ImpactAwareQpConfig, LoadScenario
+
+DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
+
+
+def add_parser(sub):
+    bench = sub.add_parser("bench", help="timing figures of the controller, polyhedron, "
+                                         "prediction and closed loop")
+    bench.add_argument("--scenario", default=str(DEFAULT_BENCH_SCENARIO),
+                       help="scenario YAML (default: diagrams/experiment1.yaml)")
+    bench.add_argument("--steps", type=int, default=1000,
+                       help="control ticks of the closed-loop run (default: 1000)")
+    bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.set_defaults(func=run)
+
+
+def run(args):
+    from impact_drake.simulation import RunSimulation
+
+    if args.steps < 1:
+        raise UsageError(f"--steps must be >= 1, got {args.steps}")
+    scenario = LoadScenario(args.scenario)
+    period = scenario.controller.control_period
+    duration = args.steps * period
+    print(f"Closed loop: {args.steps} ticks ({duration:.3f} s) of {args.scenario} ...",
+          file=sys.stderr)
+    result = RunSimulation(scenario, duration=duration, progress=True)
+    built = result.built
+    figures = {"scenario": args.scenario, "steps": args.steps,
+               "control_period_ms": period * 1e3,
+               "real_time_factor": result.sim_duration / result.wall_time}
+    controller_context = built.controller.GetMyContextFromRoot(result.root_context)
+    if hasattr(built.controller, "GetStatistics"):
+        stats = built.controller.GetStatistics(controller_context)
+        figures.update({
+            "controller_step_us_median": stats.step_ms_median * 1e3,
+            "controller_step_us_p99": stats.step_ms_p99 * 1e3,
+            "controller_step_fraction_of_period_median": stats.step_ms_median * 1e-3 / period,
+            "controller_step_fraction_of_period_p99": stats.step_ms_p99 * 1e-3 / period,
+            "qp_failures": stats.failures})
+    q = np.asarray(scenario.initial_q)
+    v_minus = -0.15 * built.wall_normal_W
+    print("Timing the polyhedron and the prediction ...", file=sys.stderr)
+    friction = (scenario.controller.friction if isinstance(scenario.controller, ImpactAwareQpConfig)
+                and scenario.controller.friction is not None else scenario.wall.friction)
+    from impact_drake.systems.impulse_polyhedron_builder import CalcPolyhedronSnapshot
+    kinematics = built.impact_model.Calc(q, np.zeros(built.plant.num_velocities()))
+    figures["polyhedron_build_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
+        built.impact_model.Calc(q, np.zeros(built.plant.num_velocities())),
+        built.wall_normal_W, v_minus, friction), 500)
+    figures["polyhedron_math_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
+        kinematics, built.wall_normal_W, v_minus, friction), 500)
+    prediction = time_prediction(built.impact_model, q, v_minus, built.wall_normal_W,
+                                 repeats=500)
+    figures.update({f"prediction_{k.removesuffix('_us')}_us_median": v
+                    for k, v in prediction.items()})
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        _print_table(figures)
+    return 0
+
+
+def _print_table(figures):
+    rows = [
+        ("controller step, median", "controller_step_us_median", "us"),
+        ("controller step, p99", "controller_step_us_p99", "us"),
+        ("  median / control period", "controller_step_fraction_of_period_median", ""),
+        ("  p99 / control period", "controller_step_fraction_of_period_p99", ""),
+        ("QP failures", "qp_failures", ""),
+        ("polyhedron build (plant + math), median", "polyhedron_build_us_median", "us"),
+        ("polyhedron build (math only), median", "polyhedron_math_us_median", "us"),
+        ("prediction dq_crb (plant + math), median", "prediction_crb_with_plant_us_median", "us"),
+        ("prediction dq_crb (math only), median", "prediction_crb_math_us_median", "us"),
+        ("all three predictions (plant + math)", "prediction_all_with_plant_us_median", "us"),
+        ("closed-loop real-time factor", "real_time_factor", ""),
+    ]
+    print(f"impact-drake bench: {figures['scenario']}, {figures['steps']} ticks of "
+          f"{figures['control_period_ms']:.1f} ms")
+    for label, key, unit in rows:
+        if key in figures:
+            value = figures[key]
+            text = f"{value:.0f}" if unit == "us" else (
+                f"{value}" if isinstance(value, int) else f"{value:.3f}")
+            print(f"  {label:44s} {text:>10s} {unit}")
