@@ -9,13 +9,12 @@ from pydrake.solvers import (
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact import aware_constraints as rows
-from impact_drake.impact.impulses import normal_impulse
-from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.linalg import skew, unit_vector
 from impact_drake.impact.polyhedron import (
     friction_cone_generators, impulse_to_joint_velocity, impulse_to_torque)
 from impact_drake.robot import (
     CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits)
+from impact_drake.systems.impulse_polyhedron_builder import CalcInverseInertia
 from impact_drake.systems.reference_controller import orientation_error_W
 
 #: OSQP statuses that count as a solution: OSQP_SOLVED, OSQP_SOLVED_INACCURATE.
@@ -51,6 +50,13 @@ class ControllerStatistics:
     post_impact_velocity_bound: np.ndarray
     joint_velocity_jump: np.ndarray
     chosen_impulse: np.ndarray
+
+
+class _Plan:
+    """One tick's kinematics and program coefficients (see `_plan`)."""
+
+    def __init__(self, point, h):
+        self.point, self.h = point, h
 
 
 def _check_keys(name, mapping, keys):
@@ -218,7 +224,9 @@ class ImpactAwareQpController(LeafSystem):
         # K_mu, fixed by n, mu and the discretisation (eq. 7).
         self._K = friction_cone_generators(self._normal, None, self._mu, c.num_generators,
                                            c.approximation)
-        N = self._K.shape[1]
+        # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
+        N = self._K.shape[1] if c.impact_aware and not c.robust else 0
+        self._num_lambda = N
         self._num_x = n + N
         prog = MathematicalProgram()
         self._qdd = prog.NewContinuousVariables(n, "q_ddot")
@@ -237,12 +245,21 @@ class ImpactAwareQpController(LeafSystem):
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
             np.full(num_rows, np.inf), x)
         self._prog = prog
+        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, self._num_x)),
+                                              np.full(aware_rows, -np.inf),
+                                              np.full(aware_rows, np.inf))
+        w = c.weights
+        self._task_weights = np.repeat(
+            [w["contact_velocity"], w["orientation"], w["posture"]], [3, 3, n])
+        self._regularization = 2.0 * w["regularization"] * np.eye(self._num_x)
         self._options = SolverOptions()
         if c.solver == "osqp":
             self._solver = OsqpSolver()
-            # rho: the task costs are stiff (weights / dt^2) next to the rows.
-            for name, value in (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000),
-                                ("rho", 1e-3)):
+            # rho: the task costs are stiff next to the rows (75 iterations instead of
+            # thousands); max_iter bounds a tick (~1 ms); polishing off: OSQP 1.0 prints
+            # "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
+            for name, value in (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 1000),
+                                ("rho", 1e-3), ("polishing", 0)):
                 self._options.SetOption(OsqpSolver.id(), name, value)
         else:
             self._solver = ClarabelSolver()
@@ -251,82 +268,91 @@ class ImpactAwareQpController(LeafSystem):
     # ------------------------------------------------------------------
     # One tick
 
-    def _kinematics(self, q, v):
+    def _plan(self, q, v, now, retract_start):
+        """Kinematics at (q, v) and the program's coefficients for this tick."""
+        c, n, dt, N = self._config, self._n, self._dt, self._num_lambda
         plant, ctx = self._plant, self._plant_context
         plant.SetPositions(ctx, self._instance, q)
         plant.SetVelocities(ctx, self._instance, v)
         point = self._impact_model.CalcFromContext(ctx)
         tool = CalcFrameKinematics(plant, ctx, self._tool_frame)
-        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        return point, tool, h
+        plan = _Plan(point=point, h=plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))
+        plan.c0, plan.g = rows.normal_velocity_prediction(
+            self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
+        distance = self._normal @ (point.contact_point_W - self._wall_point)
+        plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
+        plan.Q, plan.b = self._task_cost(point, tool, q, v, self._target_velocity(now, retract_start))
+        blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
+        lambda_upper = 0.0
+        if plan.aware:
+            blocks += self._aware_rows(plan, v)
+            lambda_upper = np.inf
+        else:
+            blocks.append(self._inactive_rows)
+        plan.A = np.vstack([block.A for block in blocks])
+        plan.lower = np.concatenate([block.lower for block in blocks])
+        plan.upper = np.concatenate([block.upper for block in blocks])
+        box_qdd = rows.joint_acceleration_bounds(
+            q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
+        plan.box = (np.concatenate([box_qdd[0], np.zeros(N)]),
+                    np.concatenate([box_qdd[1], np.full(N, lambda_upper)]))
+        return plan
 
     def _task_cost(self, point, tool, q, v, v_target):
-        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 (+ regularisation)."""
-        w, k = self._config.weights, self._config.task_gains
+        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5)."""
+        k = self._config.task_gains
         J_w = tool.J[:3]
-        omega = J_w @ v
-        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
         k_o = k["orientation"]
-        tasks = (
-            (w["contact_velocity"], point.J,
-             k["contact_velocity"] * (v_target - point.J @ v) - point.Jdot_v),
-            (w["orientation"], J_w, k_o**2 * e_R - 2.0 * k_o * omega - tool.Jdot_v[:3]),
-            (w["posture"], np.eye(self._n), k["posture_kp"] * (self._q0 - q)
-             - k["posture_kd"] * v),
-        )
-        Q = np.eye(self._num_x) * (2.0 * w["regularization"])
-        b = np.zeros(self._num_x)
+        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
+        A = np.vstack([point.J, J_w, np.eye(self._n)])
+        r = np.concatenate([
+            k["contact_velocity"] * (v_target - point.J @ v) - point.Jdot_v,
+            k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3],
+            k["posture_kp"] * (self._q0 - q) - k["posture_kd"] * v])
+        Q = self._regularization.copy()
         n = self._n
-        for weight, A, r in tasks:
-            Q[:n, :n] += 2.0 * weight * A.T @ A
-            b[:n] -= 2.0 * weight * A.T @ r
+        Q[:n, :n] += 2.0 * A.T @ (self._task_weights[:, None] * A)
+        b = np.zeros(self._num_x)
+        b[:n] = -2.0 * A.T @ (self._task_weights * r)
         return Q, b
 
-    def _aware_rows(self, point, v, prediction, W):
-        """The impact-aware block (eqs. 29-33) and the maps the predictions use."""
-        c, n, dt = self._config, self._n, self._dt
-        c0, g = prediction
+    def _aware_rows(self, plan, v):
+        """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
+        eqs. 29-32 at the polyhedron's vertices (robust form)."""
+        c, n, dt, point = self._config, self._n, self._dt, plan.point
+        W = CalcInverseInertia(point, c.inverse_inertia)
         C = rows.unit_speed_vertices(W, self._normal, self._K, self._restitution).T
         J_dq = impulse_to_joint_velocity(point.J, W)
         J_tau = impulse_to_torque(point.J, c.peak_factor, c.impact_duration)
-        maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),
+        plan.W, plan.J_dq = W, J_dq
+        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
+        maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),                # eq. 29
                 (np.zeros(n), np.zeros((n, n)), J_tau, -self._torque_bounds,
-                 self._torque_bounds)]
+                 self._torque_bounds)]                                           # eq. 30
         if c.centroidal_constraints:
-            p_cp = point.com_to_contact_W
-            L = self._angular_momentum(point)
-            com_velocity = self._com_velocity()
+            ctx, instances = self._plant_context, self._moving_instances
+            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(
+                ctx, instances, point.com_W).rotational()
+            com_velocity = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
+                ctx, instances)
             L_bar = np.asarray(c.angular_momentum_bounds, float)
             c_bar = np.asarray(c.com_velocity_bounds, float)
-            maps += [(L, np.zeros((3, n)), skew(p_cp), -L_bar, L_bar),      # eq. 31
+            maps += [(L, np.zeros((3, n)), skew(point.com_to_contact_W), -L_bar, L_bar),  # 31
                      (com_velocity[:2], np.zeros((2, n)), np.eye(3)[:2] / point.mass,
-                      -c_bar, c_bar)]                                          # eq. 32
+                      -c_bar, c_bar)]                                                  # 32
         if c.robust:
-            blocks = [rows.vertex_form_rows(d, d_qdd, J @ C, c0, g, lo, hi, self._K.shape[1])
-                      for d, d_qdd, J, lo, hi in maps]
-        else:
-            blocks = [rows.restitution_plane_rows(self._normal @ W @ self._K, c0, g,
-                                                  self._restitution)]
-            blocks += [rows.lambda_form_rows(d, d_qdd, J @ self._K, lo, hi)
-                       for d, d_qdd, J, lo, hi in maps]
-        return blocks, C, J_dq, J_tau
+            return [rows.vertex_form_rows(d, d_qdd, J @ C, plan.c0, plan.g, lo, hi, 0)
+                    for d, d_qdd, J, lo, hi in maps]
+        blocks = [rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
+                                              self._restitution)]
+        return blocks + [rows.lambda_form_rows(d, d_qdd, J @ self._K, lo, hi)
+                         for d, d_qdd, J, lo, hi in maps]
 
-    def _angular_momentum(self, point):
-        plant, ctx = self._plant, self._plant_context
-        return plant.CalcSpatialMomentumInWorldAboutPoint(
-            ctx, self._moving_instances, point.com_W).rotational()
-
-    def _com_velocity(self):
-        return self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
-            self._plant_context, self._moving_instances)
-
-    def _solve(self, Q, b, box, blocks, warm_start):
-        self._cost.evaluator().UpdateCoefficients(Q, b, 0.0, is_convex=True)
-        self._box.evaluator().set_bounds(*box)
-        A = np.vstack([block.A for block in blocks])
-        lower = np.concatenate([block.lower for block in blocks])
-        upper = np.concatenate([block.upper for block in blocks])
-        self._rows.evaluator().UpdateCoefficients(A, lower, upper)
+    def _solve(self, plan, warm_start):
+        """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
+        self._cost.evaluator().UpdateCoefficients(plan.Q, plan.b, 0.0, is_convex=True)
+        self._box.evaluator().set_bounds(*plan.box)
+        self._rows.evaluator().UpdateCoefficients(plan.A, plan.lower, plan.upper)
         self._solver.Solve(self._prog, warm_start, self._options, self._result)
         if self._config.solver == "osqp":
             success = self._result.get_solver_details().status_val in OSQP_SUCCESS
@@ -337,12 +363,12 @@ class ImpactAwareQpController(LeafSystem):
 
     def _update(self, context, discrete_state):
         start = time.perf_counter()
-        c, n, dt = self._config, self._n, self._dt
+        n, dt = self._n, self._dt
         reference = context.get_discrete_state(self._reference).get_value()
         q, v = reference[:n].copy(), reference[n:].copy()
         retract_start, _, failures, _, _, last_aware = \
             context.get_discrete_state(self._mode).get_value()
-        predictions = context.get_discrete_state(self._predictions).get_value().copy()
+        predictions = context.get_discrete_state(self._predictions).get_value()
         measured = self._state_port.Eval(context)
         sensor_ok = bool(np.all(np.isfinite(measured)))
         now = context.get_time()
@@ -350,81 +376,53 @@ class ImpactAwareQpController(LeafSystem):
             retract_start = now
             if sensor_ok:  # Remark 5.1: switch by full initialisation.
                 q, v = measured[:n].copy(), measured[n:].copy()
-        box_qdd = rows.joint_acceleration_bounds(
-            q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
-        N = self._K.shape[1]
-        x, aware, point = None, False, None
+        plan, x = None, None
         try:
-            point, tool, h = self._kinematics(q, v)
-            prediction = rows.normal_velocity_prediction(
-                self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
-            distance = self._normal @ (point.contact_point_W - self._wall_point)
-            aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
-            v_target = self._target_velocity(now, retract_start)
-            Q, b = self._task_cost(point, tool, q, v, v_target)
-            blocks = [rows.torque_limit_rows(point.M, h, self._effort, N)]
-            lambda_box = (np.zeros(N), np.zeros(N))
-            if aware:
-                W = self._inverse_inertia(point)
-                aware_blocks, C, J_dq, J_tau = self._aware_rows(point, v, prediction, W)
-                blocks += aware_blocks
-                if not c.robust:
-                    lambda_box = (np.zeros(N), np.full(N, np.inf))
-            else:
-                blocks.append(rows.LinearRows(np.zeros((self._num_aware_rows, self._num_x)),
-                                              np.full(self._num_aware_rows, -np.inf),
-                                              np.full(self._num_aware_rows, np.inf)))
-            box = (np.concatenate([box_qdd[0], lambda_box[0]]),
-                   np.concatenate([box_qdd[1], lambda_box[1]]))
-            warm = context.get_discrete_state(self._solution).get_value()
-            x = self._solve(Q, b, box, blocks, warm) if sensor_ok else None
-        except (ValueError, RuntimeError):
+            plan = self._plan(q, v, now, retract_start)
+            if sensor_ok:
+                x = self._solve(plan, context.get_discrete_state(self._solution).get_value())
+        except (ValueError, RuntimeError):  # e.g. a singular J or an unbounded set
             x = None
         solved = x is not None
         if solved:
             qdd = x[:n]
-        else:
+        else:  # the safe command: decelerate to rest within the limits
             failures += 1
-            qdd = np.clip(-v / dt, *box_qdd)  # decelerate to rest within the limits
-            x = np.concatenate([qdd, np.zeros(N)])
+            box = rows.joint_acceleration_bounds(q, v, self._position_limits,
+                                                 self._velocity_limits,
+                                                 self._config.acceleration_limit, dt)
+            qdd = np.clip(-v / dt, *box)
+            x = np.concatenate([qdd, np.zeros(self._num_lambda)])
         v_next = v + qdd * dt
-        q_next = q + v_next * dt
-        v_n, torque = 0.0, np.zeros(n)
-        if point is not None:
-            c0, g = prediction
-            v_n, torque = c0 + g @ qdd, point.M @ qdd + h
-        if solved and aware:
-            last_aware = now
-            predictions = self._predictions_at(point, W, C, J_dq, J_tau, v_next, v_n,
-                                               x[n:])
-        discrete_state.set_value(self._reference, np.concatenate([q_next, v_next]))
+        command = np.zeros(1 + n)
+        if plan is not None:
+            v_n = plan.c0 + plan.g @ qdd
+            command = np.concatenate([[v_n], plan.point.M @ qdd + plan.h])
+            if solved and plan.aware:
+                last_aware = now
+                predictions = self._predictions_at(plan, v_next, v_n, x[n:])
+        discrete_state.set_value(self._reference, np.concatenate([q + v_next * dt, v_next]))
         discrete_state.set_value(self._solution, x)
-        discrete_state.set_value(self._command, np.concatenate([[v_n], torque]))
+        discrete_state.set_value(self._command, command)
         discrete_state.set_value(self._predictions, predictions)
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
-        discrete_state.set_value(self._mode, [retract_start, float(solved), failures,
-                                              float(aware), step_ms, last_aware])
+        aware = float(plan is not None and plan.aware)
+        discrete_state.set_value(self._mode, [retract_start, float(solved), failures, aware,
+                                              step_ms, last_aware])
 
-    def _inverse_inertia(self, point):
-        if self._config.inverse_inertia == "gm":
-            return inverse_inertia_gm(point.M, point.J)
-        return inverse_inertia_crb(point.mass, point.com_W, point.inertia_com_W,
-                                   point.contact_point_W)
-
-    def _predictions_at(self, point, W, C, J_dq, J_tau, v_next, v_n, lam):
-        """[speed, max |torque|, max |q_dot+|, eq. 21 jump, K lambda] at v_n^-;
-        C (3 x 2N): the polyhedron's vertices per unit approach speed."""
+    def _predictions_at(self, plan, v_next, v_n, lam):
+        """[approach speed, max |J^T a iota / dt| (eq. 30), max |q_dot+ + dq| (eq. 29),
+        eq. 21 jump, K lambda] at the commanded v_n^-."""
         speed = max(-v_n, 0.0)
         jump = np.zeros(self._n)
-        if speed > 0:
-            v_minus = point.J @ v_next
-            v_minus += (v_n - self._normal @ v_minus) * self._normal  # n . v^- = v_n^-
-            jump = J_dq @ normal_impulse(W, self._normal, v_minus, self._restitution[0])
-        chosen = np.zeros(3) if self._config.robust else self._K @ lam
+        if speed > 0:  # eq. 12 with c_lo, then eq. 21: J_dq iota_n
+            jump = plan.J_dq @ ((1.0 + self._restitution[0]) * speed
+                                / (self._normal @ plan.W @ self._normal) * self._normal)
+        chosen = self._K @ lam if self._num_lambda else np.zeros(3)
         return np.concatenate([
-            [speed], rows.vertex_extremes(np.zeros(self._n), J_tau @ C, speed),
-            rows.vertex_extremes(v_next, J_dq @ C, speed), jump, chosen])
+            [speed], rows.vertex_extremes(np.zeros(self._n), plan.E_tau, speed),
+            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen])
 
     def _target_velocity(self, now, retract_start):
         c = self._config
@@ -436,6 +434,13 @@ class ImpactAwareQpController(LeafSystem):
 
     # ------------------------------------------------------------------
     # Read-out
+
+    def SetReferenceState(self, context, q, v):
+        """Sets the reference (q_d, v_d) the QP integrates from, in `context`
+        (this system's), e.g. to start it moving."""
+        context.get_mutable_discrete_state(self._reference).SetFromVector(
+            np.concatenate([np.asarray(q, float).reshape(self._n),
+                            np.asarray(v, float).reshape(self._n)]))
 
     def GetStatistics(self, context):
         """A ControllerStatistics from `context` (this system's) and the step times

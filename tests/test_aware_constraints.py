@@ -1,0 +1,182 @@
+"""Tests for impact_drake.impact.aware_constraints: the QP paper's constraints
+(eqs. 2, 29-33) as linear rows, checked against the polyhedron module and
+against brute force over the polyhedron's vertices."""
+
+import numpy as np
+import pytest
+
+from impact_drake.impact import aware_constraints as rows
+from impact_drake.impact.polyhedron import (
+    ImpulsePolyhedron, friction_cone_generators, impulse_to_joint_velocity,
+    impulse_to_torque)
+
+DT = 0.001
+W = np.array([[0.6, 0.1, 0.05],
+              [0.1, 0.4, -0.08],
+              [0.05, -0.08, 0.9]])
+NORMAL = np.array([0.0, 0.0, 1.0])
+MU = 0.279
+RESTITUTION = (0.0, 0.3)
+J = np.array([[0.1, -0.5, 0.2, 0.3, -0.1, 0.05, 0.0],
+              [0.6, 0.1, -0.3, 0.1, 0.2, -0.05, 0.01],
+              [0.0, 0.4, 0.1, -0.5, 0.1, 0.1, 0.0]])
+N_JOINTS = 7
+
+
+def satisfied(block, x, tol=1e-9):
+    value = block.A @ x
+    return bool(np.all(value >= block.lower - tol) and np.all(value <= block.upper + tol))
+
+
+def test_joint_box_is_the_acceleration_limit_far_from_the_limits():
+    lb, ub = rows.joint_acceleration_bounds(
+        np.zeros(3), np.zeros(3), (-np.ones(3), np.ones(3)), (-2 * np.ones(3), 2 * np.ones(3)),
+        15.0, DT)
+    np.testing.assert_allclose(lb, -15.0)
+    np.testing.assert_allclose(ub, 15.0)
+
+
+def test_joint_box_keeps_the_velocity_limit():
+    v = np.array([2.0, 1.99, -2.0])
+    lb, ub = rows.joint_acceleration_bounds(
+        np.zeros(3), v, (-np.ones(3), np.ones(3)), (-2 * np.ones(3), 2 * np.ones(3)), 15.0, DT)
+    np.testing.assert_allclose(v + ub * DT, [2.0, 2.0, -2.0 + 15.0 * DT], atol=1e-12)
+    np.testing.assert_allclose(v + lb * DT, [2.0 - 15.0 * DT, 1.99 - 15.0 * DT, -2.0],
+                               atol=1e-12)
+
+
+def test_driving_into_a_position_limit_at_the_box_never_crosses_it():
+    """Forward invariance of the discrete scheme: always accelerate as hard as
+    the box allows toward the upper limit, integrate v+ = v + a dt,
+    q+ = q + v+ dt, and the joint stops at the limit."""
+    q_limits, v_limits, a_max = (np.array([-1.0]), np.array([0.3])), (-np.array([2.0]), np.array([2.0])), 10.0
+    q, v = np.array([0.0]), np.array([0.0])
+    for _ in range(3000):
+        lb, ub = rows.joint_acceleration_bounds(q, v, q_limits, v_limits, a_max, DT)
+        assert lb[0] <= ub[0] and -a_max <= lb[0] and ub[0] <= a_max
+        v = v + ub * DT
+        q = q + v * DT
+        assert q[0] <= 0.3 + 1e-12 and abs(v[0]) <= 2.0 + 1e-12
+    assert q[0] > 0.29  # it does get there
+    assert abs(v[0]) < 0.05
+
+
+def test_joint_box_outside_the_safe_set_is_full_braking_not_empty():
+    # Past the upper position limit and moving further at the velocity limit.
+    lb, ub = rows.joint_acceleration_bounds(
+        np.array([1.01]), np.array([2.0]), (-np.ones(1), np.ones(1)), (-2 * np.ones(1), 2 * np.ones(1)),
+        15.0, DT)
+    assert lb[0] == pytest.approx(-15.0) and ub[0] == pytest.approx(-15.0)
+
+
+def test_torque_rows_are_eq_2():
+    rng = np.random.default_rng(0)
+    B = rng.normal(size=(N_JOINTS, N_JOINTS))
+    M = B @ B.T + N_JOINTS * np.eye(N_JOINTS)
+    h = rng.normal(size=N_JOINTS)
+    effort = np.full(N_JOINTS, 5.0)
+    block = rows.torque_limit_rows(M, h, effort, num_lambda=3)
+    for tau in (effort, -effort, 0.5 * effort):
+        qdd = np.linalg.solve(M, tau - h)
+        assert satisfied(block, np.concatenate([qdd, rng.uniform(size=3)]))
+    qdd = np.linalg.solve(M, 1.01 * effort - h)
+    assert not satisfied(block, np.concatenate([qdd, np.zeros(3)]))
+
+
+def test_restitution_planes_are_the_polyhedron_for_the_predicted_v_n():
+    """Eq. 33: with v_n^- = c0 + g . q_ddot, the two rows hold for
+    iota = K lambda (lambda >= 0) exactly when iota is in the polyhedron
+    built for that v_n^- (eq. 12)."""
+    rng = np.random.default_rng(1)
+    K = friction_cone_generators(NORMAL, None, MU, 8)
+    v = rng.normal(size=N_JOINTS) * 0.1
+    v -= np.linalg.pinv(J) @ ((NORMAL @ J @ v + 0.1) * NORMAL)  # v_n = -0.1 m/s
+    J_n = NORMAL @ J
+    c0, g = rows.normal_velocity_prediction(J_n, v, 0.02, DT)
+    block = rows.restitution_plane_rows(NORMAL @ W @ K, c0, g, RESTITUTION)
+    inside = outside = 0
+    for _ in range(400):
+        qdd = rng.normal(size=N_JOINTS) * 5.0
+        v_n = c0 + g @ qdd
+        lam = rng.uniform(size=8)  # scaled to a normal velocity jump of (1 + c) |v_n|
+        lam *= (1.0 + rng.uniform(-0.2, 0.5)) * abs(v_n) / (NORMAL @ W @ K @ lam)
+        x = np.concatenate([qdd, lam])
+        if v_n >= 0:  # no polyhedron; the rows admit lambda = 0 only at v_n = 0
+            assert not satisfied(block, x) or np.allclose(lam, 0)
+            continue
+        poly = ImpulsePolyhedron.build(W, NORMAL, v_n * NORMAL, MU, RESTITUTION)
+        in_poly = poly.contains(K @ lam, tol=1e-9)
+        assert satisfied(block, x) == in_poly
+        inside += in_poly
+        outside += not in_poly
+    assert inside > 10 and outside > 10
+
+
+def test_unit_speed_vertices_match_the_polyhedron():
+    K = friction_cone_generators(NORMAL, None, MU, 8)
+    poly = ImpulsePolyhedron.build(W, NORMAL, [0.01, 0.0, -0.4], MU, RESTITUTION)
+    np.testing.assert_allclose(rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION),
+                               poly.vertex_coefficients, rtol=1e-12)
+
+
+def test_unit_speed_vertices_reject_an_unbounded_set():
+    K = friction_cone_generators(NORMAL, None, 50.0, 8)  # rays almost tangential
+    W_skew = np.array([[1.0, 0.0, 0.9], [0.0, 1.0, 0.0], [0.9, 0.0, 1.0]])
+    with pytest.raises(ValueError, match="unbounded"):
+        rows.unit_speed_vertices(W_skew, NORMAL, K, RESTITUTION)
+
+
+def test_vertex_form_is_the_template_at_every_vertex():
+    """Robust form: a q_ddot satisfies the rows exactly when eqs. 29 and 30
+    hold at all 2N vertices of the polyhedron at v_n^- = c0 + g . q_ddot."""
+    rng = np.random.default_rng(2)
+    K = friction_cone_generators(NORMAL, None, MU, 8)
+    C = rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION)
+    J_dq = impulse_to_joint_velocity(J, W)
+    J_tau = impulse_to_torque(J)
+    v = np.full(N_JOINTS, 0.3)
+    v -= np.linalg.pinv(J) @ ((NORMAL @ J @ v + 0.1) * NORMAL)  # v_n = -0.1 m/s
+    c0, g = rows.normal_velocity_prediction(NORMAL @ J, v, 0.0, DT)
+    v_max = np.full(N_JOINTS, 0.5)
+    tau_max = np.full(N_JOINTS, 12.0)
+    velocity = rows.vertex_form_rows(v, DT * np.eye(N_JOINTS), J_dq @ C.T, c0, g,
+                                     -v_max, v_max, 0)
+    torque = rows.vertex_form_rows(np.zeros(N_JOINTS), np.zeros((N_JOINTS, N_JOINTS)),
+                                   J_tau @ C.T, c0, g, -tau_max, tau_max, 0)
+    agree = {True: 0, False: 0}
+    for _ in range(300):
+        qdd = rng.normal(size=N_JOINTS) * 40.0
+        speed = -(c0 + g @ qdd)
+        if speed < 0:
+            continue
+        vertices = speed * C
+        post_velocity = (v + DT * qdd)[None, :] + vertices @ J_dq.T
+        brute = bool(np.all(np.abs(post_velocity) <= v_max + 1e-9)
+                     and np.all(np.abs(vertices @ J_tau.T) <= tau_max + 1e-9))
+        assert (satisfied(velocity, qdd) and satisfied(torque, qdd)) == brute
+        agree[brute] += 1
+    assert agree[True] > 10 and agree[False] > 10
+
+
+def test_lambda_form_is_the_template_for_one_impulse():
+    rng = np.random.default_rng(3)
+    K = friction_cone_generators(NORMAL, None, MU, 8)
+    J_tau = impulse_to_torque(J)
+    tau_max = np.full(N_JOINTS, 12.0)
+    block = rows.lambda_form_rows(np.zeros(N_JOINTS), np.zeros((N_JOINTS, N_JOINTS)),
+                                  J_tau @ K, -tau_max, tau_max)
+    for _ in range(100):
+        lam = rng.uniform(size=8) * 0.02
+        x = np.concatenate([rng.normal(size=N_JOINTS), lam])
+        assert satisfied(block, x) == bool(np.all(np.abs(J_tau @ K @ lam) <= tau_max))
+
+
+def test_vertex_extremes_are_the_polyhedron_torque_bounds():
+    K = friction_cone_generators(NORMAL, None, MU, 8)
+    C = rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION)
+    speed = 0.2
+    poly = ImpulsePolyhedron.build(W, NORMAL, -speed * NORMAL, MU, RESTITUTION)
+    expected = np.abs(poly.torque_vertices(J)).max(axis=0)
+    np.testing.assert_allclose(
+        rows.vertex_extremes(np.zeros(N_JOINTS), impulse_to_torque(J) @ C.T, speed),
+        expected, rtol=1e-12)

@@ -1,0 +1,281 @@
+"""Tests of ImpactAwareQpController (QP paper eqs. 5, 29-36, Remark 5.1): the QP
+at fixed port values against an independent computation of the feasible
+contact speed from the impulse polyhedron, the switch on detection, the
+fallbacks, and a short closed-loop Experiment 1 (Sec. 6.1)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from impact_drake.analysis import first_impact_interval
+from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
+from impact_drake.impact.polyhedron import ImpulsePolyhedron, impulse_to_torque
+from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.robot import CalcFrameKinematics, joint_velocity_limits
+from impact_drake.scenario import LoadScenario
+from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
+
+DT = 0.001
+
+
+@pytest.fixture(scope="module")
+def experiment():
+    return LoadScenario(DIAGRAMS_DIR / "experiment1.yaml")
+
+
+@pytest.fixture(scope="module")
+def scene(experiment):
+    return MakeScenarioPlant(experiment)
+
+
+def make_controller(scene, experiment, **changes):
+    config = dataclasses.replace(experiment.controller, **changes)
+    return ImpactAwareQpController(
+        scene.plant, scene.robot, scene.impact_model, scene.tool_frame, scene.wall_normal_W,
+        scene.wall_point_W + config.expected_wall_offset * scene.wall_normal_W,
+        experiment.initial_q, config, experiment.wall.friction)
+
+
+def fixed_context(controller, q, v, detected=0.0, measured=None):
+    context = controller.CreateDefaultContext()
+    controller.SetReferenceState(context, q, v)
+    if measured is None:
+        measured = np.concatenate([q, v])
+    controller.GetInputPort("robot_state").FixValue(context, measured)
+    controller.GetInputPort("impact_detected").FixValue(context, [detected])
+    return context
+
+
+def step(controller, context, ticks=1):
+    for _ in range(ticks):
+        context.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(context))
+        context.SetTime(context.get_time() + DT)
+
+
+def output(controller, context, name):
+    return controller.GetOutputPort(name).Eval(context)
+
+
+def approach_velocity(scene, q, speed):
+    """Joint velocities moving the tool tip at `speed` along -n, no rotation."""
+    context = scene.plant.CreateDefaultContext()
+    scene.plant.SetPositions(context, scene.robot, q)
+    J = CalcFrameKinematics(scene.plant, context, scene.tool_frame).J
+    return np.linalg.pinv(J) @ np.concatenate([np.zeros(3), -speed * scene.wall_normal_W])
+
+
+def feasible_speed(scene, experiment, q, scale=1.0):
+    """The largest approach speed at which every impulse of the polyhedron
+    (eq. 12, W_crb) keeps |J^T a iota / dt| (eq. 30) within the bounds:
+    computed from ImpulsePolyhedron.torque_vertices, not from the QP."""
+    c = experiment.controller
+    kinematics = scene.impact_model.Calc(np.asarray(q, float), np.zeros(7))
+    W = inverse_inertia_crb(kinematics.mass, kinematics.com_W, kinematics.inertia_com_W,
+                            kinematics.contact_point_W)
+    unit = ImpulsePolyhedron.build(W, scene.wall_normal_W, -scene.wall_normal_W,
+                                   experiment.wall.friction, c.restitution,
+                                   c.num_generators, c.approximation)
+    per_speed = np.abs(unit.torque_vertices(kinematics.J, c.peak_factor,
+                                            c.impact_duration)).max(axis=0)
+    bounds = scale * np.asarray(c.impulsive_torque_bounds)
+    with np.errstate(divide="ignore"):
+        return float(np.min(bounds / per_speed)), kinematics
+
+
+def reference_q(controller, context):
+    return output(controller, context, "desired_state")[:7]
+
+
+def test_far_from_the_wall_the_qp_tracks_the_reference_velocity(scene, experiment):
+    controller = make_controller(scene, experiment, aware_distance=0.01)
+    q = np.asarray(experiment.initial_q)
+    context = fixed_context(controller, q, approach_velocity(scene, q, 0.5))
+    step(controller, context)
+    solved, failures, aware, step_ms = output(controller, context, "qp_status")
+    assert (solved, failures, aware) == (1.0, 0.0, 0.0) and step_ms > 0
+    assert output(controller, context, "commanded_normal_velocity")[0] == \
+        pytest.approx(-0.5, abs=2e-3)
+
+
+def test_near_the_wall_the_impulsive_torque_constraint_caps_the_speed(scene, experiment):
+    """Robust form: starting just below the feasible speed, one tick brings
+    the commanded approach speed to it, with the eq. 30 bound active."""
+    q = np.asarray(experiment.initial_q)
+    speed, kinematics = feasible_speed(scene, experiment, q)
+    assert 0.01 < speed < 0.5
+    controller = make_controller(scene, experiment, robust=True)
+    context = fixed_context(controller, q, approach_velocity(scene, q, 0.95 * speed))
+    step(controller, context)
+    solved, failures, aware, _ = output(controller, context, "qp_status")
+    assert (solved, failures, aware) == (1.0, 0.0, 1.0)
+    assert -output(controller, context, "commanded_normal_velocity")[0] == \
+        pytest.approx(speed, rel=1e-3)
+    ratio = output(controller, context, "predicted_impulsive_torque") / np.asarray(
+        experiment.controller.impulsive_torque_bounds)
+    assert ratio.max() == pytest.approx(1.0, abs=2e-3)
+    post = output(controller, context, "predicted_post_impact_velocity")
+    assert np.all(post < joint_velocity_limits(scene.plant, scene.robot)[1])
+
+
+def test_the_lambda_form_chooses_one_impulse_and_goes_faster(scene, experiment):
+    """Lambda form (eq. 33): the chosen impulse K lambda is in the polyhedron
+    of the commanded v_n^- and meets eq. 30 with an active joint; the speed is
+    above the robust one because the other impulses of the set need not."""
+    q = np.asarray(experiment.initial_q)
+    robust_speed, kinematics = feasible_speed(scene, experiment, q)
+    controller = make_controller(scene, experiment, robust=False, solver="clarabel")
+    context = fixed_context(controller, q, approach_velocity(scene, q, 1.8 * robust_speed))
+    step(controller, context, 10)
+    assert output(controller, context, "qp_status")[:3].tolist() == [1.0, 0.0, 1.0]
+    v_n = output(controller, context, "commanded_normal_velocity")[0]
+    assert -v_n > 1.8 * robust_speed
+    iota = output(controller, context, "chosen_impulse")
+    c = experiment.controller
+    state = scene.impact_model.Calc(reference_q(controller, context), np.zeros(7))
+    W = inverse_inertia_crb(state.mass, state.com_W, state.inertia_com_W,
+                            state.contact_point_W)
+    poly = ImpulsePolyhedron.build(W, scene.wall_normal_W, v_n * scene.wall_normal_W,
+                                   experiment.wall.friction, c.restitution)
+    assert poly.contains(iota, tol=1e-4)
+    torque = np.abs(impulse_to_torque(state.J, c.peak_factor, c.impact_duration) @ iota)
+    ratio = torque / np.asarray(c.impulsive_torque_bounds)
+    assert ratio.max() == pytest.approx(1.0, abs=0.02)
+
+
+def test_the_commanded_speed_falls_with_the_impulsive_torque_bounds(scene, experiment):
+    q = np.asarray(experiment.initial_q)
+    speeds = []
+    for scale in (1.0, 0.5, 0.25):
+        bounds = [scale * b for b in experiment.controller.impulsive_torque_bounds]
+        controller = make_controller(scene, experiment, impulsive_torque_bounds=bounds)
+        context = fixed_context(controller, q, np.zeros(7))
+        step(controller, context, 60)
+        speed = -output(controller, context, "commanded_normal_velocity")[0]
+        expected, _ = feasible_speed(scene, experiment, reference_q(controller, context), scale)
+        assert speed == pytest.approx(expected, rel=0.01)
+        speeds.append(speed)
+    assert speeds[0] > speeds[1] > speeds[2] > 0
+    assert speeds[1] / speeds[0] == pytest.approx(0.5, rel=0.02)  # s_max is linear in the bounds
+
+
+def test_on_detection_it_drops_the_aware_constraints_and_pulls_back(scene, experiment):
+    q = np.asarray(experiment.initial_q)
+    speed, _ = feasible_speed(scene, experiment, q)
+    v = approach_velocity(scene, q, speed)
+    q_measured, v_measured = q + 0.002, 0.5 * v  # the post-impact state
+    controller = make_controller(scene, experiment)
+    context = fixed_context(controller, q, v, detected=1.0,
+                            measured=np.concatenate([q_measured, v_measured]))
+    step(controller, context)
+    assert output(controller, context, "qp_status")[:3].tolist() == [1.0, 0.0, 0.0]
+    # Remark 5.1: the unaware QP starts from the measured state.
+    a_max = experiment.controller.acceleration_limit
+    desired = output(controller, context, "desired_state")
+    assert np.all(np.abs(desired[7:] - v_measured) <= a_max * DT * (1 + 1e-5))
+    np.testing.assert_allclose(desired[:7], q_measured + desired[7:] * DT, atol=1e-12)
+    step(controller, context, 150)
+    retract = experiment.controller.retract_speed
+    assert output(controller, context, "commanded_normal_velocity")[0] == \
+        pytest.approx(retract, rel=0.05)
+    assert output(controller, context, "qp_status")[2] == 0.0
+    step(controller, context, 250)  # past retract_duration: hold
+    assert abs(output(controller, context, "commanded_normal_velocity")[0]) < 0.01 * retract
+
+
+def test_a_nan_measurement_gives_a_finite_decelerating_command(scene, experiment):
+    q = np.asarray(experiment.initial_q)
+    v = approach_velocity(scene, q, 0.04)
+    controller = make_controller(scene, experiment)
+    context = fixed_context(controller, q, v, measured=np.full(14, np.nan))
+    step(controller, context)
+    desired = output(controller, context, "desired_state")
+    assert np.all(np.isfinite(desired))
+    assert output(controller, context, "qp_status")[:2].tolist() == [0.0, 1.0]
+    assert np.all(np.abs(desired[7:]) <= np.abs(v) + 1e-15)
+    a_max = experiment.controller.acceleration_limit
+    assert np.all(np.abs(desired[7:] - v) <= a_max * DT + 1e-12)
+    for name in ("expected_torque", "commanded_normal_velocity", "predicted_impulsive_torque"):
+        assert np.all(np.isfinite(output(controller, context, name)))
+
+
+@pytest.mark.parametrize("robust", [True, False])
+def test_an_infeasible_qp_gives_a_safe_command_and_counts_the_failure(scene, experiment,
+                                                                      robust):
+    """Bounds no impact can meet, while approaching at 0.1 m/s: the speed
+    cannot drop to ~0 in one tick, so the aware QP is infeasible."""
+    q = np.asarray(experiment.initial_q)
+    v = approach_velocity(scene, q, 0.1)
+    controller = make_controller(scene, experiment, robust=robust,
+                                 impulsive_torque_bounds=[1e-3] * 7,
+                                 solver="osqp" if robust else "clarabel")
+    context = fixed_context(controller, q, v)
+    step(controller, context, 3)
+    solved, failures, aware, _ = output(controller, context, "qp_status")
+    assert (solved, failures) == (0.0, 3.0)
+    desired = output(controller, context, "desired_state")
+    assert np.all(np.isfinite(desired))
+    assert np.all(np.abs(desired[7:]) <= np.abs(v) + 1e-15)  # slowing down
+    assert controller.GetStatistics(context).failures == 3
+
+
+def test_bad_configurations_name_the_key(scene, experiment):
+    with pytest.raises(ValueError, match="solver"):
+        make_controller(scene, experiment, solver="gurobi")
+    weights = {**experiment.controller.weights, "speed": 1.0}
+    with pytest.raises(ValueError, match="weights.*speed"):
+        make_controller(scene, experiment, weights=weights)
+    with pytest.raises(ValueError, match="impulsive_torque_bounds"):
+        make_controller(scene, experiment, impulsive_torque_bounds=[0.0] * 7)
+
+
+def run_experiment(scenario):
+    built = MakeSimulationDiagram(scenario)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.plant.SetPositions(built.plant.GetMyMutableContextFromRoot(context), built.robot,
+                             scenario.initial_q)
+    simulator.AdvanceTo(scenario.duration)
+    logs = {name: logger.FindLog(context) for name, logger in built.loggers.items()}
+    times = logs["state"].sample_times()
+    state = logs["state"].data()
+    interval = first_impact_interval(times, logs["contact_force_W"].data())
+    assert interval is not None, "no impact"
+    before = np.searchsorted(times, interval.start) - 1
+    kinematics = built.impact_model.Calc(state[:7, before], state[7:, before])
+    c = scenario.controller
+    torque = impulse_to_torque(kinematics.J, c.peak_factor, c.impact_duration) @ \
+        interval.impulse_W
+    window = (times >= interval.start) & (times <= interval.end + 0.02)
+    statistics = built.controller.GetStatistics(built.controller.GetMyContextFromRoot(context))
+    return dict(torque=torque, post_velocity=np.abs(state[7:, window]).max(axis=1),
+                contact_speed=-built.wall_normal_W @ kinematics.contact_velocity_W,
+                statistics=statistics, limits=joint_velocity_limits(built.plant, built.robot)[1])
+
+
+def short_experiment(experiment, **controller_changes):
+    """Experiment 1 with the plate 6 cm higher (the tip starts 2 cm above it)
+    so that the run is short."""
+    wall = dataclasses.replace(experiment.wall, translation=[0.6, 0.0, 0.21])
+    controller = dataclasses.replace(experiment.controller, **controller_changes)
+    return dataclasses.replace(experiment, wall=wall, controller=controller, duration=0.45)
+
+
+def test_closed_loop_experiment1_stays_within_every_bound(experiment):
+    result = run_experiment(short_experiment(experiment))
+    bounds = np.asarray(experiment.controller.impulsive_torque_bounds)
+    assert result["statistics"].failures == 0
+    assert np.all(np.abs(result["torque"]) <= bounds)
+    assert np.all(result["post_velocity"] <= result["limits"])
+    assert result["contact_speed"] == pytest.approx(result["statistics"].approach_speed,
+                                                    rel=0.02)
+
+
+def test_closed_loop_unaware_exceeds_the_impulsive_torque_bound(experiment):
+    scenario = short_experiment(experiment, impact_aware=False)
+    result = run_experiment(dataclasses.replace(scenario, duration=0.2))
+    bounds = np.asarray(experiment.controller.impulsive_torque_bounds)
+    assert result["contact_speed"] > 0.2
+    assert np.any(np.abs(result["torque"]) > bounds)
