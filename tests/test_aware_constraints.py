@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 
 from impact_drake.impact import aware_constraints as rows
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import (
     ImpulsePolyhedron, friction_cone_generators, impulse_to_joint_velocity,
     impulse_to_torque)
+from impact_drake.impact.predictions import SingularConfigurationError
 
 DT = 0.001
 W = np.array([[0.6, 0.1, 0.05],
@@ -180,3 +182,16 @@ def test_vertex_extremes_are_the_polyhedron_torque_bounds():
     np.testing.assert_allclose(
         rows.vertex_extremes(np.zeros(N_JOINTS), impulse_to_torque(J) @ C.T, speed),
         expected, rtol=1e-12)
+
+
+def test_per_tick_maps_agree_with_the_validated_ones():
+    mass, com, contact = 17.5, np.array([0.05, -0.02, 0.45]), np.array([0.55, 0.1, 0.3])
+    inertia = np.array([[1.2, 0.1, 0.0], [0.1, 1.5, -0.2], [0.0, -0.2, 0.6]])
+    W_crb = rows.crb_inverse_inertia(mass, inertia, contact - com)
+    np.testing.assert_allclose(W_crb, inverse_inertia_crb(mass, com, inertia, contact),
+                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rows.joint_velocity_jump_map(J, W_crb),
+                               impulse_to_joint_velocity(J, W_crb), rtol=1e-10, atol=1e-14)
+    singular = np.vstack([J[:2], J[0]])
+    with pytest.raises(SingularConfigurationError):
+        rows.joint_velocity_jump_map(singular, W_crb)

@@ -279,3 +279,21 @@ def test_closed_loop_unaware_exceeds_the_impulsive_torque_bound(experiment):
     bounds = np.asarray(experiment.controller.impulsive_torque_bounds)
     assert result["contact_speed"] > 0.2
     assert np.any(np.abs(result["torque"]) > bounds)
+
+
+def test_centroidal_constraints_bound_the_post_impact_angular_momentum(scene, experiment):
+    """Eq. 31 on (robust form, at every vertex): the post-impact centroidal
+    angular momentum L + (p - c)^ iota stays within the bound, which here is
+    tighter than eq. 30 and so lowers the speed; loose bounds change nothing."""
+    q = np.asarray(experiment.initial_q)
+    speeds = {}
+    for name, bounds in (("off", None), ("loose", [10.0] * 3), ("tight", [0.05] * 3)):
+        changes = {} if bounds is None else dict(centroidal_constraints=True,
+                                                 angular_momentum_bounds=bounds)
+        controller = make_controller(scene, experiment, **changes)
+        context = fixed_context(controller, q, np.zeros(7))
+        step(controller, context, 40)
+        assert output(controller, context, "qp_status")[:2].tolist() == [1.0, 0.0]
+        speeds[name] = -output(controller, context, "commanded_normal_velocity")[0]
+    assert speeds["loose"] == pytest.approx(speeds["off"], rel=1e-4)
+    assert 0 < speeds["tight"] < 0.9 * speeds["off"]

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .linalg import skew
+from .predictions import SingularConfigurationError
+
 #: Fraction of the acceleration limit the position-limit braking bound assumes,
 #: leaving the rest for the torque limits and the discretisation.
 BRAKING_FRACTION = 0.5
@@ -128,15 +131,36 @@ def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
     the polyhedron at vertices, so the bound holds for every impulse in it.
     """
     E = np.asarray(vertex_jumps, float)
-    d_qdd = np.asarray(d_qdd, float)
+    m, n = E.shape[0], len(g)
     e_max, e_min = E.max(axis=1), E.min(axis=1)
-    zeros = np.zeros((2 * E.shape[0], num_lambda))
-    A = np.hstack([np.vstack([d_qdd - np.outer(e_max, g), d_qdd - np.outer(e_min, g)]), zeros])
-    m = E.shape[0]
-    upper_rows = np.asarray(upper, float) - d + e_max * c0
-    lower_rows = np.asarray(lower, float) - d + e_min * c0
-    return LinearRows(A, np.concatenate([np.full(m, -np.inf), lower_rows]),
-                      np.concatenate([upper_rows, np.full(m, np.inf)]))
+    A = np.zeros((2 * m, n + num_lambda))
+    A[:m, :n] = d_qdd - np.outer(e_max, g)
+    A[m:, :n] = d_qdd - np.outer(e_min, g)
+    lower_rows = np.full(2 * m, -np.inf)
+    upper_rows = np.full(2 * m, np.inf)
+    upper_rows[:m] = upper - d + e_max * c0
+    lower_rows[m:] = lower - d + e_min * c0
+    return LinearRows(A, lower_rows, upper_rows)
+
+
+def crb_inverse_inertia(mass, inertia_com_W, com_to_contact_W):
+    """W_crb = 1/m 1 - p^ I^-1 p^ (eq. 24; jump paper eq. 20), the per-tick form
+    of `inverse_inertia.inverse_inertia_crb` for inputs a plant computed (no
+    input validation; the tests check they agree)."""
+    p_hat = skew(com_to_contact_W)
+    return np.eye(3) / mass - p_hat @ np.linalg.solve(inertia_com_W, p_hat)
+
+
+def joint_velocity_jump_map(J, W, max_condition=1e8):
+    """J^T (J J^T)^-1 W (eq. 15), the per-tick form of
+    `polyhedron.impulse_to_joint_velocity`; raises SingularConfigurationError
+    when cond(J J^T) > max_condition (assumption A.7)."""
+    JJt = J @ J.T
+    eigenvalues = np.linalg.eigvalsh(JJt)  # J J^T is symmetric
+    if not eigenvalues[-1] <= max_condition * eigenvalues[0]:
+        raise SingularConfigurationError(
+            f"J is singular or near singular: eigenvalues of J J^T {eigenvalues.tolist()}")
+    return J.T @ np.linalg.solve(JJt, W)
 
 
 def unit_speed_vertices(W, normal, generators, restitution):

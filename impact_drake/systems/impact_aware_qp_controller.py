@@ -10,8 +10,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.linalg import skew, unit_vector
-from impact_drake.impact.polyhedron import (
-    friction_cone_generators, impulse_to_joint_velocity, impulse_to_torque)
+from impact_drake.impact.polyhedron import friction_cone_generators, impulse_to_force
 from impact_drake.robot import (
     CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits)
 from impact_drake.systems.impulse_polyhedron_builder import CalcInverseInertia
@@ -151,6 +150,8 @@ class ImpactAwareQpController(LeafSystem):
         self._validate(config)
         self._restitution = tuple(float(c) for c in config.restitution)
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
+        self._peak_force_per_impulse = impulse_to_force(config.peak_factor,
+                                                        config.impact_duration)[0, 0]
         self._position_limits = joint_position_limits(plant, model_instance)
         self._velocity_limits = joint_velocity_limits(plant, model_instance)
         self._effort = joint_effort_limits(plant, model_instance)
@@ -320,10 +321,11 @@ class ImpactAwareQpController(LeafSystem):
         """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
         eqs. 29-32 at the polyhedron's vertices (robust form)."""
         c, n, dt, point = self._config, self._n, self._dt, plan.point
-        W = CalcInverseInertia(point, c.inverse_inertia)
+        W = (rows.crb_inverse_inertia(point.mass, point.inertia_com_W, point.com_to_contact_W)
+             if c.inverse_inertia == "crb" else CalcInverseInertia(point, c.inverse_inertia))
         C = rows.unit_speed_vertices(W, self._normal, self._K, self._restitution).T
-        J_dq = impulse_to_joint_velocity(point.J, W)
-        J_tau = impulse_to_torque(point.J, c.peak_factor, c.impact_duration)
+        J_dq = rows.joint_velocity_jump_map(point.J, W)
+        J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
         plan.W, plan.J_dq = W, J_dq
         plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
         maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),                # eq. 29
