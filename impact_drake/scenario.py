@@ -201,6 +201,9 @@ def ValidateScenario(scenario):
         if controller.inverse_inertia not in ("crb", "gm"):
             raise ScenarioError(f"'controller.inverse_inertia' must be crb or gm, "
                                 f"got '{controller.inverse_inertia}'")
+        if controller.solver not in ("osqp", "clarabel"):
+            raise ScenarioError(f"'controller.solver' must be osqp or clarabel, "
+                                f"got '{controller.solver}'")
     return scenario
 
 

@@ -51,7 +51,8 @@ def test_driving_into_a_position_limit_at_the_box_never_crosses_it():
     """Forward invariance of the discrete scheme: always accelerate as hard as
     the box allows toward the upper limit, integrate v+ = v + a dt,
     q+ = q + v+ dt, and the joint stops at the limit."""
-    q_limits, v_limits, a_max = (np.array([-1.0]), np.array([0.3])), (-np.array([2.0]), np.array([2.0])), 10.0
+    q_limits, v_limits, a_max = (np.array([-1.0]), np.array([0.3])), (-np.array([2.0]),
+                                                                       np.array([2.0])), 10.0
     q, v = np.array([0.0]), np.array([0.0])
     for _ in range(3000):
         lb, ub = rows.joint_acceleration_bounds(q, v, q_limits, v_limits, a_max, DT)
@@ -66,8 +67,8 @@ def test_driving_into_a_position_limit_at_the_box_never_crosses_it():
 def test_joint_box_outside_the_safe_set_is_full_braking_not_empty():
     # Past the upper position limit and moving further at the velocity limit.
     lb, ub = rows.joint_acceleration_bounds(
-        np.array([1.01]), np.array([2.0]), (-np.ones(1), np.ones(1)), (-2 * np.ones(1), 2 * np.ones(1)),
-        15.0, DT)
+        np.array([1.01]), np.array([2.0]), (-np.ones(1), np.ones(1)),
+        (-2 * np.ones(1), 2 * np.ones(1)), 15.0, DT)
     assert lb[0] == pytest.approx(-15.0) and ub[0] == pytest.approx(-15.0)
 
 

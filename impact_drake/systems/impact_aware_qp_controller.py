@@ -37,8 +37,9 @@ class ControllerStatistics:
     The predictions are those of the last tick with the aware constraints on
     (None if there was none): the approach speed -v_n^- the QP commanded,
     max over the polyhedron of |J^T a iota / dt| (eq. 30) and of the
-    post-impact |q_dot| (eq. 29) per joint, the eq. 21 joint-velocity jump and
-    the lambda form's chosen impulse K lambda (zeros in the robust form)."""
+    post-impact |q_dot| (eq. 29) per joint, the eq. 21 joint-velocity jump
+    J^T (J J^T)^-1 W iota_n (iota_n: eq. 12 with c_lo) and the lambda form's
+    chosen impulse K lambda (zeros in the robust form)."""
     steps: int
     step_ms_median: float
     step_ms_p99: float
@@ -72,8 +73,9 @@ def _check_keys(name, mapping, keys):
 class ImpactAwareQpController(LeafSystem):
     """The impact-aware task-space QP (eqs. 34-36) as a kinematic controller.
 
-    Every control period it solves, with OSQP, one MathematicalProgram built
-    once and updated in place, in x = [q_ddot (n); lambda (N)]:
+    Every control period it solves one MathematicalProgram, built once and
+    updated in place, with OSQP (or Clarabel: `solver`), in x = [q_ddot (n);
+    lambda (N)] (lambda only in the lambda form):
 
       min  sum_i w_i ||e_i||^2                                     (eq. 5)
       e_v = J q_ddot + Jdot v - K_v (v_target - J v)   tool-tip velocity
@@ -82,10 +84,11 @@ class ImpactAwareQpController(LeafSystem):
       e_r = [q_ddot; lambda]                           regularisation
       s.t. joint position, velocity, acceleration limits (discrete time,
            see `aware_constraints.joint_acceleration_bounds`), torque limits
-           M q_ddot + h within the effort limits (eq. 2), and, while the tool
-           tip is within `aware_distance` of the expected wall plane and no
-           impact was detected: the impulse polyhedron (eq. 33), post-impact
-           joint velocity (eq. 29, bounds eq. 37 = the joint velocity limits),
+           M q_ddot + h within the effort limits (eq. 2), and, while the
+           reference tool tip is within `aware_distance` of the expected wall
+           plane (n.(p - p_wall) <= aware_distance) and no impact was
+           detected: the impulse polyhedron (eq. 33), post-impact joint velocity
+           (eq. 29, bounds eq. 37 = the joint velocity limits),
            impulsive joint torque (eq. 30) and, if enabled, the centroidal
            constraints (eqs. 31-32); `robust` enforces eqs. 29-32 at every
            vertex of the polyhedron instead of for one chosen lambda.
@@ -104,6 +107,10 @@ class ImpactAwareQpController(LeafSystem):
     state, which the aware constraints kept within bounds, is feasible for
     the impact-unaware QP) and the tool pulls back along n at `retract_speed`
     for `retract_duration`, then holds.
+
+    Switching the aware constraints on while the tool is faster than they
+    allow is infeasible (Remark 5.1): `aware_distance` should cover the
+    approach.
 
     Faults: on a solver failure, an infeasible QP, a numerical error or a
     non-finite measured state, the command is the safe fallback (decelerate
@@ -277,12 +284,14 @@ class ImpactAwareQpController(LeafSystem):
         plant.SetVelocities(ctx, self._instance, v)
         point = self._impact_model.CalcFromContext(ctx)
         tool = CalcFrameKinematics(plant, ctx, self._tool_frame)
-        plan = _Plan(point=point, h=plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))
+        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)  # C v - tau_g
+        plan = _Plan(point=point, h=h)
         plan.c0, plan.g = rows.normal_velocity_prediction(
             self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
         distance = self._normal @ (point.contact_point_W - self._wall_point)
         plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
-        plan.Q, plan.b = self._task_cost(point, tool, q, v, self._target_velocity(now, retract_start))
+        plan.Q, plan.b = self._task_cost(point, tool, q, v,
+                                         self._target_velocity(now, retract_start))
         blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
         lambda_upper = 0.0
         if plan.aware:
