@@ -2,7 +2,11 @@
 # 5 cm farther than it is (expected_wall_offset -0.05 m along n). The
 # impact-aware constraints assume at every tick that the impact happens at the
 # next one (the one-step preview of Sec. 5.3), so while they are on, the
-# contact may come at any time: the surprise impact stays within the bounds.
+# contact may come at any time: the surprise impact stays within the bounds,
+# and the run is the same as experiment1.yaml. The offset only moves the
+# switch-on point: aware_distance (0.15 m) must cover the start distance
+# (0.08 m) plus the error, or the constraints come on when the tool is
+# already too fast (Remark 5.1) and the fallback brakes instead.
 plant_config:
   time_step: 0.0005
   discrete_contact_approximation: similar
