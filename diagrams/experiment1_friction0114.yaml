@@ -1,8 +1,7 @@
 # Panda Experiment 1, configuration two (QP paper Fig. 6): experiment1.yaml
 # with the lower-friction contact surface, mu = 0.114. The narrower friction
 # cone gives a narrower impulse polyhedron (Fig. 4) and so a higher feasible
-# contact velocity. (Drake combines the wall's 0.114 with the tool tip's
-# 0.279 into 0.162 for the simulated contact; the controller assumes 0.114.)
+# contact velocity.
 plant_config:
   time_step: 0.0005
   discrete_contact_approximation: similar
