@@ -9,6 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.diagram import MakeSimulationDiagram
+from impact_drake.scenario import ReferenceControllerConfig
 
 
 @dataclasses.dataclass
@@ -30,6 +31,8 @@ class SimulationResult:
     wall_time: float
     sim_duration: float
     root_context: object = None   # the Diagram's context after the run
+    controller_logs: dict = dataclasses.field(default_factory=dict)  # name -> (n, N)
+    controller_log_times: np.ndarray = None
 
     @property
     def tool_normal_velocity(self):
@@ -88,21 +91,60 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
     impact_state = log("impact_state").data()
     tool_p, tool_v = _tool_kinematics(built, q, v)
     detected = bool(impact_state[0, -1] > 0.5)
+    base = {"state", "contact_force_W", "desired_state", "impact_state", "net_actuation"}
+    controller_logs = {name: log(name).data() for name in built.loggers if name not in base}
+    controller_log_times = (log(next(iter(controller_logs))).sample_times()
+                            if controller_logs else None)
     return SimulationResult(
         scenario=scenario, built=built, times=state.sample_times(), q=q, v=v,
         q_desired=desired[:n], v_desired=desired[n:],
         contact_force_W=log("contact_force_W").data(), net_actuation=log("net_actuation").data(),
         tool_position_W=tool_p, tool_velocity_W=tool_v, impact_detected=detected,
         impact_time=float(impact_state[1, -1]) if detected else None,
-        wall_time=wall_time, sim_duration=duration, root_context=context)
+        wall_time=wall_time, sim_duration=duration, root_context=context,
+        controller_logs=controller_logs, controller_log_times=controller_log_times)
 
 
-def Summarize(result):
-    """The summary dictionary written to `<scenario>.summary.json` (SI units)."""
+def _controller_fields(result):
+    """Summary keys that depend on the controller (None where not applicable)."""
+    config = result.scenario.controller
+    fields = {"controller": "reference", "reference_velocity": None, "robust": None,
+              "predicted_impulsive_torque_bound": None, "impulsive_torque_bounds": None,
+              "qp_failures": None, "controller_step_ms_median": None,
+              "controller_step_ms_p99": None}
+    if isinstance(config, ReferenceControllerConfig):
+        fields["reference_velocity"] = config.approach_speed
+        return fields
+    controller = result.built.controller
+    stats = controller.GetStatistics(controller.GetMyContextFromRoot(result.root_context))
+    fields.update({
+        "controller": "impact_aware_qp" if config.impact_aware else "impact_unaware_qp",
+        "reference_velocity": config.reference_velocity,
+        "robust": config.robust,
+        "predicted_impulsive_torque_bound": _list(stats.impulsive_torque_bound),
+        "impulsive_torque_bounds": list(config.impulsive_torque_bounds),
+        "qp_failures": stats.failures,
+        "controller_step_ms_median": stats.step_ms_median,
+        "controller_step_ms_p99": stats.step_ms_p99})
+    return fields
+
+
+def _list(array):
+    return None if array is None else np.asarray(array, float).tolist()
+
+
+def Summarize(result, report=None):
+    """The summary dictionary written to `<scenario>.summary.json` (SI units).
+
+    `report` is the run's ImpactReport (computed when None). Impact keys are
+    None when there was no impact.
+    """
+    from impact_drake.impact_report import AnalyzeImpact
+    report = AnalyzeImpact(result) if report is None else report
     interval = first_impact_interval(result.times, result.contact_force_W)
     plant, robot = result.built.plant, result.built.robot
     v_limits = plant.GetVelocitiesFromArray(robot, plant.GetVelocityUpperLimits())
-    return {
+    summary = {
         "sim_duration": result.sim_duration,
         "wall_time": result.wall_time,
         "real_time_factor": result.sim_duration / result.wall_time,
@@ -115,3 +157,16 @@ def Summarize(result):
         "joint_velocity_limits": v_limits.tolist(),
         "max_abs_joint_velocity": np.abs(result.v).max(axis=1).tolist(),
     }
+    summary.update(_controller_fields(result))
+    summary.update({
+        "contact_velocity_at_impact": report.contact_velocity if report else None,
+        "impact_window_impulse_W": _list(report.impact_impulse_W) if report else None,
+        "impulse_inside_polyhedron": report.inside_polyhedron if report else None,
+        "predicted_dq_crb": _list(report.predictions.dq_crb[report.actuated])
+        if report and report.predictions else None,
+        "measured_dq": _list(report.measured_dq) if report else None,
+        "max_abs_post_impact_joint_velocity":
+            _list(report.max_abs_post_impact_joint_velocity) if report else None,
+        "measured_impulsive_torque": _list(report.measured_impulsive_torque) if report else None,
+    })
+    return summary

@@ -13,17 +13,12 @@ from impact_drake.analysis import first_impact_interval
 from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, impulse_to_torque
-from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.robot import CalcFrameKinematics, joint_velocity_limits
-from impact_drake.scenario import LoadScenario
 from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
 
+from conftest import short_experiment
+
 DT = 0.001
-
-
-@pytest.fixture(scope="module")
-def experiment():
-    return LoadScenario(DIAGRAMS_DIR / "experiment1.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -253,14 +248,6 @@ def run_experiment(scenario):
     return dict(torque=torque, post_velocity=np.abs(state[7:, window]).max(axis=1),
                 contact_speed=-built.wall_normal_W @ kinematics.contact_velocity_W,
                 statistics=statistics, limits=joint_velocity_limits(built.plant, built.robot)[1])
-
-
-def short_experiment(experiment, **controller_changes):
-    """Experiment 1 with the plate 6 cm higher (the tip starts 2 cm above it)
-    so that the run is short."""
-    wall = dataclasses.replace(experiment.wall, translation=[0.6, 0.0, 0.21])
-    controller = dataclasses.replace(experiment.controller, **controller_changes)
-    return dataclasses.replace(experiment, wall=wall, controller=controller, duration=0.45)
 
 
 def test_closed_loop_experiment1_stays_within_every_bound(experiment):

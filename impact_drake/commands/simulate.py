@@ -22,6 +22,7 @@ def add_parser(sub):
 
 
 def run(args):
+    from impact_drake.impact_report import AnalyzeImpact
     from impact_drake.plots import WriteSimulationPlots
     from impact_drake.simulation import RunSimulation, Summarize
 
@@ -38,11 +39,12 @@ def run(args):
         print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
     print(f"Simulating {args.scenario} ...", file=sys.stderr)
     result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration, record=True)
-    summary = Summarize(result)
+    report = AnalyzeImpact(result)
+    summary = Summarize(result, report)
     record.parent.mkdir(parents=True, exist_ok=True)
     record.write_text(meshcat.StaticHtml())
     write_json(summary_path, summary)
-    plots = WriteSimulationPlots(result, plots_dir, name)
+    plots = WriteSimulationPlots(result, plots_dir, name, report, summary)
     print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
           f"{summary['impact_detected']}; impulse_W "
           f"{[round(x, 4) for x in summary['impulse_W']]} N s; "

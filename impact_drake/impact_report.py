@@ -1,0 +1,101 @@
+"""What one simulated impact did, against what the papers' models predicted.
+
+`AnalyzeImpact(result)` reads a SimulationResult and evaluates, at the
+pre-impact state (the last logged sample before the contact starts):
+the contact velocity, the impulse polyhedron (the QP paper eq. 12) and the
+joint-velocity-jump predictions (the jump paper eqs. 6, 21, 23); and from the
+logs: the measured impulse, the measured jump dq° (the jump paper Sec. V-A),
+the post-impact joint velocities and the impulsive torques J^T a iota / dt
+(the QP paper eq. 16).
+
+The impulse of the impact is the contact force integrated over the first
+`impact_duration` (dt = 18 ms, the QP paper's) of the contact, or over the
+whole contact when it is shorter: after that window a controller that keeps
+pressing (the unaware QP decelerating into the wall) adds a sustained force
+that is not part of the impact. `impulse_W` of the summary is the whole first
+contact, for comparison.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from impact_drake.analysis import first_impact_interval, measured_velocity_jump
+from impact_drake.impact.predictions import predict_jumps
+from impact_drake.systems.impulse_polyhedron_builder import (
+    CalcInverseInertia, CalcPolyhedronSnapshot)
+
+JUMP_WINDOW_BEFORE = 0.005
+JUMP_WINDOW_AFTER = 0.020
+
+
+@dataclasses.dataclass(frozen=True)
+class ImpactReport:
+    contact_start: float
+    pre_impact_time: float
+    kinematics: object            # ImpactPointKinematics at the pre-impact state
+    normal_W: np.ndarray
+    v_minus_W: np.ndarray         # tool-tip velocity just before contact
+    contact_velocity: float       # -n . v^-, m/s, positive when approaching
+    impact_impulse_W: np.ndarray  # over the impact window (see module docstring)
+    snapshot: object              # PolyhedronSnapshot at the pre-impact state
+    inside_polyhedron: bool
+    predictions: object           # JumpPredictions at the pre-impact state
+    measured_dq: np.ndarray
+    max_abs_post_impact_joint_velocity: np.ndarray
+    measured_impulsive_torque: np.ndarray
+    peak_factor: float
+    impact_duration: float
+
+    @property
+    def actuated(self):
+        return self.kinematics.actuated_velocity_indices
+
+
+def _impact_window_impulse(times, forces, start, duration):
+    interval = first_impact_interval(times, forces)
+    end = min(interval.end, start + duration)
+    lo = max(np.searchsorted(times, start) - 1, 0)
+    hi = np.searchsorted(times, end, side="right")
+    return np.trapezoid(forces[:, lo:hi], times[lo:hi], axis=1)
+
+
+def AnalyzeImpact(result):
+    """An ImpactReport of the run's first impact; None if there was no contact
+    or no detection."""
+    interval = first_impact_interval(result.times, result.contact_force_W)
+    if interval is None or not result.impact_detected:
+        return None
+    built = result.built
+    params = built.polyhedron_builder.parameters
+    k = max(int(np.searchsorted(result.times, interval.start)) - 1, 0)
+    kinematics = built.impact_model.Calc(result.q[:, k], result.v[:, k])
+    n = built.wall_normal_W
+    v_minus = kinematics.contact_velocity_W
+    impulse = _impact_window_impulse(result.times, result.contact_force_W, interval.start,
+                                     params["impact_duration"])
+    snapshot = None
+    inside = False
+    if n @ v_minus < 0:
+        snapshot = CalcPolyhedronSnapshot(kinematics, n, v_minus, **params)
+        inside = bool(snapshot.polyhedron.contains(impulse))
+        predictions = predict_jumps(kinematics.M, kinematics.J,
+                                    CalcInverseInertia(kinematics, "crb"), n, v_minus,
+                                    params["restitution"][0])
+    else:
+        predictions = None
+    measured_dq, _ = measured_velocity_jump(result.times, result.v, result.impact_time,
+                                            JUMP_WINDOW_BEFORE, JUMP_WINDOW_AFTER)
+    post = (result.times >= interval.start) & (
+        result.times <= result.impact_time + JUMP_WINDOW_AFTER)
+    actuated = kinematics.actuated_velocity_indices
+    torque = (kinematics.J.T @ impulse)[actuated] * params["peak_factor"] / params[
+        "impact_duration"]
+    return ImpactReport(
+        contact_start=interval.start, pre_impact_time=float(result.times[k]),
+        kinematics=kinematics, normal_W=n, v_minus_W=v_minus,
+        contact_velocity=float(-n @ v_minus), impact_impulse_W=impulse, snapshot=snapshot,
+        inside_polyhedron=inside, predictions=predictions, measured_dq=measured_dq,
+        max_abs_post_impact_joint_velocity=np.abs(result.v[:, post]).max(axis=1),
+        measured_impulsive_torque=torque, peak_factor=params["peak_factor"],
+        impact_duration=params["impact_duration"])
