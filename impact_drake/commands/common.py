@@ -44,3 +44,15 @@ def parse_vector(text, length, flag):
     if not np.all(np.isfinite(array)):
         raise UsageError(f"{flag} '{text}' has a non-finite entry (NaN or inf)")
     return array
+
+
+def add_impact_state_arguments(parser, default_scenario):
+    """--scenario, --q, --velocity, --normal: the pre-impact state that the
+    `predict` and `polyhedron` commands evaluate (world coordinates)."""
+    parser.add_argument("--scenario", default=str(default_scenario),
+                        help="scenario YAML (default: %(default)s)")
+    parser.add_argument("--q", required=True, help="joint positions q1,...,q7 (rad)")
+    parser.add_argument("--velocity", required=True,
+                        help="tool-tip velocity just before impact vx,vy,vz (m/s)")
+    parser.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall toward "
+                                         "the robot (default: the scenario wall's)")

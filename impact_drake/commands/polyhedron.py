@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from impact_drake.commands.common import UsageError, parse_vector
+from impact_drake.commands.common import UsageError, add_impact_state_arguments, parse_vector
 from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.polyhedron import (
@@ -37,13 +37,7 @@ def add_parser(sub):
                     "and its projections (eqs. 13-18). Every vector is in world "
                     "coordinates; write a value that starts with a minus sign as "
                     "--velocity=-0.1,0,-0.15.")
-    polyhedron.add_argument("--scenario", default=str(DEFAULT_SCENARIO),
-                            help="scenario YAML (default: %(default)s)")
-    polyhedron.add_argument("--q", required=True, help="joint positions q1,...,q7 (rad)")
-    polyhedron.add_argument("--velocity", required=True,
-                            help="tool-tip velocity just before impact vx,vy,vz (m/s)")
-    polyhedron.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall "
-                                             "toward the robot (default: the scenario wall's)")
+    add_impact_state_arguments(polyhedron, DEFAULT_SCENARIO)
     polyhedron.add_argument("--friction", type=float,
                             help="Coulomb friction mu > 0 (default: the scenario wall's)")
     polyhedron.add_argument("--restitution", default="0,0.3",

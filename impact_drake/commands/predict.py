@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from impact_drake.commands.common import UsageError, parse_vector
+from impact_drake.commands.common import UsageError, add_impact_state_arguments, parse_vector
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.linalg import unit_vector
@@ -24,13 +24,7 @@ def add_parser(sub):
                     "impact-induced joint velocity jump. Every vector is in world "
                     "coordinates; write a value that starts with a minus sign as "
                     "--normal=-1,0,0.")
-    predict.add_argument("--scenario", default=str(DEFAULT_SCENARIO),
-                         help="scenario YAML (default: %(default)s)")
-    predict.add_argument("--q", required=True, help="joint positions q1,...,q7 (rad)")
-    predict.add_argument("--velocity", required=True,
-                         help="tool-tip velocity just before impact vx,vy,vz (m/s)")
-    predict.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall toward "
-                                          "the robot (default: the scenario wall's)")
+    add_impact_state_arguments(predict, DEFAULT_SCENARIO)
     predict.add_argument("--restitution", default="0",
                          help="coefficient of restitution in [0, 1] (default: 0)")
     predict.add_argument("--json", action="store_true", help="print JSON instead of a table")
