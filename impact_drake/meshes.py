@@ -72,7 +72,7 @@ def read_collada_triangles(path):
 
 
 def write_obj(path, vertices, faces):
-    lines = [f"# converted from Franka's panda_description (Apache-2.0)\n"]
+    lines = ["# converted from Franka's panda_description (Apache-2.0)\n"]
     lines += [f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in vertices]
     lines += [f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces]
     path.write_text("".join(lines))

@@ -688,12 +688,12 @@ def _honesty(summary):
         + f"{100 * impulse['in_polyhedron_fraction']:.0f} % of the measured impulses lie "
         f"in the W_crb impulse polyhedron, {100 * impulse['in_polyhedron_gm_fraction']:.0f} "
         "% in the W_gm one.",
-        f"The measured dq° window also contains the controller's switch from approach to "
+        "The measured dq° window also contains the controller's switch from approach to "
         f"retract: the change of the desired joint velocity over the window matches dq° "
         f"with a mean average error of {commanded:.4f} rad/s, "
-        + (f"lower than any of the three models: the simulated PD tracks the retract "
-           f"command within the 20 ms window, so dq° here measures the kinematic "
-           f"controller more than the impact."
+        + ("lower than any of the three models: the simulated PD tracks the retract "
+           "command within the 20 ms window, so dq° here measures the kinematic "
+           "controller more than the impact."
            if commanded < table[best] else
            f"higher than {names[best]}'s, so the impact, not the command, dominates dq°.")
         + " Measured against that command instead of dq°, the errors are " + ", ".join(

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 
 from impact_drake.impact import aware_constraints as rows
-from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import (
     ImpulsePolyhedron, friction_cone_generators, impulse_to_joint_velocity,
-    impulse_to_torque)
-from impact_drake.impact.predictions import SingularConfigurationError
+    impulse_to_torque, vertex_coefficients)
+from impact_drake.impact.predictions import SingularConfigurationError, task_space_jump_map
 
 DT = 0.001
 W = np.array([[0.6, 0.1, 0.05],
@@ -118,7 +117,7 @@ def test_restitution_planes_are_the_polyhedron_for_the_predicted_v_n():
 def test_unit_speed_vertices_match_the_polyhedron():
     K = friction_cone_generators(NORMAL, None, MU, 8)
     poly = ImpulsePolyhedron.build(W, NORMAL, [0.01, 0.0, -0.4], MU, RESTITUTION)
-    np.testing.assert_allclose(rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION),
+    np.testing.assert_allclose(vertex_coefficients(W, NORMAL, K, RESTITUTION),
                                poly.vertex_coefficients, rtol=1e-12)
 
 
@@ -126,7 +125,7 @@ def test_unit_speed_vertices_reject_an_unbounded_set():
     K = friction_cone_generators(NORMAL, None, 50.0, 8)  # rays almost tangential
     W_skew = np.array([[1.0, 0.0, 0.9], [0.0, 1.0, 0.0], [0.9, 0.0, 1.0]])
     with pytest.raises(ValueError, match="unbounded"):
-        rows.unit_speed_vertices(W_skew, NORMAL, K, RESTITUTION)
+        vertex_coefficients(W_skew, NORMAL, K, RESTITUTION)
 
 
 def test_vertex_form_is_the_template_at_every_vertex():
@@ -134,7 +133,7 @@ def test_vertex_form_is_the_template_at_every_vertex():
     hold at all 2N vertices of the polyhedron at v_n^- = c0 + g . q_ddot."""
     rng = np.random.default_rng(2)
     K = friction_cone_generators(NORMAL, None, MU, 8)
-    C = rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION)
+    C = vertex_coefficients(W, NORMAL, K, RESTITUTION)
     J_dq = impulse_to_joint_velocity(J, W)
     J_tau = impulse_to_torque(J)
     v = np.full(N_JOINTS, 0.3)
@@ -176,7 +175,7 @@ def test_lambda_form_is_the_template_for_one_impulse():
 
 def test_vertex_extremes_are_the_polyhedron_torque_bounds():
     K = friction_cone_generators(NORMAL, None, MU, 8)
-    C = rows.unit_speed_vertices(W, NORMAL, K, RESTITUTION)
+    C = vertex_coefficients(W, NORMAL, K, RESTITUTION)
     speed = 0.2
     poly = ImpulsePolyhedron.build(W, NORMAL, -speed * NORMAL, MU, RESTITUTION)
     expected = np.abs(poly.torque_vertices(J)).max(axis=0)
@@ -185,14 +184,8 @@ def test_vertex_extremes_are_the_polyhedron_torque_bounds():
         expected, rtol=1e-12)
 
 
-def test_per_tick_maps_agree_with_the_validated_ones():
-    mass, com, contact = 17.5, np.array([0.05, -0.02, 0.45]), np.array([0.55, 0.1, 0.3])
-    inertia = np.array([[1.2, 0.1, 0.0], [0.1, 1.5, -0.2], [0.0, -0.2, 0.6]])
-    W_crb = rows.crb_inverse_inertia(mass, inertia, contact - com)
-    np.testing.assert_allclose(W_crb, inverse_inertia_crb(mass, com, inertia, contact),
-                               rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(rows.joint_velocity_jump_map(J, W_crb),
-                               impulse_to_joint_velocity(J, W_crb), rtol=1e-10, atol=1e-14)
+def test_per_tick_jump_map_rejects_a_singular_jacobian():
+    W = np.diag([0.2, 0.3, 0.25])
     singular = np.vstack([J[:2], J[0]])
-    with pytest.raises(SingularConfigurationError):
-        rows.joint_velocity_jump_map(singular, W_crb)
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        task_space_jump_map(singular, W)

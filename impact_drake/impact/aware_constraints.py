@@ -22,8 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import skew
-from .predictions import SingularConfigurationError
 
 #: Fraction of the acceleration limit the position-limit braking bound assumes,
 #: leaving the rest for the torque limits and the discretisation.
@@ -141,44 +139,6 @@ def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
     upper_rows[:m] = upper - d + e_max * c0
     lower_rows[m:] = lower - d + e_min * c0
     return LinearRows(A, lower_rows, upper_rows)
-
-
-def crb_inverse_inertia(mass, inertia_com_W, com_to_contact_W):
-    """W_crb = 1/m 1 - p^ I^-1 p^ (eq. 24; jump paper eq. 20), the per-tick form
-    of `inverse_inertia.inverse_inertia_crb` for inputs a plant computed (no
-    input validation; the tests check they agree)."""
-    p_hat = skew(com_to_contact_W)
-    return np.eye(3) / mass - p_hat @ np.linalg.solve(inertia_com_W, p_hat)
-
-
-def joint_velocity_jump_map(J, W, max_condition=1e8):
-    """J^T (J J^T)^-1 W (eq. 15), the per-tick form of
-    `polyhedron.impulse_to_joint_velocity`; raises SingularConfigurationError
-    when cond(J J^T) > max_condition (assumption A.7)."""
-    JJt = J @ J.T
-    eigenvalues = np.linalg.eigvalsh(JJt)  # J J^T is symmetric
-    if not eigenvalues[-1] <= max_condition * eigenvalues[0]:
-        raise SingularConfigurationError(
-            f"J is singular or near singular: eigenvalues of J J^T {eigenvalues.tolist()}")
-    return J.T @ np.linalg.solve(JJt, W)
-
-
-def unit_speed_vertices(W, normal, generators, restitution):
-    """The impulse polyhedron's vertices per unit approach speed (2N x 3), in
-    the row order of `ImpulsePolyhedron.vertex_coefficients`: ray k_i meets
-    the plane n^T W iota = (1 + c) s (eqs. 10-12) at s (1 + c) k_i / (n^T W k_i).
-
-    The per-tick path of the controller, without `ImpulsePolyhedron.build`'s
-    input validation and H-representation; raises ValueError when a ray never
-    reaches the planes (n^T W k_i <= 0: the set is unbounded).
-    """
-    reach = (np.asarray(W, float).T @ normal) @ generators
-    if not np.all(reach > 0):
-        raise ValueError(f"impulse set is unbounded: n^T W k = {reach.tolist()} has an "
-                         "entry <= 0")
-    per_speed = generators.T / reach[:, None]
-    c_lo, c_hi = restitution
-    return np.vstack([(1.0 + c_lo) * per_speed, (1.0 + c_hi) * per_speed])
 
 
 def vertex_extremes(d, vertex_jumps, speed):

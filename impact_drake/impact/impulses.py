@@ -5,8 +5,6 @@ robot. An approaching tool has n . v^- < 0, and the impulse the wall applies
 to the robot points along +n (iota_n > 0).
 """
 
-import numpy as np
-
 from impact_drake.impact.inverse_inertia import as_matrix, as_vector, cholesky_solve
 from impact_drake.impact.linalg import unit_vector
 

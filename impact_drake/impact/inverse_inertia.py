@@ -99,9 +99,16 @@ def rigid_body_inverse_inertia(mass, inertia_com, r):
     mass = as_positive_scalar(mass, "mass")
     inertia_com = as_matrix(inertia_com, (3, 3), "inertia_com")
     r = as_vector(r, 3, "r")
-    # -r^ I^-1 r^ = (r^)^T I^-1 r^ = X^T X with X = L^-1 r^ and I = L L^T.
-    L = cholesky_factor(inertia_com, "inertia_com")
-    X = np.linalg.solve(L, skew(r))
+    cholesky_factor(inertia_com, "inertia_com")  # symmetric positive definite
+    return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)
+
+
+def rigid_body_inverse_inertia_unchecked(mass, inertia_com, r):
+    """rigid_body_inverse_inertia without input validation, for values a
+    plant computed at every control tick (eq. 20 / the QP paper's eq. 24)."""
+    # -r^ I^-1 r^ = (r^)^T I^-1 r^ = X^T X with X = L^-1 r^ and I = L L^T:
+    # symmetric by construction.
+    X = np.linalg.solve(np.linalg.cholesky(inertia_com), skew(r))
     return np.eye(3) / mass + X.T @ X
 
 

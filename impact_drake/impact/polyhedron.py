@@ -22,9 +22,9 @@ import numpy as np
 
 from .impulses import SeparatingVelocityError, check_restitution
 from .inverse_inertia import (
-    as_matrix, as_positive_scalar, as_vector, cholesky_factor, cholesky_solve)
+    as_matrix, as_positive_scalar, as_vector, cholesky_factor)
 from .linalg import skew, tangent_basis as _default_tangent_basis, unit_vector
-from .predictions import check_not_singular
+from .predictions import task_space_jump_map
 
 #: Peak-force heuristic f <= a iota / dt of eq. 14, with the values the QP
 #: paper chose for the Panda (Sec. 6.1.2): a = 3, dt = 18 ms.
@@ -117,6 +117,29 @@ def friction_cone_generators(normal, tangent_basis, mu, num_generators,
 # The impulse polyhedron (eq. 12)
 
 
+def vertex_coefficients(W, normal, generators, restitution):
+    """The polyhedron's vertices per unit approach speed (2N x 3): ray k_i
+    meets the plane n^T W iota = -(1 + c) v_n at s = (1 + c) / (n^T W k_i)
+    per unit of -v_n (eqs. 10-12). Rows 0..N-1 at c_lo, N..2N-1 at c_hi.
+
+    No input validation (the controller calls it every tick); raises
+    ValueError when a ray never reaches the planes (n^T W k_i <= 0: friction
+    so high for W's coupling that the set is unbounded).
+    """
+    K = generators
+    reach = (W.T @ normal) @ K  # n^T W k_i, the normal velocity jump per unit of ray i
+    tiny = 1e-12 * np.linalg.norm(W) * np.linalg.norm(K, axis=0)
+    if np.any(reach <= tiny):
+        i = int(np.argmin(reach))
+        raise ValueError(
+            f"impulse set is unbounded: generator {i} (k = {K[:, i].tolist()}) "
+            f"has n^T W k = {reach[i]!r} <= 0, so that ray never reaches the planes "
+            "of restitution: the friction is too high for the coupling in W")
+    per_speed = K.T / reach[:, None]  # N x 3, the ray points with n^T W x = 1
+    c_lo, c_hi = restitution
+    return np.vstack([(1.0 + c_lo) * per_speed, (1.0 + c_hi) * per_speed])
+
+
 @dataclass(frozen=True, eq=False)
 class ImpulsePolyhedron:
     """The set of impulses X_iota (eq. 12), in both V- and H-representation.
@@ -183,21 +206,8 @@ class ImpulsePolyhedron:
         K = friction_cone_generators(n, T, mu, num_generators, approximation)
         N = K.shape[1]
 
-        # n^T W iota = w . iota: the normal velocity change due to iota.
-        w = W.T @ n
-        reach = w @ K  # n^T W k_i, the normal velocity jump per unit of ray i
-        tiny = 1e-12 * np.linalg.norm(W) * np.linalg.norm(K, axis=0)
-        if np.any(reach <= tiny):
-            i = int(np.argmin(reach))
-            raise ValueError(
-                f"impulse set is unbounded: generator {i} (k = {K[:, i].tolist()}) "
-                f"has n^T W k = {reach[i]!r} <= 0, so that ray never reaches "
-                f"the planes of restitution; friction mu={mu!r} is too high "
-                "for the coupling in W")
-        # Ray i meets the plane n^T W iota = -(1 + c) v_n at s = -(1+c) v_n / reach_i.
-        per_speed = K.T / reach[:, None]  # N x 3, the ray points with w . x = 1
-        coefficients = np.vstack([(1.0 + c_lo) * per_speed,
-                                  (1.0 + c_hi) * per_speed])
+        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi))
+        w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
 
         faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
         faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
@@ -290,8 +300,7 @@ def impulse_to_joint_velocity(J, W):
     """
     J = as_matrix(J, (3, None), "J")
     W = as_matrix(W, (3, 3), "W")
-    check_not_singular(J)  # SingularConfigurationError, a ValueError
-    return J.T @ cholesky_solve(J @ J.T, W, "J J^T")
+    return task_space_jump_map(J, W)  # SingularConfigurationError, a ValueError
 
 
 def impulse_to_torque(J, peak_factor=DEFAULT_PEAK_FACTOR,

@@ -20,6 +20,19 @@ class SingularConfigurationError(ValueError):
     """The contact Jacobian is (near) singular: J J^T cannot be solved reliably."""
 
 
+def _raise_if_singular(JJt, max_condition):
+    """cond(J J^T) from its eigenvalues (it is symmetric); raises
+    SingularConfigurationError above max_condition, returns it otherwise."""
+    eigenvalues = np.linalg.eigvalsh(JJt)
+    condition = (float(eigenvalues[-1] / eigenvalues[0]) if eigenvalues[0] > 0
+                 else float("inf"))
+    if not condition <= max_condition:  # also catches inf / nan
+        raise SingularConfigurationError(
+            f"J is singular or near singular: cond(J J^T) = {condition:.3e} "
+            f"> max_condition = {max_condition:.3e}")
+    return condition
+
+
 def check_not_singular(J, max_condition=1e8):
     """Raise SingularConfigurationError if cond(J J^T) > max_condition (assumption 5).
 
@@ -29,12 +42,17 @@ def check_not_singular(J, max_condition=1e8):
     max_condition = float(max_condition)
     if not max_condition >= 1.0:
         raise ValueError(f"max_condition must be >= 1, got {max_condition!r}")
-    condition = float(np.linalg.cond(J @ J.T))
-    if not condition <= max_condition:  # also catches inf / nan
-        raise SingularConfigurationError(
-            f"J is singular or near singular: cond(J J^T) = {condition:.3e} "
-            f"> max_condition = {max_condition:.3e}")
-    return condition
+    return _raise_if_singular(J @ J.T, max_condition)
+
+
+def task_space_jump_map(J, W, max_condition=1e8):
+    """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
+    paper's eq. 15). No input validation, for values a plant computed at every
+    control tick; raises SingularConfigurationError when cond(J J^T) >
+    max_condition."""
+    JJt = J @ J.T
+    _raise_if_singular(JJt, max_condition)
+    return J.T @ np.linalg.solve(JJt, W)
 
 
 def predict_classical(M, J, impulse):
@@ -54,8 +72,7 @@ def predict_task_space(J, W, impulse):
     J = as_matrix(J, (3, None), "J")
     W = as_matrix(W, (3, 3), "W")
     impulse = as_vector(impulse, 3, "impulse")
-    check_not_singular(J)
-    return J.T @ cholesky_solve(J @ J.T, W @ impulse, "J J^T")
+    return task_space_jump_map(J, W) @ impulse
 
 
 def _read_only(array):

@@ -9,8 +9,11 @@ from pydrake.solvers import (
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact import aware_constraints as rows
+from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.linalg import skew, unit_vector
-from impact_drake.impact.polyhedron import friction_cone_generators, impulse_to_force
+from impact_drake.impact.polyhedron import (
+    friction_cone_generators, impulse_to_force, vertex_coefficients)
+from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.robot import (
     CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits)
 from impact_drake.systems.impulse_polyhedron_builder import CalcInverseInertia
@@ -278,7 +281,7 @@ class ImpactAwareQpController(LeafSystem):
 
     def _plan(self, q, v, now, retract_start):
         """Kinematics at (q, v) and the program's coefficients for this tick."""
-        c, n, dt, N = self._config, self._n, self._dt, self._num_lambda
+        c, dt, N = self._config, self._dt, self._num_lambda
         plant, ctx = self._plant, self._plant_context
         plant.SetPositions(ctx, self._instance, q)
         plant.SetVelocities(ctx, self._instance, v)
@@ -330,10 +333,11 @@ class ImpactAwareQpController(LeafSystem):
         """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
         eqs. 29-32 at the polyhedron's vertices (robust form)."""
         c, n, dt, point = self._config, self._n, self._dt, plan.point
-        W = (rows.crb_inverse_inertia(point.mass, point.inertia_com_W, point.com_to_contact_W)
+        W = (rigid_body_inverse_inertia_unchecked(
+            point.mass, point.inertia_com_W, point.com_to_contact_W)
              if c.inverse_inertia == "crb" else CalcInverseInertia(point, c.inverse_inertia))
-        C = rows.unit_speed_vertices(W, self._normal, self._K, self._restitution).T
-        J_dq = rows.joint_velocity_jump_map(point.J, W)
+        C = vertex_coefficients(W, self._normal, self._K, self._restitution).T
+        J_dq = task_space_jump_map(point.J, W)
         J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
         plan.W, plan.J_dq = W, J_dq
         plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C

@@ -1,7 +1,6 @@
 """ToolVelocityReferenceController: drive the tool into the wall, pull back."""
 
 import numpy as np
-from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact.linalg import unit_vector
