@@ -10,10 +10,12 @@ from impact_drake.scenario import (
     ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
 
 
-@pytest.mark.parametrize("path", sorted(DIAGRAMS_DIR.glob("*.yaml")), ids=lambda p: p.name)
+# benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
+SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if p.name != "benchmark.yaml")
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
 def test_shipped_scenarios_load(path):
-    if path.name == "benchmark.yaml":
-        pytest.skip("benchmark.yaml is a sweep protocol, not a scenario (tests/test_sweep.py)")
     scenario = LoadScenario(path)
     assert len(scenario.initial_q) == 7
     assert scenario.duration > 0
