@@ -140,7 +140,8 @@ def _add_polyhedron_visualizer(builder, polyhedron, sensor, meshcat, scenario):
     builder.Connect(sensor.get_output_port(), impulse.get_input_port())
     visualizer = builder.AddSystem(ImpulsePolyhedronVisualizer(
         meshcat, num_generators=polyhedron.parameters["num_generators"],
-        publish_period=scenario.visualization.publish_period))
+        publish_period=scenario.visualization.publish_period,
+        meters_per_newton_second=scenario.visualization.polyhedron_scale))
     visualizer.set_name("impulse_polyhedron_visualizer")
     builder.Connect(polyhedron.GetOutputPort("impulse_polyhedron"),
                     visualizer.GetInputPort("impulse_polyhedron"))

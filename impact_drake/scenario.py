@@ -115,6 +115,7 @@ class MeshcatConfig:
     camera_target: typing.List[float] = dataclasses.field(
         default_factory=lambda: [0.35, 0.0, 0.35])
     show_polyhedron: bool = True
+    polyhedron_scale: float = 0.4   # metres per N s, for the polyhedron at the tool tip
 
 
 @dataclasses.dataclass
