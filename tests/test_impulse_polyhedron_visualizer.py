@@ -225,7 +225,7 @@ def test_simulation_recording_animates_the_polyhedron_and_marks_the_impulse(
     interval = first_impact_interval(result.times, result.contact_force_W)
     assert interval is not None and interval.start < 0.65
     # The marker's tip is apex + scale * impulse, the apex near the wall.
-    apex = head - 0.1 * interval.impulse_W
+    apex = head - scenario.visualization.polyhedron_scale * interval.impulse_W
     assert abs(result.built.wall_normal_W @ (apex - result.built.wall_point_W)) < 0.01
 
 
