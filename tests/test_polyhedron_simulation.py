@@ -78,9 +78,9 @@ def test_pre_impact_polyhedron_uses_the_scenario_and_the_approach(impacts, case)
 def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
     """Rows 0..N-1 of A (the cone faces, eq. 7) and row N+1 (c_r = 0.3, eq. 11).
 
-    For mu = 0.114 this holds at these two speeds (|iota_t| / iota_n = 0.108,
-    0.077) although the contact's friction is 0.162 (see the last test); of 30
-    impacts at 0.06-0.24 m/s and 0-20 degrees, one (0.12 m/s, 0.125) does not.
+    The contact's friction is the wall's mu (see the last test), so Coulomb's
+    law bounds |iota_t| / iota_n by mu: measured 0.19 and 0.10 for mu = 0.279,
+    0.075 and 0.063 for mu = 0.114, at 0.1 and 0.15 m/s.
     """
     impact = impacts[case]
     poly = impact.snapshot.polyhedron
@@ -99,10 +99,11 @@ def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
     "locked composite rigid body (assumption A.3); the simulated PD joints "
     "(kp 4000 N m/rad on joints 1-4) do not lock it during the 7.5-8 ms "
     "compression of the compliant contact. The tool's momentum balance closes "
-    "with the free-joint W_gm instead: n^T W_gm iota_comp + n^T J M^-1 int du "
-    "= 0.139 + 0.008 = 0.147 m/s for |v_n^-| = 0.150 m/s, and M^-1 (J^T iota "
-    "+ int du) gives the joint-velocity change to within 10% (joint 6: -0.34 "
-    "vs -0.37 rad/s measured; the CRB eq. 15 gives -0.01). So the impulse is "
+    "with the free-joint W_gm instead: over the compression, n^T W_gm iota_comp "
+    "+ n^T J M^-1 int du = 0.139 + 0.008 = 0.147 m/s for |v_n^-| = 0.150 m/s "
+    "(mu = 0.279; 0.145 + 0.007 = 0.152 m/s for mu = 0.114), and M^-1 (J^T "
+    "iota_comp + int du) gives the joint-velocity change to within 10% (joint "
+    "6: -0.34 vs -0.37 rad/s measured; the CRB eq. 15 gives -0.01). So the impulse is "
     "GM-sized: 0.70 N s at 0.15 m/s, against 1.11-1.44 N s for W_crb."))
 @pytest.mark.parametrize("case", CASES)
 def test_h11_impulse_inside_the_polyhedron(impacts, case):
