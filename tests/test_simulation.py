@@ -57,8 +57,10 @@ def test_simulate_command_writes_replay_summary_and_plots(tmp_path, capsys):
     assert "Meshcat replay" in capsys.readouterr().out
 
 
-def test_bad_duration_exits_2(tmp_path, capsys):
+@pytest.mark.parametrize("duration", ["-1", "inf", "nan"])
+def test_bad_duration_exits_2(tmp_path, capsys, duration):
     from impact_drake.paths import DIAGRAMS_DIR
     code = main(["simulate", str(DIAGRAMS_DIR / "reference_impact.yaml"),
-                 "--duration", "-1", "--out", str(tmp_path)])
-    assert code == 2 and "--duration" in capsys.readouterr().err
+                 "--duration", duration, "--out", str(tmp_path)])
+    assert code == 2 and f"--duration must be finite and > 0, got {duration}" in \
+        capsys.readouterr().err

@@ -1,5 +1,6 @@
 """`impact-drake simulate`: run a scenario's diagram, write replay, summary, plots."""
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -27,8 +28,8 @@ def run(args):
     from impact_drake.simulation import RunSimulation, Summarize
 
     scenario = LoadScenario(args.scenario)
-    if args.duration is not None and not args.duration > 0:
-        raise UsageError(f"--duration must be > 0, got {args.duration}")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UsageError(f"--duration must be finite and > 0, got {args.duration}")
     name = scenario_name(args.scenario)
     out = Path(args.out)
     record = Path(args.record) if args.record else out / f"{name}.html"
