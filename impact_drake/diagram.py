@@ -19,7 +19,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import DiscreteTimeIntegrator, LogVectorOutput
 
 from impact_drake.paths import PACKAGE_XML
-from impact_drake.robot import RobotImpactModel
+from impact_drake.robot import (
+    RobotImpactModel, describe_limit_violations, joint_limit_violations)
 from impact_drake.scenario import (
     ImpactAwareQpConfig, ReferenceControllerConfig, ScenarioError, resolve_model_path)
 from impact_drake.systems.contact_force_sensor import ContactForceSensor
@@ -57,7 +58,12 @@ def wall_pose(wall_config):
 
 
 def _load_directives(scenario):
-    directives = LoadModelDirectives(str(resolve_model_path(scenario.directives)))
+    path = resolve_model_path(scenario.directives)
+    try:
+        directives = LoadModelDirectives(str(path))
+    except RuntimeError as error:
+        raise ScenarioError(f"directives '{scenario.directives}' is not a Drake model "
+                            f"directives (*.dmd.yaml) file: {error}") from None
     wall_body = f"{scenario.wall_model}::{scenario.wall_model}"
     for directive in directives.directives:
         if directive.add_weld is not None and directive.add_weld.child == wall_body:
@@ -168,7 +174,11 @@ def MakeScenarioPlant(scenario, builder=None):
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
-    ProcessModelDirectives(_load_directives(scenario), plant, parser)
+    try:
+        ProcessModelDirectives(_load_directives(scenario), plant, parser)
+    except RuntimeError as error:
+        message = str(error).removeprefix("error: ")
+        raise ScenarioError(f"directives '{scenario.directives}': {message}") from None
     for name in (scenario.robot_model, scenario.wall_model):
         if not plant.HasModelInstanceNamed(name):
             raise ScenarioError(f"directives '{scenario.directives}' have no model '{name}'")
@@ -200,10 +210,15 @@ def MakeScenarioPlant(scenario, builder=None):
 
 
 def MakeSimulationDiagram(scenario, meshcat=None):
-    """Builds the Diagram of `scenario`; draws it in `meshcat` when given."""
+    """Builds the Diagram of `scenario`; draws it in `meshcat` when given.
+    Raises ScenarioError when `initial_q` is outside the joint limits."""
     builder = DiagramBuilder()
     scene = MakeScenarioPlant(scenario, builder)
     plant, scene_graph, robot = scene.plant, scene.scene_graph, scene.robot
+    outside = joint_limit_violations(plant, robot, scenario.initial_q)
+    if outside:
+        raise ScenarioError(f"'initial_q' is outside the joint limits: "
+                            f"{describe_limit_violations(outside)}")
     tool_body, tool_frame, normal_W = scene.tool_body, scene.tool_frame, scene.wall_normal_W
 
     gravity = builder.AddSystem(GravityCompensation(plant, robot))

@@ -224,6 +224,32 @@ def joint_position_limits(plant, model_instance=None):
                     plant.GetPositionsFromArray, model_instance))
 
 
+def joint_limit_violations(plant, model_instance, q):
+    """[(joint name, q_i, lower, upper)] for each single-dof joint of
+    `model_instance` whose position in `q` (the instance's positions) is
+    outside its limits; empty when all are within."""
+    lower, upper = joint_position_limits(plant, model_instance)
+    q = np.asarray(q, float)
+    # The plant's position index of each of the instance's positions.
+    plant_index = plant.GetPositionsFromArray(
+        model_instance, np.arange(plant.num_positions(), dtype=float)).astype(int).tolist()
+    joints = sorted((plant.get_joint(index) for index in plant.GetJointIndices(model_instance)
+                     if plant.get_joint(index).num_positions() == 1),
+                    key=lambda joint: joint.position_start())
+    violations = []
+    for joint in joints:
+        i = plant_index.index(joint.position_start())
+        if not lower[i] <= q[i] <= upper[i]:
+            violations.append((joint.name(), float(q[i]), float(lower[i]), float(upper[i])))
+    return violations
+
+
+def describe_limit_violations(violations):
+    """The joint_limit_violations list as text: "name = q not in [lo, hi]; ..."."""
+    return "; ".join(f"{name} = {value:g} not in [{lo:g}, {hi:g}]"
+                     for name, value, lo, hi in violations)
+
+
 def joint_velocity_limits(plant, model_instance=None):
     """(lower, upper) velocity limits, (nv,) or the model instance's share."""
     return (_select(plant.GetVelocityLowerLimits(),

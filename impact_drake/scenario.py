@@ -12,6 +12,7 @@ import math
 import typing
 from pathlib import Path
 
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
@@ -163,39 +164,78 @@ def _require_vector(name, value, length):
         raise ScenarioError(f"'{name}' must be finite, got {value}")
 
 
+def _require_number(name, value, minimum, inclusive=False):
+    """`value` finite and > minimum (>= with `inclusive`); ScenarioError naming it."""
+    if not (math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
+        raise ScenarioError(f"'{name}' must be finite and {'>=' if inclusive else '>'} "
+                            f"{minimum:g}, got {value}")
+
+
+def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
+    for name in positive:
+        _require_number(f"{prefix}.{name}", getattr(config, name), 0.0)
+    for name in nonnegative:
+        _require_number(f"{prefix}.{name}", getattr(config, name), 0.0, inclusive=True)
+    for name in finite:
+        _require_number(f"{prefix}.{name}", getattr(config, name), -math.inf)
+
+
 def ValidateScenario(scenario):
-    """Checks values that the YAML schema cannot; raises ScenarioError."""
+    """Checks values that the YAML schema cannot (lengths, finiteness, ranges,
+    choices); raises ScenarioError naming the key."""
     resolve_model_path(scenario.directives)
     _require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
     _require_vector("wall.translation", scenario.wall.translation, 3)
     _require_vector("wall.rpy_deg", scenario.wall.rpy_deg, 3)
-    if scenario.wall.friction <= 0:
-        raise ScenarioError(f"'wall.friction' must be > 0, got {scenario.wall.friction}")
-    if scenario.wall.stiffness <= 0 or scenario.wall.dissipation < 0:
-        raise ScenarioError("'wall.stiffness' must be > 0 and 'wall.dissipation' >= 0, "
-                            f"got {scenario.wall.stiffness}, {scenario.wall.dissipation}")
-    if not scenario.duration > 0:
-        raise ScenarioError(f"'duration' must be > 0, got {scenario.duration}")
-    if scenario.plant_config.time_step <= 0:
-        raise ScenarioError("'plant_config.time_step' must be > 0: PD-controlled "
-                            "actuators need a discrete plant")
+    _require_numbers("wall", scenario.wall, positive=("friction", "stiffness"),
+                     nonnegative=("dissipation",))
+    _require_number("duration", scenario.duration, 0.0)
+    if not (math.isfinite(scenario.plant_config.time_step)
+            and scenario.plant_config.time_step > 0):
+        raise ScenarioError("'plant_config.time_step' must be finite and > 0: PD-controlled "
+                            f"actuators need a discrete plant, got "
+                            f"{scenario.plant_config.time_step}")
     approximation = scenario.plant_config.discrete_contact_approximation
     if approximation not in ("sap", "similar", "lagged"):
         raise ScenarioError(
             f"'plant_config.discrete_contact_approximation' is '{approximation}'; "
             "the PD-controlled actuators need a SAP-based one: sap, similar or lagged")
-    unknown_rules = set(scenario.impact_detector.rules) - {"force", "torque"}
-    if unknown_rules or not scenario.impact_detector.rules:
+    detector = scenario.impact_detector
+    unknown_rules = set(detector.rules) - {"force", "torque"}
+    if unknown_rules or not detector.rules:
         raise ScenarioError(f"'impact_detector.rules' must be a non-empty subset of "
-                            f"[force, torque], got {scenario.impact_detector.rules}")
+                            f"[force, torque], got {detector.rules}")
+    _require_numbers("impact_detector", detector,
+                     positive=("force_threshold", "torque_threshold"))
+    if not all(1 <= joint <= NUM_JOINTS for joint in detector.torque_joints):
+        raise ScenarioError(f"'impact_detector.torque_joints' must be joint numbers "
+                            f"1..{NUM_JOINTS}, got {detector.torque_joints}")
+    visualization = scenario.visualization
+    _require_numbers("visualization", visualization,
+                     positive=("publish_period", "polyhedron_scale"))
+    _require_vector("visualization.camera_position", visualization.camera_position, 3)
+    _require_vector("visualization.camera_target", visualization.camera_target, 3)
     controller = scenario.controller
+    if isinstance(controller, ReferenceControllerConfig):
+        _require_numbers("controller", controller,
+                         positive=("approach_speed", "control_period"),
+                         nonnegative=("ramp_time", "retract_speed", "retract_duration",
+                                      "orientation_gain", "posture_gain"))
+        if controller.approach_direction_W is not None:
+            _require_vector("controller.approach_direction_W",
+                            controller.approach_direction_W, 3)
+            if not any(controller.approach_direction_W):
+                raise ScenarioError("'controller.approach_direction_W' is zero; "
+                                    "it has no direction")
     if isinstance(controller, ImpactAwareQpConfig):
+        _require_vector("controller.restitution", controller.restitution, 2)
         lo, hi = controller.restitution
         if not 0 <= lo <= hi <= 1:
             raise ScenarioError(f"'controller.restitution' must satisfy 0 <= lo <= hi <= 1, "
                                 f"got {controller.restitution}")
         _require_vector("controller.impulsive_torque_bounds",
                         controller.impulsive_torque_bounds, NUM_JOINTS)
+        _require_numbers("controller", controller, finite=("expected_wall_offset",))
         if controller.approximation not in ("outer", "inner"):
             raise ScenarioError(f"'controller.approximation' must be outer or inner, "
                                 f"got '{controller.approximation}'")
@@ -208,16 +248,33 @@ def ValidateScenario(scenario):
     return scenario
 
 
+def yaml_error_message(error):
+    """One line for an error of yaml_load_typed: a YAML syntax error as
+    "YAML syntax error at line L, column C: <problem>", anything else as is."""
+    if isinstance(error, yaml.MarkedYAMLError) and error.problem_mark is not None:
+        mark = error.problem_mark
+        context = ""
+        if error.context and error.context_mark is not None:
+            context = (f" ({error.context} that starts at line {error.context_mark.line + 1}, "
+                       f"column {error.context_mark.column + 1})")
+        return (f"YAML syntax error at line {mark.line + 1}, column {mark.column + 1}: "
+                f"{error.problem}{context}")
+    return str(error)
+
+
 def LoadScenario(filename=None, data=None):
     """Loads and validates a scenario from a YAML file or string."""
-    if filename is not None and not Path(filename).is_file():
-        raise ScenarioError(f"scenario file '{filename}' not found")
+    if filename is not None:
+        if Path(filename).is_dir():
+            raise ScenarioError(f"scenario '{filename}' is a directory, not a YAML file")
+        if not Path(filename).is_file():
+            raise ScenarioError(f"scenario file '{filename}' not found")
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename) if filename else None,
                                    data=data, defaults=Scenario())
-    except (RuntimeError, TypeError, ValueError) as error:
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         where = f"'{filename}'" if filename else "the scenario"
-        raise ScenarioError(f"{where}: {error}") from None
+        raise ScenarioError(f"{where}: {yaml_error_message(error)}") from None
     return ValidateScenario(scenario)
 
 

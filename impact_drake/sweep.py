@@ -24,6 +24,7 @@ import typing
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from impact_drake.analysis import first_impact_interval, measured_velocity_jump
@@ -33,7 +34,9 @@ from impact_drake.impact.metrics import (
     absolute_prediction_error, average_prediction_error, condition_number)
 from impact_drake.impact.polyhedron import APPROXIMATIONS, ImpulsePolyhedron
 from impact_drake.impact.predictions import predict_classical, predict_jumps
-from impact_drake.scenario import NUM_JOINTS, LoadScenario, ReferenceControllerConfig
+from impact_drake.robot import describe_limit_violations, joint_limit_violations
+from impact_drake.scenario import (
+    NUM_JOINTS, LoadScenario, ReferenceControllerConfig, yaml_error_message)
 
 PAPER_TABLE_I = {
     "crb": {"a": [0.0165, 0.0323, 0.0409, 0.0455, 0.0464],
@@ -202,12 +205,14 @@ def ValidateBenchmark(benchmark):
 def LoadBenchmark(filename):
     """Loads and validates a benchmark YAML file; BenchmarkError names the problem."""
     path = Path(filename)
+    if path.is_dir():
+        raise BenchmarkError(f"benchmark '{filename}' is a directory, not a YAML file")
     if not path.is_file():
         raise BenchmarkError(f"benchmark file '{filename}' not found")
     try:
         benchmark = yaml_load_typed(schema=Benchmark, filename=str(path), defaults=Benchmark())
-    except (RuntimeError, TypeError, ValueError) as error:
-        raise BenchmarkError(f"'{filename}': {error}") from None
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
+        raise BenchmarkError(f"'{filename}': {yaml_error_message(error)}") from None
     scenario_path = Path(benchmark.scenario)
     if not scenario_path.is_absolute():
         scenario_path = path.resolve().parent / scenario_path
@@ -274,6 +279,10 @@ def MakeImpactJobs(benchmark):
     q_of = {c.name: np.asarray(c.initial_q, float) for c in benchmark.configurations}
     gap = {}
     for name, q in q_of.items():
+        outside = joint_limit_violations(scene.plant, scene.robot, q)
+        if outside:
+            raise BenchmarkError(f"configuration '{name}': initial_q is outside the joint "
+                                 f"limits: {describe_limit_violations(outside)}")
         tip = scene.impact_model.Calc(q, np.zeros(len(q))).contact_point_W
         gap[name] = float(n @ (tip - scene.wall_point_W))
         if gap[name] <= 0:

@@ -162,6 +162,32 @@ def test_bad_benchmark_names_the_key(tmp_path, old, new, key):
         LoadBenchmark(path)
 
 
+def test_benchmark_configuration_outside_the_joint_limits_is_named(tmp_path):
+    path = _mini_benchmark_file(tmp_path)
+    a = LoadBenchmark(path).configurations[0]
+    outside = list(a.initial_q)
+    outside[3] = 0.2                    # panda_joint4's upper limit is -0.0698
+    path.write_text(path.read_text().replace(str(list(a.initial_q)), str(outside)))
+    with pytest.raises(BenchmarkError, match="configuration 'a'.*panda_joint4 = 0.2"):
+        MakeImpactJobs(LoadBenchmark(path))
+
+
+@pytest.mark.parametrize("text, words", [
+    ("repetitions: [1, 2\n", ["YAML syntax error", "line 2"]),
+    ("scenario: reference_impact.yaml\n  seed: 1\n", ["YAML syntax error", "line 2"]),
+])
+def test_cli_benchmark_yaml_syntax_error_exits_2(tmp_path, capsys, text, words):
+    path = tmp_path / "broken.yaml"
+    path.write_text(text)
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines()[-1].startswith("error:") and "Traceback" not in err
+    for word in ["broken.yaml", *words]:
+        assert word in err
+    assert cli.main(["sweep", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
 def test_cli_bad_benchmark_exits_2(tmp_path, capsys):
     path = _mini_benchmark_file(tmp_path)
     path.write_text(path.read_text().replace("repetitions: 1", "repetitions: 0"))

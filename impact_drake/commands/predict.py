@@ -31,22 +31,11 @@ def add_parser(sub):
     predict.set_defaults(func=run)
 
 
-def _robot_joint_names(plant, robot):
-    """The names of the robot's single-dof joints, in the robot's position order."""
-    joints = [plant.get_joint(index) for index in plant.GetJointIndices(robot)]
-    joints = sorted((j for j in joints if j.num_positions() == 1),
-                    key=lambda j: j.position_start())
-    return [j.name() for j in joints]
-
-
 def _warn_joint_limits(plant, robot, q):
-    from impact_drake.robot import joint_position_limits
-    lower, upper = joint_position_limits(plant, robot)
-    names = _robot_joint_names(plant, robot)
-    for name, value, lo, hi in zip(names, q, lower, upper):
-        if not lo <= value <= hi:
-            print(f"warning: --q: {name} = {value:g} is outside its limits "
-                  f"[{lo:g}, {hi:g}]; predicting anyway", file=sys.stderr)
+    from impact_drake.robot import joint_limit_violations
+    for name, value, lo, hi in joint_limit_violations(plant, robot, q):
+        print(f"warning: --q: {name} = {value:g} is outside its limits "
+              f"[{lo:g}, {hi:g}]; predicting anyway", file=sys.stderr)
 
 
 def run(args):
