@@ -6,7 +6,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.linalg import skew
+from impact_drake.impact.predictions import predict_jumps
 from impact_drake.robot import (
     ImpactPointKinematics,
     RobotImpactModel,
@@ -280,6 +282,56 @@ def test_floating_base_arm(rng):
     assert k.J.shape == (3, 8)
     assert k.M.shape == (8, 8)
     np.testing.assert_allclose(k.contact_velocity_W, k.J @ v)
+
+
+def test_floating_base_arm_predictions(rng):
+    """Issue 3 on a floating base: the jump paper's predictions from
+    RobotImpactModel kinematics, with J the full floating-base Jacobian (the
+    QP paper eq. 38: base twist columns, then the joints) and M the full
+    floating-base mass matrix; the reported jumps are the actuated joints'."""
+    plant, instance = make_plant(arm_urdf(welded=False), "urdf")
+    model = RobotImpactModel(plant, "link2", P_L2_C, model_instances=[instance])
+    context = plant.CreateDefaultContext()
+    plant.SetFloatingBaseBodyPoseInWorldFrame(
+        context, plant.GetBodyByName("base"),
+        RigidTransform(RollPitchYaw(0.1, 0.2, -0.4), [0.0, 0.1, 0.5]))
+    q = plant.GetPositions(context)
+    q[-2:] = [0.5, -0.7]
+    v = rng.normal(size=8)
+    k = model.Calc(q, v)
+    plant.SetPositions(context, q)
+    plant.SetVelocities(context, v)
+    np.testing.assert_allclose(k.M, plant.CalcMassMatrix(context), atol=1e-14)
+    assert k.J.shape == (3, 8)
+
+    W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
+    normal = np.array([0.0, 0.2, 1.0])
+    v_minus = np.array([0.05, -0.02, -0.3])
+    c_r = 0.2
+    p = predict_jumps(k.M, k.J, W_crb, normal, v_minus, c_r)
+
+    # Eq. 22 over the full floating-base M and J, base columns included.
+    np.testing.assert_allclose(p.W_gm, k.J @ np.linalg.solve(k.M, k.J.T), rtol=1e-10)
+    # Eqs. 5-6: the classical jump meets J dq = dv over the full J ...
+    np.testing.assert_allclose(k.J @ p.dq_classical, -(1 + c_r) * v_minus, atol=1e-12)
+    # ... and is a momentum jump: the robot's spatial momentum about its COM
+    # changes by the impulse and its moment (the QP paper eqs. 17-18).
+    h = plant.CalcSpatialMomentumInWorldAboutPoint(context, [instance], k.com_W)
+    plant.SetVelocities(context, v + p.dq_classical)
+    h_plus = plant.CalcSpatialMomentumInWorldAboutPoint(context, [instance], k.com_W)
+    iota = p.impulse_classical
+    np.testing.assert_allclose(h_plus.translational() - h.translational(), iota, atol=1e-12)
+    np.testing.assert_allclose(h_plus.rotational() - h.rotational(),
+                               np.cross(k.com_to_contact_W, iota), atol=1e-12)
+    # Eq. 17: the task-space jumps meet J dq = W iota.
+    np.testing.assert_allclose(k.J @ p.dq_gm, p.W_gm @ p.impulse_gm, atol=1e-12)
+    np.testing.assert_allclose(k.J @ p.dq_crb, W_crb @ p.impulse_crb, atol=1e-12)
+    # The actuated joints' jumps: two, at the joints' velocity indices.
+    joints = k.actuated_velocity_indices
+    assert joints.tolist() == [plant.GetJointByName(name).velocity_start()
+                               for name in ("j1", "j2")]
+    for dq in (p.dq_classical, p.dq_gm, p.dq_crb):
+        assert dq[joints].shape == (2,) and np.all(np.isfinite(dq[joints]))
 
 
 # --- limits ---------------------------------------------------------------------
