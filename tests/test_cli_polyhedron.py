@@ -118,6 +118,15 @@ def test_bad_input_exits_2_naming_the_value(capsys, extra, velocity, message):
     assert message in err
 
 
+def test_outside_joint_limits_warns_and_continues(capsys):
+    q = Q.copy()
+    q[5] = 3.9  # panda_joint6's upper limit is 3.7525
+    assert main(["polyhedron", "--q", ",".join(map(str, q)), VELOCITY_ARG, "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert err.startswith("warning: --q: panda_joint6 = 3.9") and "panda_joint4" not in err
+    assert np.all(np.isfinite(json.loads(out)["dq_vertices"]))
+
+
 def test_wrong_q_length_and_choices_exit_2(capsys):
     assert main(["polyhedron", "--q", "0,0.2", VELOCITY_ARG]) == 2
     assert "--q needs 7" in capsys.readouterr().err

@@ -1,6 +1,8 @@
 """Helpers shared by the command modules."""
 
+import dataclasses
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -56,3 +58,44 @@ def add_impact_state_arguments(parser, default_scenario):
                         help="tool-tip velocity just before impact vx,vy,vz (m/s)")
     parser.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall toward "
                                          "the robot (default: the scenario wall's)")
+
+
+@dataclasses.dataclass
+class ImpactState:
+    """The pre-impact state the --scenario, --q, --velocity, --normal flags
+    name: the scenario, its finalized plant (ScenarioPlant), q, the tool-tip
+    velocity v^-, the unit normal (the wall's unless --normal) and the
+    ImpactPointKinematics at q, all in world coordinates."""
+    scenario: object
+    scene: object
+    q: np.ndarray
+    velocity: np.ndarray
+    normal: np.ndarray
+    kinematics: object
+
+
+def ParseImpactState(args):
+    """An ImpactState from the flags of add_impact_state_arguments; UsageError
+    or ScenarioError naming a bad flag or file. Warns on stderr when q is
+    outside the joint limits (the command still evaluates it)."""
+    from impact_drake.diagram import MakeScenarioPlant
+    from impact_drake.impact.linalg import unit_vector
+    from impact_drake.robot import joint_limit_violations
+    from impact_drake.scenario import LoadScenario
+
+    velocity = parse_vector(args.velocity, 3, "--velocity")
+    normal = None
+    if args.normal is not None:
+        normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
+    scenario = LoadScenario(args.scenario)
+    scene = MakeScenarioPlant(scenario)
+    plant, robot = scene.plant, scene.robot
+    q = parse_vector(args.q, plant.num_positions(robot), "--q")
+    for name, value, lo, hi in joint_limit_violations(plant, robot, q):
+        print(f"warning: --q: {name} = {value:g} is outside its limits "
+              f"[{lo:g}, {hi:g}]; evaluating anyway", file=sys.stderr)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, robot, q)
+    return ImpactState(scenario=scenario, scene=scene, q=q, velocity=velocity,
+                       normal=scene.wall_normal_W if normal is None else normal,
+                       kinematics=scene.impact_model.CalcFromContext(context))

@@ -6,14 +6,13 @@ import json
 
 import numpy as np
 
-from impact_drake.commands.common import UsageError, add_impact_state_arguments, parse_vector
+from impact_drake.commands.common import (
+    ParseImpactState, UsageError, add_impact_state_arguments, parse_vector)
 from impact_drake.impact.impulses import SeparatingVelocityError
-from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.polyhedron import (
     APPROXIMATIONS, DEFAULT_IMPACT_DURATION, DEFAULT_PEAK_FACTOR, bounds)
 from impact_drake.impact.predictions import SingularConfigurationError
 from impact_drake.paths import DEFAULT_SCENARIO
-from impact_drake.scenario import LoadScenario
 from impact_drake.systems.impulse_polyhedron_builder import (
     INVERSE_INERTIAS, CalcPolyhedronSnapshot)
 
@@ -81,23 +80,10 @@ def _check_arguments(args, friction):
 
 
 def run(args):
-    from impact_drake.diagram import MakeScenarioPlant
-
-    velocity = parse_vector(args.velocity, 3, "--velocity")
-    normal = None
-    if args.normal is not None:
-        normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
-    scenario = LoadScenario(args.scenario)
-    friction = scenario.wall.friction if args.friction is None else args.friction
+    state = ParseImpactState(args)
+    friction = state.scenario.wall.friction if args.friction is None else args.friction
     restitution = _check_arguments(args, friction)
-    scene = MakeScenarioPlant(scenario)
-    plant, robot = scene.plant, scene.robot
-    q = parse_vector(args.q, plant.num_positions(robot), "--q")
-    normal = scene.wall_normal_W if normal is None else normal
-
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, robot, q)
-    kinematics = scene.impact_model.CalcFromContext(context)
+    q, velocity, normal, kinematics = state.q, state.velocity, state.normal, state.kinematics
     try:
         snapshot = CalcPolyhedronSnapshot(
             kinematics, normal, velocity, friction, restitution=restitution,

@@ -3,18 +3,17 @@
 
 import json
 import os
-import sys
 
 import numpy as np
 
-from impact_drake.commands.common import UsageError, add_impact_state_arguments, parse_vector
+from impact_drake.commands.common import (
+    ParseImpactState, UsageError, add_impact_state_arguments, parse_vector)
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
-from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.metrics import condition_number, stick_coefficient
 from impact_drake.impact.predictions import SingularConfigurationError, predict_jumps
 from impact_drake.paths import DEFAULT_SCENARIO, REPO_ROOT
-from impact_drake.scenario import LoadScenario, resolve_model_path
+from impact_drake.scenario import resolve_model_path
 
 
 def add_parser(sub):
@@ -31,41 +30,20 @@ def add_parser(sub):
     predict.set_defaults(func=run)
 
 
-def _warn_joint_limits(plant, robot, q):
-    from impact_drake.robot import joint_limit_violations
-    for name, value, lo, hi in joint_limit_violations(plant, robot, q):
-        print(f"warning: --q: {name} = {value:g} is outside its limits "
-              f"[{lo:g}, {hi:g}]; predicting anyway", file=sys.stderr)
-
-
 def run(args):
-    from impact_drake.diagram import MakeScenarioPlant
-
-    velocity = parse_vector(args.velocity, 3, "--velocity")
     restitution = parse_vector(args.restitution, 1, "--restitution")[0]
     try:
         check_restitution(restitution)
     except ValueError:
         raise UsageError(f"--restitution must be in [0, 1], got {restitution:g}") from None
-    normal = None
-    if args.normal is not None:
-        normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
-
-    scenario = LoadScenario(args.scenario)
-    scene = MakeScenarioPlant(scenario)
-    plant, robot = scene.plant, scene.robot
-    q = parse_vector(args.q, plant.num_positions(robot), "--q")
-    normal = scene.wall_normal_W if normal is None else normal
+    state = ParseImpactState(args)
+    scenario, scene, q, k = state.scenario, state.scene, state.q, state.kinematics
+    plant, robot, velocity, normal = scene.plant, scene.robot, state.velocity, state.normal
     if not float(normal @ velocity) < 0.0:
         raise UsageError(
             f"--velocity {velocity.tolist()} has n . v = {normal @ velocity:g} >= 0 along "
             f"the normal {normal.tolist()}: the tool is separating from the wall, "
             "there is no impact")
-    _warn_joint_limits(plant, robot, q)
-
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, robot, q)
-    k = scene.impact_model.CalcFromContext(context)
     W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
     try:
         p = predict_jumps(k.M, k.J, W_crb, normal, velocity, restitution)
