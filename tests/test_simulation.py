@@ -64,3 +64,21 @@ def test_bad_duration_exits_2(tmp_path, capsys, duration):
                  "--duration", duration, "--out", str(tmp_path)])
     assert code == 2 and f"--duration must be finite and > 0, got {duration}" in \
         capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag, target, message", [
+    ("--out", "a_file", "--out '{}' is a file, not a directory"),
+    ("--summary", "a_file/summary.json", "--summary '{}' is a file, not a directory"),
+    ("--record", ".", "--record '{}' is a directory; give a file name"),
+    ("--plots", "a_file", "--plots '{}' is a file, not a directory"),
+])
+def test_bad_output_path_exits_2_before_simulating(tmp_path, capsys, flag, target, message):
+    from impact_drake.paths import DIAGRAMS_DIR
+    (tmp_path / "a_file").write_text("")
+    path = tmp_path / target
+    code = main(["simulate", str(DIAGRAMS_DIR / "reference_impact.yaml"), "--out",
+                 str(tmp_path / "out"), flag, str(path)])
+    err = capsys.readouterr().err
+    shown = path.parent if flag == "--summary" else path
+    assert code == 2 and message.format(shown) in err and "Traceback" not in err
+    assert "Simulating" not in err

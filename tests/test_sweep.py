@@ -197,6 +197,11 @@ def test_cli_bad_benchmark_exits_2(tmp_path, capsys):
     assert "--jobs" in capsys.readouterr().err
     assert cli.main(["sweep", str(tmp_path / "nope.yaml")]) == 2
     assert "nope.yaml" in capsys.readouterr().err
+    (tmp_path / "a_file").write_text("")
+    assert cli.main(["sweep", str(_mini_benchmark_file(tmp_path)), "--out",
+                     str(tmp_path / "a_file")]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "is a file, not a directory" in err and "Sweep" not in err
 
 
 # --- a mini sweep: 1 normal + 1 tangential impact -------------------------

@@ -20,6 +20,30 @@ def write_json(path, data):
     return path
 
 
+def make_output_directory(path, flag):
+    """Creates directory `path` (and its parents) before a command runs, so
+    that a bad output path fails at once; UsageError naming `flag` otherwise."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{flag} '{path}' is a file, not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"{flag} '{path}': cannot create the directory "
+                         f"({error.strerror})") from None
+    return path
+
+
+def check_output_file(path, flag):
+    """`path` as a Path whose directory exists (created); UsageError naming
+    `flag` when it is a directory or its directory cannot be created."""
+    path = Path(path)
+    if path.is_dir():
+        raise UsageError(f"{flag} '{path}' is a directory; give a file name")
+    make_output_directory(path.parent, flag)
+    return path
+
+
 def MakeMeshcat():
     """A Meshcat server on a free local port (offline: no CDN, no network)."""
     from pydrake.geometry import Meshcat, MeshcatParams

@@ -5,7 +5,8 @@ import sys
 import time
 from pathlib import Path
 
-from impact_drake.commands.common import UsageError, MakeMeshcat, write_json
+from impact_drake.commands.common import (
+    MakeMeshcat, UsageError, check_output_file, make_output_directory, write_json)
 from impact_drake.scenario import LoadScenario, scenario_name
 
 
@@ -32,9 +33,13 @@ def run(args):
         raise UsageError(f"--duration must be finite and > 0, got {args.duration}")
     name = scenario_name(args.scenario)
     out = Path(args.out)
-    record = Path(args.record) if args.record else out / f"{name}.html"
-    summary_path = Path(args.summary) if args.summary else out / f"{name}.summary.json"
-    plots_dir = Path(args.plots) if args.plots else out
+    # Outputs are checked before simulating; each error names the flag that set the path.
+    record = (check_output_file(args.record, "--record") if args.record
+              else check_output_file(out / f"{name}.html", "--out"))
+    summary_path = (check_output_file(args.summary, "--summary") if args.summary
+                    else check_output_file(out / f"{name}.summary.json", "--out"))
+    plots_dir = (make_output_directory(args.plots, "--plots") if args.plots
+                 else make_output_directory(out, "--out"))
     meshcat = MakeMeshcat()
     if args.meshcat:
         print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
@@ -42,7 +47,6 @@ def run(args):
     result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration, record=True)
     report = AnalyzeImpact(result)
     summary = Summarize(result, report)
-    record.parent.mkdir(parents=True, exist_ok=True)
     record.write_text(meshcat.StaticHtml())
     write_json(summary_path, summary)
     plots = WriteSimulationPlots(result, plots_dir, name, report, summary)

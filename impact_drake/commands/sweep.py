@@ -3,9 +3,8 @@
 import dataclasses
 import os
 import sys
-from pathlib import Path
 
-from impact_drake.commands.common import UsageError, write_json
+from impact_drake.commands.common import UsageError, make_output_directory, write_json
 
 
 def add_parser(sub):
@@ -33,7 +32,7 @@ def run(args):
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
     jobs = args.jobs or os.cpu_count() or 1
-    out = Path(args.out)
+    out = make_output_directory(args.out, "--out")
     print(f"Sweep {args.benchmark}: {jobs} processes ...", file=sys.stderr)
     results = RunSweep(benchmark, num_jobs=jobs)
     results_path = write_json(out / "results.json", results)
