@@ -111,6 +111,8 @@ def test_summary_gives_vertex_count_and_bounds(capsys):
     ([], "--velocity=0,0", "--velocity needs 3"),
     ([], "--velocity=0.1,0,0.05", "v_n = n.v_minus = 0.05 is not negative"),
     ([], "--velocity=0.1,0,0", "no impact"),       # tangential only
+    pytest.param([], "--velocity=0,0,-1e308", "not finite (overflow); v_minus",
+                 marks=pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")),
 ])
 def test_bad_input_exits_2_naming_the_value(capsys, extra, velocity, message):
     code, out, err = run(capsys, *extra, velocity=velocity)

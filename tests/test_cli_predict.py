@@ -146,6 +146,9 @@ def test_outside_joint_limits_warns_and_continues(capsys):
     (("--restitution", "1.5"), {}, ["--restitution", "[0, 1]", "1.5"]),
     (("--restitution=-0.1",), {}, ["--restitution", "[0, 1]", "-0.1"]),
     ((), dict(q=Q_SINGULAR), ["singular", "--q"]),
+    pytest.param((), dict(velocity="0,0,-1e308"), ["not finite (overflow)", "too large"],
+                 marks=pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")),
+    (("--normal=1e300,0,1e300",), dict(velocity="0,0,0.1"), ["separating"]),
     (("--scenario", "diagrams/no_such.yaml"), {}, ["no_such.yaml"]),
 ])
 def test_bad_input_exits_2_with_a_clear_message(capsys, extra, kwargs, words):
@@ -156,6 +159,11 @@ def test_bad_input_exits_2_with_a_clear_message(capsys, extra, kwargs, words):
     assert "Traceback" not in err
     for word in words:
         assert word in err
+
+
+def test_huge_normal_is_a_direction(capsys):
+    data, _ = predict_json(capsys, "--normal=1e300,0,1e300")
+    np.testing.assert_allclose(data["normal_W"], [2 ** -0.5, 0.0, 2 ** -0.5], rtol=1e-15)
 
 
 def test_parse_vector():

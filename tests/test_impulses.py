@@ -101,3 +101,19 @@ def test_classical_impulse_has_tangential_part_that_normal_component_drops():
     assert (iota_c - iota_n) @ n == pytest.approx(0.0, abs=1e-14)
     with pytest.raises(ValueError, match="zero"):
         normal_component(iota_c, np.zeros(3))
+
+
+def test_huge_normal_is_normalised_without_overflow():
+    W, v = spd_matrix(12), np.array([0.2, -0.1, -0.4])
+    n = np.array([0.1, 0.2, 0.9])
+    np.testing.assert_allclose(normal_impulse(W, 1e300 * n, v, 0.3),
+                               normal_impulse(W, n, v, 0.3), rtol=1e-14)
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
+def test_overflowing_impulses_raise_naming_v_minus():
+    v_minus = [0.0, 0.0, -1e308]
+    with pytest.raises(ValueError, match=r"normal impulse: not finite.*v_minus"):
+        normal_impulse(0.5 * np.eye(3), [0.0, 0.0, 1.0], v_minus, 0.9)
+    with pytest.raises(ValueError, match=r"classical impulse: not finite.*v_minus"):
+        classical_impulse(0.5 * np.eye(3), v_minus, 0.9)

@@ -149,3 +149,13 @@ def test_check_not_singular_returns_condition_and_honours_threshold():
         check_not_singular(J, max_condition=50.0)
     with pytest.raises(ValueError, match="max_condition"):
         check_not_singular(J, max_condition=0.0)
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
+def test_overflowing_predictions_raise_instead_of_returning_nan():
+    M, J, W_crb = manipulator(9)
+    with pytest.raises(ValueError, match="not finite.*v_minus"):
+        predict_jumps(M, J, W_crb, NORMAL, [0.0, 0.0, -1e308], 0.5)
+    with pytest.raises(ValueError, match="dq_.*: not finite.*measured_impulse"):
+        predict_jumps(M, 1e-3 * J, W_crb, NORMAL, V_MINUS, 0.5,
+                      measured_impulse=[0.0, 0.0, 1e308])

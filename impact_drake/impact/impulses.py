@@ -5,7 +5,10 @@ robot. An approaching tool has n . v^- < 0, and the impulse the wall applies
 to the robot points along +n (iota_n > 0).
 """
 
-from impact_drake.impact.inverse_inertia import as_matrix, as_vector, cholesky_solve
+import numpy as np
+
+from impact_drake.impact.inverse_inertia import (
+    as_matrix, as_vector, check_finite_result, cholesky_solve)
 from impact_drake.impact.linalg import unit_vector
 
 
@@ -47,7 +50,8 @@ def normal_impulse(W, normal, v_minus, restitution):
     n_W_n = float(n @ W @ n)
     if not n_W_n > 0.0:
         raise ValueError(f"W is not positive definite along the normal: n^T W n = {n_W_n:.6g}")
-    iota_n = -(1.0 + c_r) * v_n / n_W_n
+    iota_n = check_finite_result(-(1.0 + c_r) * v_n / n_W_n, "the normal impulse",
+                                 f"v_minus {v_minus.tolist()}")
     return iota_n * n
 
 
@@ -58,7 +62,9 @@ def classical_impulse(W_gm, v_minus, restitution):
     the jump paper (Sec. VI) ignores its tangential part, for which see
     `normal_component`.
     """
-    return cholesky_solve(W_gm, velocity_jump(v_minus, restitution), "W_gm")
+    dv = velocity_jump(v_minus, restitution)
+    return check_finite_result(cholesky_solve(W_gm, dv, "W_gm"), "the classical impulse",
+                               f"v_minus {np.asarray(v_minus, float).tolist()}")
 
 
 def normal_component(iota, normal):

@@ -49,6 +49,14 @@ def as_positive_scalar(value, name):
     return scalar
 
 
+def check_finite_result(value, name, cause):
+    """`value` (an array the math computed from finite inputs) if it is finite;
+    ValueError saying that `name` overflows and naming `cause` otherwise."""
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"{name}: not finite (overflow); {cause} is too large")
+    return value
+
+
 def cholesky_factor(A, name):
     """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
 

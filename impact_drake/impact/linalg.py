@@ -16,10 +16,12 @@ def unit_vector(v, name="vector"):
     v = np.asarray(v, dtype=float).reshape(-1)
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{name} {v.tolist()} is not finite")
-    norm = np.linalg.norm(v)
+    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    # ||v|| = scale ||v / scale||: no overflow for huge entries.
+    norm = scale * float(np.linalg.norm(v / scale)) if scale > 0.0 else 0.0
     if norm < 1e-12:
         raise ValueError(f"{name} {v.tolist()} is zero; it has no direction")
-    return v / norm
+    return (v / scale) / (norm / scale)
 
 
 def tangent_basis(n):

@@ -22,7 +22,7 @@ import numpy as np
 
 from .impulses import SeparatingVelocityError, check_restitution
 from .inverse_inertia import (
-    as_matrix, as_positive_scalar, as_vector, cholesky_factor)
+    as_matrix, as_positive_scalar, as_vector, check_finite_result, cholesky_factor)
 from .linalg import skew, tangent_basis as _default_tangent_basis, unit_vector
 from .predictions import task_space_jump_map
 
@@ -217,13 +217,16 @@ class ImpulsePolyhedron:
         b = np.concatenate([np.zeros(N),
                             [(1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n]])
         b[N:] /= np.linalg.norm(w)
+        check_finite_result(b, "the polyhedron's planes b", f"v_minus {v_minus.tolist()}")
 
         return cls(W=_frozen(W), normal=_frozen(n), tangents=_frozen(T),
                    v_minus=_frozen(v_minus), v_n=v_n,
                    friction=float(mu), restitution=(c_lo, c_hi),
                    approximation=approximation, generators=_frozen(K),
                    vertex_coefficients=_frozen(coefficients),
-                   vertices=_frozen(-v_n * coefficients),
+                   vertices=_frozen(check_finite_result(
+                       -v_n * coefficients, "the polyhedron's vertices",
+                       f"v_minus {v_minus.tolist()}")),
                    A=_frozen(A), b=_frozen(b))
 
     @property
@@ -368,15 +371,17 @@ class PolyhedronProjections:
 def project_polyhedron(poly, J, mass, com_W, contact_point_W,
                        peak_factor=DEFAULT_PEAK_FACTOR,
                        impact_duration=DEFAULT_IMPACT_DURATION):
-    """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections."""
-    return PolyhedronProjections(
-        velocity_jump_vertices=_frozen(poly.velocity_jump_vertices()),
-        force_vertices=_frozen(poly.force_vertices(peak_factor,
-                                                   impact_duration)),
-        dq_vertices=_frozen(poly.joint_velocity_jump_vertices(J)),
-        torque_vertices=_frozen(poly.torque_vertices(J, peak_factor,
-                                                     impact_duration)),
-        com_velocity_vertices=_frozen(poly.com_velocity_vertices(mass)),
-        angular_momentum_vertices=_frozen(
-            poly.angular_momentum_vertices(contact_point_W, com_W)),
-    )
+    """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections;
+    ValueError if one overflows."""
+    projections = {
+        "velocity_jump_vertices": poly.velocity_jump_vertices(),
+        "force_vertices": poly.force_vertices(peak_factor, impact_duration),
+        "dq_vertices": poly.joint_velocity_jump_vertices(J),
+        "torque_vertices": poly.torque_vertices(J, peak_factor, impact_duration),
+        "com_velocity_vertices": poly.com_velocity_vertices(mass),
+        "angular_momentum_vertices": poly.angular_momentum_vertices(contact_point_W, com_W),
+    }
+    cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
+    return PolyhedronProjections(**{
+        name: _frozen(check_finite_result(vertices, name, cause))
+        for name, vertices in projections.items()})

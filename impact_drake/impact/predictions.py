@@ -12,7 +12,7 @@ import numpy as np
 from impact_drake.impact.impulses import (
     check_restitution, classical_impulse, normal_impulse)
 from impact_drake.impact.inverse_inertia import (
-    as_matrix, as_vector, cholesky_solve, inverse_inertia_gm)
+    as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm)
 from impact_drake.impact.linalg import unit_vector
 
 
@@ -140,7 +140,7 @@ def predict_jumps(M, J, W_crb, normal, v_minus, restitution, measured_impulse=No
     else:
         measured = as_vector(measured_impulse, 3, "measured_impulse")
         impulse_classical = impulse_gm = impulse_crb = measured
-    return JumpPredictions(
+    predictions = JumpPredictions(
         W_gm=W_gm,
         W_crb=W_crb,
         impulse_classical=impulse_classical,
@@ -150,3 +150,8 @@ def predict_jumps(M, J, W_crb, normal, v_minus, restitution, measured_impulse=No
         dq_gm=predict_task_space(J, W_gm, impulse_gm),
         dq_crb=predict_task_space(J, W_crb, impulse_crb),
     )
+    cause = ("measured_impulse" if measured_impulse is not None
+             else f"v_minus {v_minus.tolist()}")
+    for name in ("dq_classical", "dq_gm", "dq_crb"):
+        check_finite_result(getattr(predictions, name), name, cause)
+    return predictions
