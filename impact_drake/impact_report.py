@@ -31,6 +31,9 @@ JUMP_WINDOW_AFTER = 0.020
 
 @dataclasses.dataclass(frozen=True)
 class ImpactReport:
+    """The first impact of a run (see the module docstring); world coordinates,
+    SI units. `predictions` is None (and `snapshot` too) when the tool was not
+    approaching at the pre-impact sample."""
     contact_start: float
     pre_impact_time: float
     kinematics: object            # ImpactPointKinematics at the pre-impact state

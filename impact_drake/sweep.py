@@ -438,10 +438,18 @@ def _progress(done, total, start):
           f"{time.perf_counter() - start:6.1f} s", end="", file=sys.stderr, flush=True)
 
 
+def process_count(num_jobs, num_impacts):
+    """The worker processes for `num_impacts` impacts: `num_jobs` (None: all
+    cores), never more than the impacts."""
+    requested = (os.cpu_count() or 1) if num_jobs is None else int(num_jobs)
+    return max(1, min(requested, num_impacts))
+
+
 def RunImpacts(jobs, num_jobs=None, progress=True):
     """Runs every job, in this process (num_jobs 1) or over a 'spawn' process
-    pool; returns the records sorted by impact index."""
-    num_jobs = (os.cpu_count() or 1) if num_jobs is None else int(num_jobs)
+    pool of at most one process per job; returns the records sorted by impact
+    index."""
+    num_jobs = process_count(num_jobs, len(jobs))
     start = time.perf_counter()
     records = []
     if progress:
@@ -625,7 +633,7 @@ def RunSweep(benchmark, num_jobs=None, progress=True):
         "summary": SummarizeSweep(benchmark, cells, records),
         "cells": cells,
         "impacts": records,
-        "run": {"jobs": num_jobs or os.cpu_count(), "num_impacts": len(records),
+        "run": {"jobs": process_count(num_jobs, len(jobs)), "num_impacts": len(records),
                 "wall_time": wall_time},
     }
 

@@ -211,7 +211,7 @@ def mini(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("sweep")
     path = _mini_benchmark_file(tmp_path)
     out = tmp_path / "out"
-    assert cli.main(["sweep", str(path), "--out", str(out), "--jobs", "2"]) == 0
+    assert cli.main(["sweep", str(path), "--out", str(out), "--jobs", "4"]) == 0
     return path, out
 
 
@@ -220,6 +220,7 @@ def test_mini_sweep_writes_results_table_and_figures(mini):
     results = json.loads((out / "results.json").read_text())
     assert set(results) == {"benchmark", "extremum_rule", "summary", "cells", "impacts", "run"}
     assert results["run"]["num_impacts"] == 2
+    assert results["run"]["jobs"] == 2        # --jobs 4, but one process per impact at most
     assert [i["set"] for i in results["impacts"]] == ["normal", "tangential"]
     impact = results["impacts"][0]
     for key in ("contact", "pre_impact", "post_impact", "measured", "commanded_change",

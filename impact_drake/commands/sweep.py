@@ -33,7 +33,7 @@ def run(args):
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
     jobs = args.jobs or os.cpu_count() or 1
     out = make_output_directory(args.out, "--out")
-    print(f"Sweep {args.benchmark}: {jobs} processes ...", file=sys.stderr)
+    print(f"Sweep {args.benchmark}: up to {jobs} processes ...", file=sys.stderr)
     results = RunSweep(benchmark, num_jobs=jobs)
     results_path = write_json(out / "results.json", results)
     table_path = out / "table.md"

@@ -17,8 +17,9 @@ class ImpactDetector(LeafSystem):
     Input ports: `contact_force_W` (3,), `joint_torque` (n,),
     `reference_torque` (n,). The torque ports may stay unconnected when the
     torque rule is off.
-    Output ports: `impact_detected` (1,: 0 or 1), `impact_time` (1,: seconds,
-    NaN-free: -1 until an impact is detected).
+    Output ports: `impact_state` (2,: [detected, time], the latched state),
+    `impact_detected` (1,: 0 or 1), `impact_time` (1,: seconds, NaN-free: -1
+    until an impact is detected).
     """
 
     def __init__(self, num_joints, rules=("force",), force_threshold=20.0,
