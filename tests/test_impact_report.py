@@ -5,7 +5,8 @@ equations on the logged data."""
 import numpy as np
 import pytest
 
-from impact_drake.impact.polyhedron import impulse_to_torque
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
+from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.impact_report import AnalyzeImpact
 from impact_drake.simulation import RunSimulation, Summarize
 
@@ -62,22 +63,43 @@ def test_unaware_run_hits_faster_and_exceeds_the_impulsive_torque_bound(aware, u
 
 
 def test_report_follows_the_equations(aware):
+    """The summary's impact figures recomputed from the logs alone: the
+    pre-impact sample, the impact-window impulse, eq. 16, the polyhedron
+    (eq. 12) and the CRB prediction (eqs. 12, 21) at that sample."""
     result, report, summary = aware
-    k = report.kinematics
-    # Eq. 16 with the impact-window impulse, actuated joints.
-    torque = impulse_to_torque(k.J, report.peak_factor, report.impact_duration) @ \
-        report.impact_impulse_W
-    np.testing.assert_allclose(summary["measured_impulsive_torque"], torque[report.actuated])
-    # The contact velocity is the pre-impact tip speed along -n.
+    built, times, force = result.built, result.times, result.contact_force_W
+    n = built.wall_normal_W
+    params = built.polyhedron_builder.parameters
+    # Contact: ||f|| > 1 N; the pre-impact sample is the last one before it.
+    magnitude = np.linalg.norm(force, axis=0)
+    first = np.flatnonzero(magnitude > 1.0)[0]
+    last = first + np.flatnonzero(magnitude[first:] <= 1.0)[0]
+    pre = first - 1
+    assert report.pre_impact_time == times[pre] and report.contact_start == times[first]
     assert summary["contact_velocity_at_impact"] == pytest.approx(
-        -report.normal_W @ k.contact_velocity_W)
-    assert report.pre_impact_time < report.contact_start
-    # The window impulse is part of the whole first contact's, along +n.
-    n = report.normal_W
-    assert 0 < n @ report.impact_impulse_W <= n @ np.asarray(summary["impulse_W"]) + 1e-9
-    # The inside flag is the polyhedron's own test of that impulse.
-    assert summary["impulse_inside_polyhedron"] == report.snapshot.polyhedron.contains(
-        report.impact_impulse_W)
+        -n @ result.tool_velocity_W[:, pre], rel=1e-12)
+    # The impulse over the first dt = 18 ms of the contact (or the whole contact).
+    end = min(times[last], times[first] + params["impact_duration"])
+    window = (times >= times[pre]) & (times <= end + 1e-12)
+    impulse = np.trapezoid(force[:, window], times[window], axis=1)
+    np.testing.assert_allclose(summary["impact_window_impulse_W"], impulse, rtol=1e-12)
+    assert 0 < n @ impulse <= n @ np.asarray(summary["impulse_W"]) + 1e-9
+    # Eq. 16 at the pre-impact J, actuated joints.
+    k = built.impact_model.Calc(result.q[:, pre], result.v[:, pre])
+    torque = k.J.T @ impulse * params["peak_factor"] / params["impact_duration"]
+    np.testing.assert_allclose(summary["measured_impulsive_torque"],
+                               torque[k.actuated_velocity_indices], rtol=1e-12)
+    # The polyhedron of the diagram's parameters at the pre-impact state.
+    W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
+    poly = ImpulsePolyhedron.build(W_crb, n, k.contact_velocity_W, params["friction"],
+                                   params["restitution"], params["num_generators"],
+                                   params["approximation"])
+    assert summary["impulse_inside_polyhedron"] == poly.contains(impulse)
+    # Eq. 12 with c_lo along n, then eq. 21.
+    iota = (1 + params["restitution"][0]) * -(n @ k.contact_velocity_W) / (n @ W_crb @ n) * n
+    dq = k.J.T @ np.linalg.solve(k.J @ k.J.T, W_crb @ iota)
+    np.testing.assert_allclose(summary["predicted_dq_crb"], dq[k.actuated_velocity_indices],
+                               rtol=1e-9, atol=1e-12)
 
 
 def test_reference_run_has_no_qp_figures(reference_scenario):
