@@ -26,13 +26,7 @@ def build_parser():
         description="Impact-aware control of a Franka Panda in Drake.")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"impact_drake.commands.{name}")
-        except ModuleNotFoundError as error:
-            if error.name != f"impact_drake.commands.{name}":
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f"impact_drake.commands.{name}").add_parser(sub)
     return parser
 
 
