@@ -274,7 +274,9 @@ def LoadScenario(filename=None, data=None):
                                    data=data, defaults=Scenario())
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         where = f"'{filename}'" if filename else "the scenario"
-        raise ScenarioError(f"{where}: {yaml_error_message(error)}") from None
+        hint = ("; it looks like a sweep benchmark (impact-drake sweep), not a scenario"
+                if "'configurations'" in str(error) else "")
+        raise ScenarioError(f"{where}: {yaml_error_message(error)}{hint}") from None
     return ValidateScenario(scenario)
 
 

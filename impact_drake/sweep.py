@@ -212,7 +212,9 @@ def LoadBenchmark(filename):
     try:
         benchmark = yaml_load_typed(schema=Benchmark, filename=str(path), defaults=Benchmark())
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
-        raise BenchmarkError(f"'{filename}': {yaml_error_message(error)}") from None
+        hint = ("; it looks like a scenario (impact-drake simulate), not a benchmark such "
+                "as diagrams/benchmark.yaml" if "'directives'" in str(error) else "")
+        raise BenchmarkError(f"'{filename}': {yaml_error_message(error)}{hint}") from None
     scenario_path = Path(benchmark.scenario)
     if not scenario_path.is_absolute():
         scenario_path = path.resolve().parent / scenario_path

@@ -120,6 +120,11 @@ def test_cli_bad_scenario_exits_2_without_traceback(tmp_path, capsys, text, word
         assert word in err
 
 
+def test_a_benchmark_given_as_scenario_says_so():
+    with pytest.raises(ScenarioError, match="looks like a sweep benchmark"):
+        LoadScenario(DIAGRAMS_DIR / "benchmark.yaml")
+
+
 def test_cli_scenario_directory_exits_2(tmp_path, capsys):
     assert main(["simulate", str(tmp_path), "--out", str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err

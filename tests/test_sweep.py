@@ -188,6 +188,11 @@ def test_cli_benchmark_yaml_syntax_error_exits_2(tmp_path, capsys, text, words):
     assert "is a directory" in capsys.readouterr().err
 
 
+def test_a_scenario_given_as_benchmark_says_so():
+    with pytest.raises(BenchmarkError, match="looks like a scenario"):
+        LoadBenchmark(DIAGRAMS_DIR / "experiment1.yaml")
+
+
 def test_cli_bad_benchmark_exits_2(tmp_path, capsys):
     path = _mini_benchmark_file(tmp_path)
     path.write_text(path.read_text().replace("repetitions: 1", "repetitions: 0"))
