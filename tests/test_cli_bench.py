@@ -1,0 +1,44 @@
+"""Tests of `impact-drake bench` (impact_drake/commands/bench.py): it prints
+the figures issue 5 asks for; their values are measurements and are not
+asserted against any speed."""
+
+import json
+
+import numpy as np
+import pytest
+
+from impact_drake.cli import main
+from impact_drake.paths import DIAGRAMS_DIR
+
+TIMES_US = ["controller_step_us_median", "controller_step_us_p99",
+            "polyhedron_build_us_median", "polyhedron_math_us_median",
+            "prediction_crb_with_plant_us_median", "prediction_crb_math_us_median",
+            "prediction_all_with_plant_us_median", "prediction_all_math_us_median",
+            "prediction_plant_evaluation_us_median"]
+
+
+def test_json_has_every_figure(capsys):
+    assert main(["bench", "--steps", "20", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["steps"] == 20 and figures["control_period_ms"] == 1.0
+    assert figures["qp_failures"] == 0
+    for key in TIMES_US + ["real_time_factor"]:
+        assert np.isfinite(figures[key]) and figures[key] > 0, key
+    # The fractions of the control period are the step times over 1 ms.
+    for stat in ("median", "p99"):
+        assert figures[f"controller_step_fraction_of_period_{stat}"] == pytest.approx(
+            figures[f"controller_step_us_{stat}"] / 1e3)
+
+
+def test_table_for_the_reference_controller_has_no_qp_rows(capsys):
+    assert main(["bench", "--scenario", str(DIAGRAMS_DIR / "reference_impact.yaml"),
+                 "--steps", "10"]) == 0
+    out = capsys.readouterr().out
+    assert "closed-loop real-time factor" in out and "prediction dq_crb" in out
+    assert "controller step" not in out and "QP failures" not in out
+
+
+@pytest.mark.parametrize("steps", ["0", "-3"])
+def test_bad_steps_exit_2(capsys, steps):
+    assert main(["bench", "--steps", steps]) == 2
+    assert f"--steps must be >= 1, got {steps}" in capsys.readouterr().err
