@@ -114,11 +114,18 @@ def test_restitution_planes_are_the_polyhedron_for_the_predicted_v_n():
     assert inside > 10 and outside > 10
 
 
-def test_unit_speed_vertices_match_the_polyhedron():
+def test_unit_speed_vertices_are_the_rays_cut_by_the_planes():
+    """Eqs. 10-12 per unit approach speed: row i (ring c) lies on ray k_i and
+    on the plane n^T W x = 1 + c."""
     K = friction_cone_generators(NORMAL, None, MU, 8)
-    poly = ImpulsePolyhedron.build(W, NORMAL, [0.01, 0.0, -0.4], MU, RESTITUTION)
-    np.testing.assert_allclose(vertex_coefficients(W, NORMAL, K, RESTITUTION),
-                               poly.vertex_coefficients, rtol=1e-12)
+    C = vertex_coefficients(W, NORMAL, K, RESTITUTION)
+    assert C.shape == (16, 3)
+    for ring, c in enumerate(RESTITUTION):
+        rows_c = C[8 * ring:8 * (ring + 1)]
+        np.testing.assert_allclose(rows_c @ W.T @ NORMAL, 1.0 + c, rtol=1e-12)
+        scale = np.einsum("ij,ji->i", rows_c, K) / np.einsum("ij,ij->j", K, K)
+        assert np.all(scale > 0)
+        np.testing.assert_allclose(rows_c, scale[:, None] * K.T, rtol=1e-12, atol=1e-15)
 
 
 def test_unit_speed_vertices_reject_an_unbounded_set():

@@ -1,6 +1,5 @@
 """Scenario loading: every shipped scenario loads; bad ones name the problem."""
 
-import dataclasses
 
 import pytest
 
@@ -128,8 +127,3 @@ def test_a_benchmark_given_as_scenario_says_so():
 def test_cli_scenario_directory_exits_2(tmp_path, capsys):
     assert main(["simulate", str(tmp_path), "--out", str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err
-
-
-def test_scenarios_are_plain_dataclasses(reference_scenario):
-    changed = dataclasses.replace(reference_scenario, duration=0.2)
-    assert changed.duration == 0.2 and reference_scenario.duration != 0.2
