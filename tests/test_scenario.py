@@ -1,6 +1,5 @@
 """Scenario loading: every shipped scenario loads; bad ones name the problem."""
 
-
 import pytest
 
 from impact_drake.cli import main
