@@ -22,8 +22,12 @@ DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
 
 
 def add_parser(sub):
-    bench = sub.add_parser("bench", help="timing figures of the controller, polyhedron, "
-                                         "prediction and closed loop")
+    bench = sub.add_parser(
+        "bench", help="timing figures of the controller, polyhedron, prediction and "
+                      "closed loop",
+        description="Runs the scenario's closed loop headless for --steps control ticks "
+                    "and prints medians: controller step (and its p99, as a fraction of "
+                    "the control period), polyhedron build, prediction, real-time factor.")
     bench.add_argument("--scenario", default=str(DEFAULT_BENCH_SCENARIO),
                        help="scenario YAML (default: diagrams/experiment1.yaml)")
     bench.add_argument("--steps", type=int, default=1000,

@@ -48,7 +48,8 @@ def add_parser(sub):
                             help="cone polygon circumscribing (outer) or inscribed in "
                                  "(inner) the Coulomb cone (default: %(default)s)")
     polyhedron.add_argument("--inverse-inertia", choices=INVERSE_INERTIAS, default="crb",
-                            help="W: composite rigid body (eq. 24) or J M^-1 J^T "
+                            help="W: composite rigid body (QP paper eq. 24, jump paper "
+                                 "eq. 20) or J M^-1 J^T (jump paper eq. 22) "
                                  "(default: %(default)s)")
     polyhedron.add_argument("--peak-factor", type=float, default=DEFAULT_PEAK_FACTOR,
                             help="a in f <= a iota / dt, eq. 14 (default: %(default)s)")

@@ -11,7 +11,11 @@ from impact_drake.scenario import LoadScenario, scenario_name
 
 
 def add_parser(sub):
-    simulate = sub.add_parser("simulate", help="run a scenario's simulation diagram")
+    simulate = sub.add_parser(
+        "simulate", help="run a scenario's simulation diagram",
+        description="Runs the scenario's Diagram (headless unless --meshcat) and writes "
+                    "the Meshcat replay OUT/<scenario>.html, the summary "
+                    "OUT/<scenario>.summary.json (SI units) and PNG plots.")
     simulate.add_argument("scenario", help="scenario YAML, e.g. diagrams/experiment1.yaml")
     simulate.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
     simulate.add_argument("--meshcat", action="store_true",

@@ -8,7 +8,11 @@ from impact_drake.commands.common import UsageError, make_output_directory, writ
 
 
 def add_parser(sub):
-    sweep = sub.add_parser("sweep", help="the 250-impact benchmark (jump paper Sec. V-VI)")
+    sweep = sub.add_parser(
+        "sweep", help="the 250-impact benchmark (jump paper Sec. V-VI)",
+        description="Simulates every impact of the benchmark over worker processes "
+                    "(deterministic for a seed, whatever --jobs) and writes "
+                    "OUT/results.json, OUT/table.md (Table I's layout) and the figures.")
     sweep.add_argument("benchmark", help="benchmark YAML, e.g. diagrams/benchmark.yaml")
     sweep.add_argument("--out", default="out/sweep",
                        help="output directory for results.json, table.md and the PNGs "
