@@ -55,10 +55,10 @@ class ImpactReport:
         return self.kinematics.actuated_velocity_indices
 
 
-def _impact_window_impulse(times, forces, start, duration):
-    interval = first_impact_interval(times, forces)
-    end = min(interval.end, start + duration)
-    lo = max(np.searchsorted(times, start) - 1, 0)
+def _impact_window_impulse(times, forces, interval, duration):
+    """The force integrated over the first `duration` of `interval` (or all of it)."""
+    end = min(interval.end, interval.start + duration)
+    lo = max(np.searchsorted(times, interval.start) - 1, 0)
     hi = np.searchsorted(times, end, side="right")
     return np.trapezoid(forces[:, lo:hi], times[lo:hi], axis=1)
 
@@ -75,7 +75,7 @@ def AnalyzeImpact(result):
     kinematics = built.impact_model.Calc(result.q[:, k], result.v[:, k])
     n = built.wall_normal_W
     v_minus = kinematics.contact_velocity_W
-    impulse = _impact_window_impulse(result.times, result.contact_force_W, interval.start,
+    impulse = _impact_window_impulse(result.times, result.contact_force_W, interval,
                                      params["impact_duration"])
     snapshot = None
     inside = False

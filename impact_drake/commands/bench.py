@@ -16,7 +16,8 @@ import numpy as np
 from impact_drake.benchmarks import median_us, time_prediction
 from impact_drake.commands.common import UsageError
 from impact_drake.paths import DIAGRAMS_DIR
-from impact_drake.scenario import ImpactAwareQpConfig, LoadScenario
+from impact_drake.scenario import LoadScenario
+from impact_drake.systems.impulse_polyhedron_builder import CalcPolyhedronSnapshot
 
 DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
 
@@ -63,15 +64,14 @@ def run(args):
     q = np.asarray(scenario.initial_q)
     v_minus = -0.15 * built.wall_normal_W
     print("Timing the polyhedron and the prediction ...", file=sys.stderr)
-    friction = (scenario.controller.friction if isinstance(scenario.controller, ImpactAwareQpConfig)
-                and scenario.controller.friction is not None else scenario.wall.friction)
-    from impact_drake.systems.impulse_polyhedron_builder import CalcPolyhedronSnapshot
-    kinematics = built.impact_model.Calc(q, np.zeros(built.plant.num_velocities()))
+    # The polyhedron exactly as the diagram's builder makes it (its parameters).
+    parameters = built.polyhedron_builder.parameters
+    v = np.zeros(built.plant.num_velocities())
+    kinematics = built.impact_model.Calc(q, v)
     figures["polyhedron_build_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
-        built.impact_model.Calc(q, np.zeros(built.plant.num_velocities())),
-        built.wall_normal_W, v_minus, friction), 500)
+        built.impact_model.Calc(q, v), built.wall_normal_W, v_minus, **parameters), 500)
     figures["polyhedron_math_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
-        kinematics, built.wall_normal_W, v_minus, friction), 500)
+        kinematics, built.wall_normal_W, v_minus, **parameters), 500)
     prediction = time_prediction(built.impact_model, q, v_minus, built.wall_normal_W,
                                  repeats=500)
     figures.update({f"prediction_{k.removesuffix('_us')}_us_median": v
