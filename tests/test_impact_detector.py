@@ -1,9 +1,17 @@
-"""ImpactDetector: thresholds, latching, the torque rule on joints 5 and 6."""
+"""ImpactDetector: thresholds, latching, the torque rule on joints 5 and 6,
+each rule's first firing time."""
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from impact_drake.systems.impact_detector import ImpactDetector
+
+# A reference torque like a gravity compensation: the rule sees only tau - tau_ref.
+REFERENCE_TORQUE = np.array([0.0, -12.0, 0.5, 20.0, 0.8, 2.1, 0.0])
 
 
 def _step(detector, context, time, force=(0, 0, 0), tau=None, tau_ref=None):
@@ -46,10 +54,116 @@ def test_reference_torque_is_subtracted():
     assert _step(detector, context, 0.001, tau=tau, tau_ref=tau)[0] == 0.0
 
 
-def test_force_only_detector_ignores_torques():
+def test_force_only_detector_ignores_torques_but_times_the_torque_rule():
     detector = ImpactDetector(7, rules=["force"])
     context = detector.CreateDefaultContext()
     assert _step(detector, context, 0.001, tau=np.full(7, 100.0))[0] == 0.0
+    assert detector.GetRuleTimes(context) == {
+        "force": None, "torque": 0.001, "detection_rule": None}
+    np.testing.assert_array_equal(detector.GetOutputPort("impact_state").Eval(context),
+                                  [0.0, -1.0, -1.0, 0.001, 0.0])
+
+
+def test_unconnected_torque_ports_leave_the_torque_rule_unevaluated():
+    detector = ImpactDetector(7, rules=["force"])
+    context = detector.CreateDefaultContext()
+    detector.GetInputPort("contact_force_W").FixValue(context, [0.0, 0.0, 25.0])
+    context.SetTime(0.004)
+    context.SetDiscreteState(
+        detector.EvalUniquePeriodicDiscreteUpdate(context).get_vector().get_value())
+    assert detector.GetRuleTimes(context) == {
+        "force": 0.004, "torque": None, "detection_rule": "force"}
+
+
+def _signal(breaks, values):
+    """A zero-order hold: values[k] from breaks[k] to breaks[k + 1]."""
+    values = np.asarray(values, float)
+    return PiecewisePolynomial.ZeroOrderHold(breaks, values.T)
+
+
+def _torque_step(step_time, joint_6_error, end=0.1):
+    return _signal([0.0, step_time, end], [
+        REFERENCE_TORQUE, REFERENCE_TORQUE + joint_6_error * np.eye(7)[5],
+        REFERENCE_TORQUE + joint_6_error * np.eye(7)[5]])
+
+
+def _force_step(step_time, force_z, end=0.1):
+    return _signal([0.0, step_time, end], [[0, 0, 0], [0, 0, force_z], [0, 0, force_z]])
+
+
+def _simulate(rules, duration, force=None, joint_torque=None):
+    """Runs the detector in a Simulator, inputs from trajectories (None: the
+    port stays unconnected); returns the final impact_state and RuleTimes."""
+    builder = DiagramBuilder()
+    detector = builder.AddSystem(ImpactDetector(7, rules=rules))
+    if force is not None:
+        builder.Connect(builder.AddSystem(TrajectorySource(force)).get_output_port(),
+                        detector.GetInputPort("contact_force_W"))
+    if joint_torque is not None:
+        builder.Connect(builder.AddSystem(TrajectorySource(joint_torque)).get_output_port(),
+                        detector.GetInputPort("joint_torque"))
+        builder.Connect(builder.AddSystem(ConstantVectorSource(REFERENCE_TORQUE))
+                        .get_output_port(), detector.GetInputPort("reference_torque"))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(duration)
+    context = detector.GetMyContextFromRoot(simulator.get_context())
+    return (detector.GetOutputPort("impact_state").Eval(context),
+            detector.GetRuleTimes(context))
+
+
+def test_torque_rule_fires_on_a_joint_torque_step():
+    # 3 N m on joint 6 from t = 12.5 ms: the first 1 kHz tick after is 13 ms.
+    state, times = _simulate(["torque"], 0.03, joint_torque=_torque_step(0.0125, 3.0))
+    np.testing.assert_allclose(state, [1.0, 0.013, -1.0, 0.013, 2.0], atol=1e-12)
+    assert times["torque"] == pytest.approx(0.013, abs=1e-12)
+    assert times["force"] is None and times["detection_rule"] == "torque"
+
+
+def test_torque_rule_ignores_a_slow_ramp_under_the_threshold():
+    # The error on joints 5 and 6 ramps to 1.2 N m each: 2.4 < 2.5 N m summed.
+    ramp = PiecewisePolynomial.FirstOrderHold([0.0, 0.1], np.column_stack(
+        [REFERENCE_TORQUE, REFERENCE_TORQUE + [0, 0, 0, 0, 1.2, -1.2, 0]]))
+    state, times = _simulate(["torque"], 0.1, joint_torque=ramp)
+    np.testing.assert_array_equal(state, [0.0, -1.0, -1.0, -1.0, 0.0])
+    # The same ramp continued: 24 t N m passes 2.5 at t = 104.17 ms.
+    longer = PiecewisePolynomial.FirstOrderHold([0.0, 0.12], np.column_stack(
+        [REFERENCE_TORQUE, REFERENCE_TORQUE + [0, 0, 0, 0, 1.44, -1.44, 0]]))
+    state, _ = _simulate(["torque"], 0.12, joint_torque=longer)
+    np.testing.assert_allclose(state, [1.0, 0.105, -1.0, 0.105, 2.0], atol=1e-12)
+
+
+def test_force_detection_still_times_the_later_torque_rule():
+    state, times = _simulate(["force"], 0.03, force=_force_step(0.0105, 30.0),
+                             joint_torque=_torque_step(0.0145, 3.0))
+    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.015, 1.0], atol=1e-12)
+    assert times["detection_rule"] == "force"
+    assert times["torque"] == pytest.approx(0.015, abs=1e-12)
+
+
+@pytest.mark.parametrize("rules, detection_time, rule_code, rule", [
+    (["force", "torque"], 0.008, 2.0, "torque"),   # both active: the torque rule first
+    (["force"], 0.011, 1.0, "force"),              # the earlier torque rule is inactive
+    (["torque", "force"], 0.008, 2.0, "torque")])  # the order of `rules` does not matter
+def test_detection_rule_is_the_first_active_rule_to_fire(
+        rules, detection_time, rule_code, rule):
+    state, times = _simulate(rules, 0.03, force=_force_step(0.0105, 30.0),
+                             joint_torque=_torque_step(0.0075, -3.0))
+    np.testing.assert_allclose(state, [1.0, detection_time, 0.011, 0.008, rule_code],
+                               atol=1e-12)
+    assert times["detection_rule"] == rule
+
+
+def test_both_rules_on_the_same_tick_report_force():
+    state, _ = _simulate(["force", "torque"], 0.03, force=_force_step(0.0105, 30.0),
+                         joint_torque=_torque_step(0.0105, 3.0))
+    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.011, 1.0], atol=1e-12)
+
+
+def test_rule_times_read_a_logged_state():
+    assert ImpactDetector.RuleTimes(np.array([1.0, 0.02, 0.03, 0.02, 2.0])) == {
+        "force": 0.03, "torque": 0.02, "detection_rule": "torque"}
+    assert ImpactDetector.RuleTimes(np.array([0.0, -1.0, -1.0, -1.0, 0.0])) == {
+        "force": None, "torque": None, "detection_rule": None}
 
 
 @pytest.mark.parametrize("kwargs, word", [

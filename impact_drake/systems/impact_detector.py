@@ -1,31 +1,47 @@
 """ImpactDetector: latches the first impact, by contact force or joint torque."""
 
+from collections.abc import Sequence
+
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 
 class ImpactDetector(LeafSystem):
-    """Detects the impact at 1 kHz and latches it.
+    """Detects the impact at 1 kHz, latches it, and times each rule.
 
-    Rules (any active one fires):
+    Rules:
       - "force": ||f|| > force_threshold (the HRP-4 rule of the QP paper
         Sec. 6.2.1, 20 N);
       - "torque": sum_{i in torque_joints} |tau_i - tau_i^ref| > torque_threshold
         (the QP paper Sec. 6.1.1, joints 5 and 6, 2.5 N m). tau is the measured
-        joint actuation, tau^ref the torque the controller expects.
+        link-side joint torque, tau^ref the torque the controller expects.
+
+    Every tick evaluates each rule that is active (in `rules`) or whose inputs
+    are connected, and records the rule's first firing time, also after the
+    detection and also for an inactive rule. Only the active rules latch the
+    detection.
 
     Input ports: `contact_force_W` (3,), `joint_torque` (n,),
-    `reference_torque` (n,). The torque ports may stay unconnected when the
-    torque rule is off.
-    Output ports: `impact_state` (2,: [detected, time], the latched state),
-    `impact_detected` (1,: 0 or 1), `impact_time` (1,: seconds, NaN-free: -1
-    until an impact is detected).
+    `reference_torque` (n,). The ports of an inactive rule may stay unconnected.
+    Output ports: `impact_state` (5,: [detected, detection time, force rule
+    first time, torque rule first time, detection rule (0 none, 1 force,
+    2 torque)], the discrete state; times are -1 until reached),
+    `impact_detected` (1,: 0 or 1), `impact_time` (1,: seconds, -1 until an
+    impact is detected).
     """
 
-    def __init__(self, num_joints, rules=("force",), force_threshold=20.0,
-                 torque_threshold=2.5, torque_joints=(5, 6), period=0.001):
+    # Rows of the `impact_state` vector.
+    _DETECTED, _DETECTION_TIME, _FORCE_TIME, _TORQUE_TIME, _DETECTION_RULE = range(5)
+    # The order breaks ties: when both active rules first fire on the same
+    # tick, the detection is reported as "force".
+    _RULE_CODES = {"force": 1.0, "torque": 2.0}
+    _RULE_TIME_ROWS = {"force": _FORCE_TIME, "torque": _TORQUE_TIME}
+
+    def __init__(self, num_joints: int, rules: Sequence[str] = ("force",),
+                 force_threshold: float = 20.0, torque_threshold: float = 2.5,
+                 torque_joints: Sequence[int] = (5, 6), period: float = 0.001):
         super().__init__()
-        unknown = set(rules) - {"force", "torque"}
+        unknown = set(rules) - set(self._RULE_CODES)
         if unknown or not rules:
             raise ValueError(f"impact detector rules must be a non-empty subset of "
                              f"('force', 'torque'), got {list(rules)}")
@@ -38,8 +54,7 @@ class ImpactDetector(LeafSystem):
         self._force_port = self.DeclareVectorInputPort("contact_force_W", 3)
         self._torque_port = self.DeclareVectorInputPort("joint_torque", num_joints)
         self._reference_port = self.DeclareVectorInputPort("reference_torque", num_joints)
-        # State: [detected, impact_time].
-        self._state = self.DeclareDiscreteState(BasicVector([0.0, -1.0]))
+        self._state = self.DeclareDiscreteState(BasicVector([0.0, -1.0, -1.0, -1.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("impact_state", self._state)
         self.DeclareVectorOutputPort("impact_detected", 1, self._calc_detected,
@@ -47,26 +62,59 @@ class ImpactDetector(LeafSystem):
         self.DeclareVectorOutputPort("impact_time", 1, self._calc_time,
                                      {self.discrete_state_ticket(self._state)})
 
-    def torque_error(self, context):
+    def torque_error(self, context: Context) -> float:
         """sum_{i in torque_joints} |tau_i - tau_i^ref| (N m)."""
         tau = self._torque_port.Eval(context)
         tau_ref = self._reference_port.Eval(context)
         return float(np.sum(np.abs(tau[self._torque_joints] - tau_ref[self._torque_joints])))
 
-    def fires(self, context):
-        """True if an active rule fires at the current inputs."""
-        if "force" in self._rules and \
+    def _firing_rules(self, context):
+        """The rules, active or with connected inputs, that fire at the current inputs."""
+        firing = set()
+        if ("force" in self._rules or self._force_port.HasValue(context)) and \
                 np.linalg.norm(self._force_port.Eval(context)) > self._force_threshold:
-            return True
-        return "torque" in self._rules and self.torque_error(context) > self._torque_threshold
+            firing.add("force")
+        torque_connected = (self._torque_port.HasValue(context)
+                            and self._reference_port.HasValue(context))
+        if ("torque" in self._rules or torque_connected) and \
+                self.torque_error(context) > self._torque_threshold:
+            firing.add("torque")
+        return firing
 
     def _update(self, context, discrete_state):
-        detected, _ = context.get_discrete_state(self._state).get_value()
-        if detected < 0.5 and self.fires(context):
-            discrete_state.set_value(self._state, [1.0, context.get_time()])
+        state = context.get_discrete_state(self._state).get_value().copy()
+        time = context.get_time()
+        firing = self._firing_rules(context)
+        for rule in firing:
+            if state[self._RULE_TIME_ROWS[rule]] < 0:
+                state[self._RULE_TIME_ROWS[rule]] = time
+        if state[self._DETECTED] < 0.5:
+            for rule in self._RULE_CODES:
+                if rule in self._rules and rule in firing:
+                    state[[self._DETECTED, self._DETECTION_TIME, self._DETECTION_RULE]] = \
+                        [1.0, time, self._RULE_CODES[rule]]
+                    break
+        discrete_state.set_value(self._state, state)
+
+    @classmethod
+    def RuleTimes(cls, impact_state: np.ndarray) -> dict:
+        """{"force": t or None, "torque": t or None, "detection_rule": "force",
+        "torque" or None} from an `impact_state` vector (e.g. a log's last column)."""
+        code = round(float(impact_state[cls._DETECTION_RULE]))
+        times = {rule: (float(impact_state[row]) if impact_state[row] >= 0 else None)
+                 for rule, row in cls._RULE_TIME_ROWS.items()}
+        times["detection_rule"] = next(
+            (rule for rule, rule_code in cls._RULE_CODES.items() if rule_code == code), None)
+        return times
+
+    def GetRuleTimes(self, context: Context) -> dict:
+        """RuleTimes of this detector's state in `context`."""
+        return self.RuleTimes(context.get_discrete_state(self._state).get_value())
 
     def _calc_detected(self, context, output):
-        output.SetAtIndex(0, context.get_discrete_state(self._state).get_value()[0])
+        state = context.get_discrete_state(self._state).get_value()
+        output.SetAtIndex(0, state[self._DETECTED])
 
     def _calc_time(self, context, output):
-        output.SetAtIndex(0, context.get_discrete_state(self._state).get_value()[1])
+        state = context.get_discrete_state(self._state).get_value()
+        output.SetAtIndex(0, state[self._DETECTION_TIME])
