@@ -22,8 +22,7 @@ import numpy as np
 
 from impact_drake.analysis import first_impact_interval, measured_velocity_jump
 from impact_drake.impact.predictions import predict_jumps
-from impact_drake.systems.impulse_polyhedron_builder import (
-    CalcInverseInertia, CalcPolyhedronSnapshot)
+from impact_drake.impact_point import CalcInverseInertia, CalcPolyhedronSnapshot
 
 JUMP_WINDOW_BEFORE = 0.005
 JUMP_WINDOW_AFTER = 0.020
@@ -49,6 +48,9 @@ class ImpactReport:
     measured_impulsive_torque: np.ndarray
     peak_factor: float
     impact_duration: float
+    compression_end: float            # first sample after contact with n . v_tool >= 0
+    compression_impulse_W: np.ndarray  # contact force over [contact start, compression end]
+    measured_dq_compression: np.ndarray  # v(compression end) - v(pre-impact sample)
 
     @property
     def actuated(self):
@@ -70,21 +72,21 @@ def AnalyzeImpact(result):
     if interval is None or not result.impact_detected:
         return None
     built = result.built
-    params = built.polyhedron_builder.parameters
+    params = built.polyhedron_parameters
     k = max(int(np.searchsorted(result.times, interval.start)) - 1, 0)
-    kinematics = built.impact_model.Calc(result.q[:, k], result.v[:, k])
-    n = built.wall_normal_W
+    kinematics = built.controller_model.impact_model.Calc(result.q[:, k], result.v[:, k])
+    n = built.scene.wall_normal_W
     v_minus = kinematics.contact_velocity_W
     impulse = _impact_window_impulse(result.times, result.contact_force_W, interval,
-                                     params["impact_duration"])
+                                     params.impact_duration)
     snapshot = None
     inside = False
     if n @ v_minus < 0:
-        snapshot = CalcPolyhedronSnapshot(kinematics, n, v_minus, **params)
+        snapshot = CalcPolyhedronSnapshot(kinematics, n, v_minus, params)
         inside = bool(snapshot.polyhedron.contains(impulse))
         predictions = predict_jumps(kinematics.M, kinematics.J,
                                     CalcInverseInertia(kinematics, "crb"), n, v_minus,
-                                    params["restitution"][0])
+                                    params.restitution[0])
     else:
         predictions = None
     measured_dq, _ = measured_velocity_jump(result.times, result.v, result.impact_time,
@@ -92,13 +94,20 @@ def AnalyzeImpact(result):
     post = (result.times >= interval.start) & (
         result.times <= result.impact_time + JUMP_WINDOW_AFTER)
     actuated = kinematics.actuated_velocity_indices
-    torque = (kinematics.J.T @ impulse)[actuated] * params["peak_factor"] / params[
-        "impact_duration"]
+    # Compression: until the tool stops approaching (the simulation sees it; the
+    # robot's 1 kHz joint encoders around the detection could not).
+    after = np.flatnonzero((result.times > interval.start) & (n @ result.tool_velocity_W >= 0))
+    end = int(after[0]) if after.size else len(result.times) - 1
+    compression_impulse = np.trapezoid(result.contact_force_W[:, k:end + 1],
+                                       result.times[k:end + 1], axis=1)
+    torque = (kinematics.J.T @ impulse)[actuated] * params.peak_force_per_impulse
     return ImpactReport(
         contact_start=interval.start, pre_impact_time=float(result.times[k]),
         kinematics=kinematics, normal_W=n, v_minus_W=v_minus,
         contact_velocity=float(-n @ v_minus), impact_impulse_W=impulse, snapshot=snapshot,
         inside_polyhedron=inside, predictions=predictions, measured_dq=measured_dq,
         max_abs_post_impact_joint_velocity=np.abs(result.v[:, post]).max(axis=1),
-        measured_impulsive_torque=torque, peak_factor=params["peak_factor"],
-        impact_duration=params["impact_duration"])
+        measured_impulsive_torque=torque, peak_factor=params.peak_factor,
+        impact_duration=params.impact_duration, compression_end=float(result.times[end]),
+        compression_impulse_W=compression_impulse,
+        measured_dq_compression=(result.v[:, end] - result.v[:, k])[actuated])

@@ -293,7 +293,7 @@ def CalcFrameKinematics(plant, plant_context, frame):
                            Jdot_v=np.concatenate([bias.rotational(), bias.translational()]))
 
 
-def CalcGravityCompensation(plant, plant_context, model_instance):
-    """The actuation u that cancels gravity for `model_instance`: -B^T tau_g."""
-    tau_g = plant.CalcGravityGeneralizedForces(plant_context)
-    return -plant.GetVelocitiesFromArray(model_instance, tau_g)
+def orientation_error_W(R_WD, R_WT):
+    """The rotation vector (world) that takes orientation R_WT to R_WD."""
+    aa = (R_WD @ R_WT.transpose()).ToAngleAxis()
+    return aa.axis() * aa.angle()

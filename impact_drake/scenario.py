@@ -16,6 +16,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
+from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.paths import PACKAGE_NAME, REPO_ROOT
 
 NUM_JOINTS = 7
@@ -27,19 +28,14 @@ class ScenarioError(ValueError):
 
 @dataclasses.dataclass
 class WallConfig:
-    """The compliant wall: pose of its contact face and contact parameters.
-
-    The wall frame sits on the contact face; its +z axis is the outward normal,
-    pointing toward the robot. Stiffness (N/m) and Hunt-Crossley dissipation
-    (s/m) are those of compliant point contact; the tool tip is rigid.
-    """
-    translation: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.6, 0.0, 0.15])
-    rpy_deg: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [0.0, 0.0, 0.0])
-    friction: float = 0.279
-    stiffness: float = 8.0e4
-    dissipation: float = 20.0
+    """The compliant wall's contact parameters. Its pose is the weld of the
+    scene directives (`directives`): the wall frame sits on the contact face,
+    its +z axis the outward normal, toward the robot. Stiffness (N/m) and
+    Hunt-Crossley dissipation (s/m) are those of compliant point contact; the
+    tool tip is rigid."""
+    friction: float = 0.279          # Coulomb friction of the contact (tool gets the same)
+    stiffness: float = 8.0e4         # point-contact stiffness, N/m
+    dissipation: float = 20.0        # Hunt-Crossley dissipation, s/m
 
 
 @dataclasses.dataclass
@@ -81,7 +77,8 @@ class ImpactAwareQpConfig:
     aware_distance: float = 0.08
     expected_wall_offset: float = 0.0
     robust: bool = False
-    # The MathematicalProgram's solver: osqp, or clarabel (interior point).
+    # The MathematicalProgram's solver: osqp (ADMM), daqp (dual active set) or
+    # clarabel (interior point).
     solver: str = "osqp"
     centroidal_constraints: bool = False
     # Bounds of eqs. 31-32 when centroidal_constraints is on (the paper gives
@@ -127,6 +124,12 @@ class Scenario:
             time_step=0.0005, discrete_contact_approximation="similar",
             contact_model="point"))
     directives: str = f"package://{PACKAGE_NAME}/panda_wall.dmd.yaml"
+    # The simulated plant's drives: fr3_reflected_inertia (FR3 reflected inertia,
+    # models/panda_arm.urdf) or rigid (links only). See scene.DRIVE_MODELS.
+    plant_drive_model: str = "fr3_reflected_inertia"
+    # The controller's own nominal model, never simulated: gaz, gaz_reflected or
+    # cad. See scene.CONTROLLER_MODELS.
+    controller_model: str = "gaz"
     robot_model: str = "panda"
     contact_body: str = "impact_tool"
     tool_tip_frame: str = "tool_tip"
@@ -185,8 +188,6 @@ def ValidateScenario(scenario):
     choices); raises ScenarioError naming the key."""
     resolve_model_path(scenario.directives)
     _require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
-    _require_vector("wall.translation", scenario.wall.translation, 3)
-    _require_vector("wall.rpy_deg", scenario.wall.rpy_deg, 3)
     _require_numbers("wall", scenario.wall, positive=("friction", "stiffness"),
                      nonnegative=("dissipation",))
     _require_number("duration", scenario.duration, 0.0)
@@ -228,24 +229,33 @@ def ValidateScenario(scenario):
                 raise ScenarioError("'controller.approach_direction_W' is zero; "
                                     "it has no direction")
     if isinstance(controller, ImpactAwareQpConfig):
-        _require_vector("controller.restitution", controller.restitution, 2)
-        lo, hi = controller.restitution
-        if not 0 <= lo <= hi <= 1:
-            raise ScenarioError(f"'controller.restitution' must satisfy 0 <= lo <= hi <= 1, "
-                                f"got {controller.restitution}")
         _require_vector("controller.impulsive_torque_bounds",
                         controller.impulsive_torque_bounds, NUM_JOINTS)
         _require_numbers("controller", controller, finite=("expected_wall_offset",))
-        if controller.approximation not in ("outer", "inner"):
-            raise ScenarioError(f"'controller.approximation' must be outer or inner, "
-                                f"got '{controller.approximation}'")
-        if controller.inverse_inertia not in ("crb", "gm"):
-            raise ScenarioError(f"'controller.inverse_inertia' must be crb or gm, "
-                                f"got '{controller.inverse_inertia}'")
-        if controller.solver not in ("osqp", "clarabel"):
-            raise ScenarioError(f"'controller.solver' must be osqp or clarabel, "
+        if controller.solver not in ("osqp", "daqp", "clarabel"):
+            raise ScenarioError(f"'controller.solver' must be osqp, daqp or clarabel, "
                                 f"got '{controller.solver}'")
+    ResolvePolyhedronParameters(scenario)
     return scenario
+
+
+def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
+    """The impulse polyhedron's parameters of `scenario`: the QP controller's
+    (its `friction` when set, else the wall's), or, under the reference
+    controller, the QP paper's with the wall's friction. ScenarioError naming
+    the field when one is bad."""
+    config = scenario.controller
+    if not isinstance(config, ImpactAwareQpConfig):
+        return PolyhedronParameters(friction=scenario.wall.friction)
+    friction = scenario.wall.friction if config.friction is None else config.friction
+    try:
+        return PolyhedronParameters(
+            friction=friction, restitution=tuple(config.restitution),
+            num_generators=config.num_generators, approximation=config.approximation,
+            inverse_inertia=config.inverse_inertia, peak_factor=config.peak_factor,
+            impact_duration=config.impact_duration)
+    except (TypeError, ValueError) as error:
+        raise ScenarioError(f"controller.{error}") from None
 
 
 def yaml_error_message(error):

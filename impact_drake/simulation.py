@@ -8,8 +8,10 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.diagram import MakeSimulationDiagram
+from impact_drake.diagram import BASE_LOGGERS, MakeSimulationDiagram
+from impact_drake.impact.metrics import condition_number
 from impact_drake.scenario import ReferenceControllerConfig
+from impact_drake.systems.impact_detector import ImpactDetector
 
 
 @dataclasses.dataclass
@@ -24,8 +26,10 @@ class SimulationResult:
     v_desired: np.ndarray
     contact_force_W: np.ndarray
     net_actuation: np.ndarray
+    joint_torque: np.ndarray      # link-side tau_J (JointTorqueSensor)
     tool_position_W: np.ndarray
     tool_velocity_W: np.ndarray
+    impact_state: np.ndarray      # the detector's logged state (ImpactDetector)
     impact_detected: bool
     impact_time: float
     wall_time: float
@@ -37,11 +41,11 @@ class SimulationResult:
     @property
     def tool_normal_velocity(self):
         """n . v_tool over time (m/s); negative while approaching the wall."""
-        return self.built.wall_normal_W @ self.tool_velocity_W
+        return self.built.scene.wall_normal_W @ self.tool_velocity_W
 
 
 def _tool_kinematics(built, q, v):
-    model = built.impact_model
+    model = built.controller_model.impact_model
     positions, velocities = np.empty((3, q.shape[1])), np.empty((3, q.shape[1]))
     for k in range(q.shape[1]):
         kinematics = model.Calc(q[:, k], v[:, k])
@@ -91,15 +95,17 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
     impact_state = log("impact_state").data()
     tool_p, tool_v = _tool_kinematics(built, q, v)
     detected = bool(impact_state[0, -1] > 0.5)
-    base = {"state", "contact_force_W", "desired_state", "impact_state", "net_actuation"}
-    controller_logs = {name: log(name).data() for name in built.loggers if name not in base}
+    controller_logs = {name: log(name).data() for name in built.loggers
+                       if name not in BASE_LOGGERS}
     controller_log_times = (log(next(iter(controller_logs))).sample_times()
                             if controller_logs else None)
     return SimulationResult(
         scenario=scenario, built=built, times=state.sample_times(), q=q, v=v,
         q_desired=desired[:n], v_desired=desired[n:],
         contact_force_W=log("contact_force_W").data(), net_actuation=log("net_actuation").data(),
-        tool_position_W=tool_p, tool_velocity_W=tool_v, impact_detected=detected,
+        joint_torque=log("joint_torque").data(),
+        tool_position_W=tool_p, tool_velocity_W=tool_v, impact_state=impact_state,
+        impact_detected=detected,
         impact_time=float(impact_state[1, -1]) if detected else None,
         wall_time=wall_time, sim_duration=duration, root_context=context,
         controller_logs=controller_logs, controller_log_times=controller_log_times)
@@ -111,7 +117,7 @@ def _controller_fields(result):
     fields = {"controller": "reference", "reference_velocity": None, "robust": None,
               "predicted_impulsive_torque_bound": None, "impulsive_torque_bounds": None,
               "qp_failures": None, "controller_step_ms_median": None,
-              "controller_step_ms_p99": None}
+              "controller_step_ms_p99": None, "normal_velocity_slack": None}
     if isinstance(config, ReferenceControllerConfig):
         fields["reference_velocity"] = config.approach_speed
         return fields
@@ -125,7 +131,8 @@ def _controller_fields(result):
         "impulsive_torque_bounds": list(config.impulsive_torque_bounds),
         "qp_failures": stats.failures,
         "controller_step_ms_median": stats.step_ms_median,
-        "controller_step_ms_p99": stats.step_ms_p99})
+        "controller_step_ms_p99": stats.step_ms_p99,
+        "normal_velocity_slack": stats.normal_velocity_slack})
     return fields
 
 
@@ -142,7 +149,8 @@ def Summarize(result, report=None):
     from impact_drake.impact_report import AnalyzeImpact
     report = AnalyzeImpact(result) if report is None else report
     interval = first_impact_interval(result.times, result.contact_force_W)
-    plant, robot = result.built.plant, result.built.robot
+    scene = result.built.scene
+    plant, robot = scene.plant, scene.robot
     v_limits = plant.GetVelocitiesFromArray(robot, plant.GetVelocityUpperLimits())
     summary = {
         "sim_duration": result.sim_duration,
@@ -156,7 +164,15 @@ def Summarize(result, report=None):
         "contact_start_time": interval.start if interval else None,
         "joint_velocity_limits": v_limits.tolist(),
         "max_abs_joint_velocity": np.abs(result.v).max(axis=1).tolist(),
+        "plant_drive_model": scene.drive_model,
+        "reflected_inertia": scene.reflected_inertia.tolist(),
+        "controller_model": scene.controller_model.name,
+        "wall_normal_W": scene.wall_normal_W.tolist(),
     }
+    rule_times = ImpactDetector.RuleTimes(result.impact_state[:, -1])
+    summary.update({"force_rule_time": rule_times["force"],
+                    "torque_rule_time": rule_times["torque"],
+                    "detection_rule": rule_times["detection_rule"]})
     summary.update(_controller_fields(result))
     summary.update({
         "contact_velocity_at_impact": report.contact_velocity if report else None,
@@ -168,5 +184,14 @@ def Summarize(result, report=None):
         "max_abs_post_impact_joint_velocity":
             _list(report.max_abs_post_impact_joint_velocity) if report else None,
         "measured_impulsive_torque": _list(report.measured_impulsive_torque) if report else None,
+        "cond_M_controller": condition_number(report.kinematics.M) if report else None,
+        "predicted_dq_gm": _list(report.predictions.dq_gm[report.actuated])
+        if report and report.predictions else None,
+        "predicted_normal_impulse": {
+            name: float(report.normal_W @ getattr(report.predictions, f"impulse_{name}"))
+            for name in ("crb", "gm", "classical")} if report and report.predictions else None,
+        "compression_end_time": report.compression_end if report else None,
+        "compression_impulse_W": _list(report.compression_impulse_W) if report else None,
+        "measured_dq_compression": _list(report.measured_dq_compression) if report else None,
     })
     return summary

@@ -399,8 +399,8 @@ def RunImpact(job):
     # desired joint velocity over the window (approach -> retract command).
     last = int(np.searchsorted(times, result.impact_time + m.window_after + 1e-12)) - 1
     commanded_change = result.v_desired[:, last] - v_window
-    n = result.built.wall_normal_W
-    kinematics = result.built.impact_model.Calc(result.q[:, pre], result.v[:, pre])
+    n = result.built.scene.wall_normal_W
+    kinematics = result.built.controller_model.impact_model.Calc(result.q[:, pre], result.v[:, pre])
     v_minus = kinematics.contact_velocity_W
     v_n_minus = float(n @ v_minus)
     v_n_plus = float(n @ result.tool_velocity_W[:, end])

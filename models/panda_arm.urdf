@@ -14,6 +14,15 @@
   2.61 rad/s (5-7); effort 87 N m (1-4), 12 N m (5-7), the QP paper eq. 37.
   Actuators carry drake:controller_gains: a stiff joint PD ("kinematic control")
   that needs a discrete plant with a SAP-based approximation.
+  Drive (reflected) inertia: every joint sits behind a motor and a harmonic
+  drive, whose reflected inertia gear_ratio^2 * rotor_inertia Drake adds to the
+  diagonal of M(q). No Panda-specific figure is published; these are Franka's
+  figures for the FR3, the Panda's successor (Franka's FR3 dynamics.yaml, also
+  listed in RobotLocomotion/models franka_description/README.md): rotor inertia
+  4.206399e-5 kg m^2 x gear ratio 120 (joints 1-2, 0.605721456 kg m^2 reflected),
+  3.211626e-5 x 120 (joints 3-4, 0.462474144), 3.211626e-5 x 80 (joints 5-7,
+  0.205544064). The scenario's `plant_drive_model: rigid` removes them from the
+  simulated plant; the controller's nominal model never has them (scene.py).
   Visual meshes: Franka's panda_description (Apache-2.0), converted to OBJ at
   set-up by `python -m impact_drake.meshes` (not committed).
 -->
@@ -165,6 +174,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint1"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor1">
+      <drake:rotor_inertia value="4.206399e-5"/>
+      <drake:gear_ratio value="120"/>
       <drake:controller_gains p="4000" d="120"/>
     </actuator>
   </transmission>
@@ -172,6 +183,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint2"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor2">
+      <drake:rotor_inertia value="4.206399e-5"/>
+      <drake:gear_ratio value="120"/>
       <drake:controller_gains p="4000" d="120"/>
     </actuator>
   </transmission>
@@ -179,6 +192,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint3"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor3">
+      <drake:rotor_inertia value="3.211626e-5"/>
+      <drake:gear_ratio value="120"/>
       <drake:controller_gains p="4000" d="120"/>
     </actuator>
   </transmission>
@@ -186,6 +201,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint4"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor4">
+      <drake:rotor_inertia value="3.211626e-5"/>
+      <drake:gear_ratio value="120"/>
       <drake:controller_gains p="4000" d="120"/>
     </actuator>
   </transmission>
@@ -193,6 +210,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint5"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor5">
+      <drake:rotor_inertia value="3.211626e-5"/>
+      <drake:gear_ratio value="80"/>
       <drake:controller_gains p="1200" d="12"/>
     </actuator>
   </transmission>
@@ -200,6 +219,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint6"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor6">
+      <drake:rotor_inertia value="3.211626e-5"/>
+      <drake:gear_ratio value="80"/>
       <drake:controller_gains p="1200" d="12"/>
     </actuator>
   </transmission>
@@ -207,6 +228,8 @@
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="panda_joint7"><hardwareInterface>PositionJointInterface</hardwareInterface></joint>
     <actuator name="panda_motor7">
+      <drake:rotor_inertia value="3.211626e-5"/>
+      <drake:gear_ratio value="80"/>
       <drake:controller_gains p="1200" d="12"/>
     </actuator>
   </transmission>

@@ -1,4 +1,4 @@
-# The impact scene: a Panda welded to the world, the impact tool welded to its
+# The tool-down plate scene (the jump paper's setting): a Panda welded to the world, the impact tool welded to its
 # flange, and a compliant wall welded in front of it. Loads with plain pydrake:
 #   parser.package_map().AddPackageXml("models/package.xml")
 #   ProcessModelDirectives(LoadModelDirectives("models/panda_wall.dmd.yaml"), plant, parser)

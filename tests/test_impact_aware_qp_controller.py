@@ -239,14 +239,14 @@ def run_experiment(scenario):
     interval = first_impact_interval(times, logs["contact_force_W"].data())
     assert interval is not None, "no impact"
     before = np.searchsorted(times, interval.start) - 1
-    kinematics = built.impact_model.Calc(state[:7, before], state[7:, before])
+    kinematics = built.controller_model.impact_model.Calc(state[:7, before], state[7:, before])
     c = scenario.controller
     torque = impulse_to_torque(kinematics.J, c.peak_factor, c.impact_duration) @ \
         interval.impulse_W
     window = (times >= interval.start) & (times <= interval.end + 0.02)
     statistics = built.controller.GetStatistics(built.controller.GetMyContextFromRoot(context))
     return dict(torque=torque, post_velocity=np.abs(state[7:, window]).max(axis=1),
-                contact_speed=-built.wall_normal_W @ kinematics.contact_velocity_W,
+                contact_speed=-built.scene.wall_normal_W @ kinematics.contact_velocity_W,
                 statistics=statistics, limits=joint_velocity_limits(built.plant, built.robot)[1])
 
 

@@ -68,7 +68,7 @@ def test_report_follows_the_equations(aware):
     (eq. 12) and the CRB prediction (eqs. 12, 21) at that sample."""
     result, report, summary = aware
     built, times, force = result.built, result.times, result.contact_force_W
-    n = built.wall_normal_W
+    n = built.scene.wall_normal_W
     params = built.polyhedron_builder.parameters
     # Contact: ||f|| > 1 N; the pre-impact sample is the last one before it.
     magnitude = np.linalg.norm(force, axis=0)
@@ -85,7 +85,7 @@ def test_report_follows_the_equations(aware):
     np.testing.assert_allclose(summary["impact_window_impulse_W"], impulse, rtol=1e-12)
     assert 0 < n @ impulse <= n @ np.asarray(summary["impulse_W"]) + 1e-9
     # Eq. 16 at the pre-impact J, actuated joints.
-    k = built.impact_model.Calc(result.q[:, pre], result.v[:, pre])
+    k = built.controller_model.impact_model.Calc(result.q[:, pre], result.v[:, pre])
     torque = k.J.T @ impulse * params["peak_factor"] / params["impact_duration"]
     np.testing.assert_allclose(summary["measured_impulsive_torque"],
                                torque[k.actuated_velocity_indices], rtol=1e-12)

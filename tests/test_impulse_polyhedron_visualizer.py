@@ -226,7 +226,7 @@ def test_simulation_recording_animates_the_polyhedron_and_marks_the_impulse(
     assert interval is not None and interval.start < 0.65
     # The marker's tip is apex + scale * impulse, the apex near the wall.
     apex = head - scenario.visualization.polyhedron_scale * interval.impulse_W
-    assert abs(result.built.wall_normal_W @ (apex - result.built.wall_point_W)) < 0.01
+    assert abs(result.built.scene.wall_normal_W @ (apex - result.built.scene.wall_point_W)) < 0.01
 
 
 def test_bad_scale_raises(meshcat):

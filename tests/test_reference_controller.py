@@ -6,7 +6,8 @@ import pytest
 from impact_drake.diagram import MakeScenarioPlant
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.systems.reference_controller import (
-    ToolVelocityReferenceController, damped_pseudo_inverse)
+    ToolVelocityReferenceController)
+from impact_drake.impact.linalg import damped_pseudo_inverse
 
 
 @pytest.fixture(scope="module")

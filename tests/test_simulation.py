@@ -23,7 +23,7 @@ def impact_run(reference_scenario):
 
 def test_impact_force_impulse_and_duration(impact_run):
     summary = Summarize(impact_run)
-    n = impact_run.built.wall_normal_W
+    n = impact_run.built.scene.wall_normal_W
     assert summary["impact_detected"]
     assert summary["peak_contact_force"] > 20.0
     impulse = np.asarray(summary["impulse_W"])

@@ -17,7 +17,7 @@ from impact_drake.benchmarks import median_us, time_prediction
 from impact_drake.commands.common import UsageError
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.scenario import LoadScenario
-from impact_drake.systems.impulse_polyhedron_builder import CalcPolyhedronSnapshot
+from impact_drake.impact_point import CalcPolyhedronSnapshot
 
 DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
 
@@ -62,17 +62,18 @@ def run(args):
             "controller_step_fraction_of_period_p99": stats.step_ms_p99 * 1e-3 / period,
             "qp_failures": stats.failures})
     q = np.asarray(scenario.initial_q)
-    v_minus = -0.15 * built.wall_normal_W
+    v_minus = -0.15 * built.scene.wall_normal_W
     print("Timing the polyhedron and the prediction ...", file=sys.stderr)
-    # The polyhedron exactly as the diagram's builder makes it (its parameters).
-    parameters = built.polyhedron_builder.parameters
-    v = np.zeros(built.plant.num_velocities())
-    kinematics = built.impact_model.Calc(q, v)
+    # The polyhedron exactly as the diagram builds it (its parameters).
+    parameters = built.polyhedron_parameters
+    impact_model, normal = built.controller_model.impact_model, built.scene.wall_normal_W
+    v = np.zeros(len(q))
+    kinematics = impact_model.Calc(q, v)
     figures["polyhedron_build_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
-        built.impact_model.Calc(q, v), built.wall_normal_W, v_minus, **parameters), 500)
+        impact_model.Calc(q, v), normal, v_minus, parameters), 500)
     figures["polyhedron_math_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
-        kinematics, built.wall_normal_W, v_minus, **parameters), 500)
-    prediction = time_prediction(built.impact_model, q, v_minus, built.wall_normal_W,
+        kinematics, normal, v_minus, parameters), 500)
+    prediction = time_prediction(built.controller_model.impact_model, q, v_minus, built.scene.wall_normal_W,
                                  repeats=500)
     figures.update({f"prediction_{k.removesuffix('_us')}_us_median": v
                     for k, v in prediction.items()})

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from impact_drake.scene import CONTROLLER_MODELS
+
 
 class UsageError(ValueError):
     """Bad command-line input; the message says which."""
@@ -82,16 +84,21 @@ def add_impact_state_arguments(parser, default_scenario):
                         help="tool-tip velocity just before impact vx,vy,vz (m/s)")
     parser.add_argument("--normal", help="contact normal nx,ny,nz, out of the wall toward "
                                          "the robot (default: the scenario wall's)")
+    parser.add_argument("--model", choices=list(CONTROLLER_MODELS),
+                        help="the controller model to evaluate (default: the scenario's "
+                             "controller_model)")
 
 
 @dataclasses.dataclass
 class ImpactState:
-    """The pre-impact state the --scenario, --q, --velocity, --normal flags
-    name: the scenario, its finalized plant (ScenarioPlant), q, the tool-tip
-    velocity v^-, the unit normal (the wall's unless --normal) and the
-    ImpactPointKinematics at q, all in world coordinates."""
+    """The pre-impact state the --scenario, --q, --velocity, --normal, --model
+    flags name: the scenario, its Scene, the controller model evaluated
+    (scene.ControllerModel), q, the tool-tip velocity v^-, the unit normal
+    (the wall's unless --normal) and the ImpactPointKinematics at q on that
+    model, all in world coordinates."""
     scenario: object
     scene: object
+    model: object
     q: np.ndarray
     velocity: np.ndarray
     normal: np.ndarray
@@ -102,7 +109,7 @@ def ParseImpactState(args):
     """An ImpactState from the flags of add_impact_state_arguments; UsageError
     or ScenarioError naming a bad flag or file. Warns on stderr when q is
     outside the joint limits (the command still evaluates it)."""
-    from impact_drake.diagram import MakeScenarioPlant
+    from impact_drake.scene import MakeControllerModel, MakeScene
     from impact_drake.impact.linalg import unit_vector
     from impact_drake.robot import joint_limit_violations
     from impact_drake.scenario import LoadScenario
@@ -112,14 +119,16 @@ def ParseImpactState(args):
     if args.normal is not None:
         normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
     scenario = LoadScenario(args.scenario)
-    scene = MakeScenarioPlant(scenario)
-    plant, robot = scene.plant, scene.robot
+    scene = MakeScene(scenario)
+    model = (scene.controller_model if args.model is None
+             else MakeControllerModel(scenario, args.model))
+    plant, robot = model.plant, model.robot
     q = parse_vector(args.q, plant.num_positions(robot), "--q")
     for name, value, lo, hi in joint_limit_violations(plant, robot, q):
         print(f"warning: --q: {name} = {value:g} is outside its limits "
               f"[{lo:g}, {hi:g}]; evaluating anyway", file=sys.stderr)
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, robot, q)
-    return ImpactState(scenario=scenario, scene=scene, q=q, velocity=velocity,
+    return ImpactState(scenario=scenario, scene=scene, model=model, q=q, velocity=velocity,
                        normal=scene.wall_normal_W if normal is None else normal,
-                       kinematics=scene.impact_model.CalcFromContext(context))
+                       kinematics=model.impact_model.CalcFromContext(context))

@@ -13,8 +13,8 @@ from impact_drake.impact.polyhedron import (
     APPROXIMATIONS, DEFAULT_IMPACT_DURATION, DEFAULT_PEAK_FACTOR, bounds)
 from impact_drake.impact.predictions import SingularConfigurationError
 from impact_drake.paths import DEFAULT_SCENARIO
-from impact_drake.systems.impulse_polyhedron_builder import (
-    INVERSE_INERTIAS, CalcPolyhedronSnapshot)
+from impact_drake.impact.polyhedron_parameters import INVERSE_INERTIAS, PolyhedronParameters
+from impact_drake.impact_point import CalcPolyhedronSnapshot
 
 # The projections of PolyhedronProjections: JSON key, label, unit, equation.
 PROJECTIONS = (
@@ -60,37 +60,35 @@ def add_parser(sub):
     polyhedron.set_defaults(func=run)
 
 
-def _check_arguments(args, friction):
-    """(restitution pair); UsageError naming the bad flag and value."""
-    if not (np.isfinite(friction) and friction > 0):
-        raise UsageError(f"--friction must be > 0, got {friction:g}")
-    lo, hi = parse_vector(args.restitution, 2, "--restitution")
-    if not (0.0 <= lo <= 1.0 and 0.0 <= hi <= 1.0):
-        raise UsageError(f"--restitution {args.restitution}: both bounds must be in "
-                         f"[0, 1], got {lo:g}, {hi:g}")
-    if lo > hi:
-        raise UsageError(f"--restitution {args.restitution}: LO = {lo:g} exceeds HI = {hi:g}")
-    if args.generators < 3:
-        raise UsageError(f"--generators must be >= 3 (fewer edges do not span a "
-                         f"3D cone), got {args.generators}")
-    for flag, value in (("--peak-factor", args.peak_factor),
-                        ("--impact-duration", args.impact_duration)):
-        if not (np.isfinite(value) and value > 0):
-            raise UsageError(f"{flag} must be > 0, got {value:g}")
-    return lo, hi
+#: PolyhedronParameters field -> the flag that sets it.
+_FLAGS = {"friction": "--friction", "restitution": "--restitution",
+          "num_generators": "--generators", "approximation": "--approximation",
+          "inverse_inertia": "--inverse-inertia", "peak_factor": "--peak-factor",
+          "impact_duration": "--impact-duration"}
+
+
+def _parameters(args, scenario):
+    """The PolyhedronParameters the flags name (the scenario's friction unless
+    --friction); UsageError naming the bad flag and value."""
+    values = dict(
+        friction=scenario.wall.friction if args.friction is None else args.friction,
+        restitution=tuple(parse_vector(args.restitution, 2, "--restitution")),
+        num_generators=args.generators, approximation=args.approximation,
+        inverse_inertia=args.inverse_inertia, peak_factor=args.peak_factor,
+        impact_duration=args.impact_duration)
+    try:
+        return PolyhedronParameters(**values)
+    except ValueError as error:
+        field = next(name for name in _FLAGS if str(error).startswith(name))
+        raise UsageError(f"{_FLAGS[field]}: {error}") from None
 
 
 def run(args):
     state = ParseImpactState(args)
-    friction = state.scenario.wall.friction if args.friction is None else args.friction
-    restitution = _check_arguments(args, friction)
+    parameters = _parameters(args, state.scenario)
     q, velocity, normal, kinematics = state.q, state.velocity, state.normal, state.kinematics
     try:
-        snapshot = CalcPolyhedronSnapshot(
-            kinematics, normal, velocity, friction, restitution=restitution,
-            num_generators=args.generators, approximation=args.approximation,
-            inverse_inertia=args.inverse_inertia, peak_factor=args.peak_factor,
-            impact_duration=args.impact_duration)
+        snapshot = CalcPolyhedronSnapshot(kinematics, normal, velocity, parameters)
     except SeparatingVelocityError as error:
         raise UsageError(f"--velocity {velocity.tolist()}, normal {normal.tolist()}: "
                          f"{error}; there is no impact") from None
@@ -104,6 +102,7 @@ def run(args):
     data = {
         "W": poly.W.tolist(),
         "normal_W": poly.normal.tolist(),
+        "controller_model": state.model.name,
         "friction": poly.friction,
         "restitution": list(poly.restitution),
         "generators_W": poly.generators.T.tolist(),

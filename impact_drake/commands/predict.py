@@ -38,7 +38,8 @@ def run(args):
         raise UsageError(f"--restitution must be in [0, 1], got {restitution:g}") from None
     state = ParseImpactState(args)
     scenario, scene, q, k = state.scenario, state.scene, state.q, state.kinematics
-    plant, robot, velocity, normal = scene.plant, scene.robot, state.velocity, state.normal
+    plant, robot, velocity, normal = state.model.plant, state.model.robot, state.velocity, \
+        state.normal
     if not float(normal @ velocity) < 0.0:
         raise UsageError(
             f"--velocity {velocity.tolist()} has n . v = {normal @ velocity:g} >= 0 along "
@@ -55,7 +56,8 @@ def run(args):
         "model_directives": os.path.relpath(resolve_model_path(scenario.directives),
                                             REPO_ROOT),
         "contact_body": scene.tool_body.name(),
-        "contact_point_B": scene.impact_model.p_BC.tolist(),
+        "contact_point_B": state.model.impact_model.p_BC.tolist(),
+        "controller_model": state.model.name,
         "contact_point_W": k.contact_point_W.tolist(),
         "normal_W": normal.tolist(),
         "mass": k.mass,

@@ -30,10 +30,32 @@ BRAKING_FRACTION = 0.5
 
 @dataclass(frozen=True, eq=False)
 class LinearRows:
-    """lower <= A x <= upper, with x = [q_ddot; lambda]."""
+    """lower <= A x <= upper, with x = [q_ddot; lambda].
+
+    `normal_velocity_coefficient` (one per row, or None for zeros) is the
+    coefficient of the pre-impact normal velocity v_n^- = c0 + g . q_ddot in
+    each row: the column a normal-velocity slack sigma takes when the rows are
+    enforced for v_n^- + sigma (see `normal_velocity_slack_column`).
+    """
     A: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    normal_velocity_coefficient: np.ndarray = None
+
+
+def normal_velocity_slack_column(blocks):
+    """The column of a slack sigma >= 0 that enforces stacked `blocks` for
+    v_n^- + sigma instead of v_n^- (an approach speed smaller by sigma).
+
+    With a large linear cost on sigma this is an exact penalty: sigma = 0
+    whenever the hard rows are feasible, and sigma > 0 only while the tool is
+    too fast for them to be met in one tick (e.g. when the aware constraints
+    switch on at a high approach speed, Remark 5.1): the QP then slows the tool
+    as fast as its other constraints allow, instead of failing.
+    """
+    return np.concatenate([
+        np.zeros(len(b.lower)) if b.normal_velocity_coefficient is None
+        else b.normal_velocity_coefficient for b in blocks])
 
 
 def joint_acceleration_bounds(q, v, position_limits, velocity_limits, acceleration_limit,
@@ -99,7 +121,8 @@ def restitution_plane_rows(normal_reach, c0, g, restitution):
     A = np.vstack([np.concatenate([(1.0 + c_lo) * g, normal_reach]),
                    np.concatenate([(1.0 + c_hi) * g, normal_reach])])
     return LinearRows(A, np.array([-(1.0 + c_lo) * c0, -np.inf]),
-                      np.array([np.inf, -(1.0 + c_hi) * c0]))
+                      np.array([np.inf, -(1.0 + c_hi) * c0]),
+                      np.array([1.0 + c_lo, 1.0 + c_hi]))
 
 
 def lambda_form_rows(d, d_qdd, jump_map_K, lower, upper):
@@ -138,7 +161,7 @@ def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
     upper_rows = np.full(2 * m, np.inf)
     upper_rows[:m] = upper - d + e_max * c0
     lower_rows[m:] = lower - d + e_min * c0
-    return LinearRows(A, lower_rows, upper_rows)
+    return LinearRows(A, lower_rows, upper_rows, -np.concatenate([e_max, e_min]))
 
 
 def vertex_extremes(d, vertex_jumps, speed):

@@ -32,3 +32,10 @@ def tangent_basis(n):
     t1 /= np.linalg.norm(t1)
     t2 = np.cross(n, t1)
     return t1, t2
+
+
+def damped_pseudo_inverse(J, damping=1e-4):
+    """J^T (J J^T + damping^2 I)^-1, a pseudo-inverse that stays finite near
+    singular configurations."""
+    JJt = J @ J.T
+    return J.T @ np.linalg.solve(JJt + damping**2 * np.eye(JJt.shape[0]), np.eye(JJt.shape[0]))

@@ -5,30 +5,37 @@ import time
 
 import numpy as np
 from pydrake.solvers import (
-    ClarabelSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver, SolverOptions)
+    ClarabelSolver, DaqpSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver, SolverOptions)
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.linalg import skew, unit_vector
 from impact_drake.impact.polyhedron import (
-    friction_cone_generators, impulse_to_force, vertex_coefficients)
+    friction_cone_generators, vertex_coefficients)
 from impact_drake.impact.predictions import task_space_jump_map
+from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import (
-    CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits)
-from impact_drake.systems.impulse_polyhedron_builder import CalcInverseInertia
-from impact_drake.systems.reference_controller import orientation_error_W
+    CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits,
+    orientation_error_W)
 
 #: OSQP statuses that count as a solution: OSQP_SOLVED, OSQP_SOLVED_INACCURATE.
 OSQP_SUCCESS = (1, 2)
 
-SOLVERS = ("osqp", "clarabel")
+SOLVERS = ("osqp", "daqp", "clarabel")
 
 #: The output ports besides `desired_state`, for loggers.
 QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
                   "predicted_impulsive_torque", "predicted_post_impact_velocity",
                   "predicted_joint_velocity_jump", "chosen_impulse")
 TASKS = ("contact_velocity", "orientation", "posture", "regularization")
+
+#: Linear cost of the normal-velocity slack, per m/s^2: the slack variable is
+#: sigma / dt (aware_constraints.normal_velocity_slack_column), so that its
+#: column and cost are of the scale of the q_ddot columns. 1e5 is about 100
+#: times any task's marginal cost per m/s^2 of tool acceleration, so the slack
+#: is zero whenever the aware rows can hold.
+SLACK_COST = 1.0e4
 GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 
 
@@ -42,7 +49,9 @@ class ControllerStatistics:
     max over the polyhedron of |J^T a iota / dt| (eq. 30) and of the
     post-impact |q_dot| (eq. 29) per joint, the eq. 21 joint-velocity jump
     J^T (J J^T)^-1 W iota_n (iota_n: eq. 12 with c_lo) and the lambda form's
-    chosen impulse K lambda (zeros in the robust form)."""
+    chosen impulse K lambda (zeros in the robust form), and the normal-velocity
+    slack sigma of that tick (m/s; > 0 means the aware constraints could not
+    hold at the commanded speed: see aware_constraints.normal_velocity_slack_column)."""
     steps: int
     step_ms_median: float
     step_ms_p99: float
@@ -53,6 +62,7 @@ class ControllerStatistics:
     post_impact_velocity_bound: np.ndarray
     joint_velocity_jump: np.ndarray
     chosen_impulse: np.ndarray
+    normal_velocity_slack: float
 
 
 class _Plan:
@@ -135,14 +145,17 @@ class ImpactAwareQpController(LeafSystem):
         ControllerStatistics; updated on aware ticks and held otherwise.
     """
 
-    def __init__(self, plant, model_instance, impact_model, tool_frame, normal_W,
-                 expected_wall_point_W, initial_q, config, wall_friction):
+    def __init__(self, controller_model, normal_W, expected_wall_point_W, initial_q, config,
+                 parameters):
         super().__init__()
+        plant, model_instance = controller_model.plant, controller_model.robot
+        tool_frame = controller_model.tool_frame
         self._plant = plant
         self._instance = model_instance
-        self._impact_model = impact_model
+        self._impact_model = controller_model.impact_model
         self._tool_frame = tool_frame
         self._config = config
+        self._parameters = parameters
         self._plant_context = plant.CreateDefaultContext()
         tool_instance = tool_frame.body().model_instance()
         self._moving_instances = [model_instance] + (
@@ -156,12 +169,10 @@ class ImpactAwareQpController(LeafSystem):
         self._wall_point = np.asarray(expected_wall_point_W, float).reshape(3)
         self._q0 = np.asarray(initial_q, float).reshape(n)
         self._dt = float(config.control_period)
-        self._mu = float(config.friction if config.friction is not None else wall_friction)
         self._validate(config)
-        self._restitution = tuple(float(c) for c in config.restitution)
+        self._restitution = parameters.restitution
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
-        self._peak_force_per_impulse = impulse_to_force(config.peak_factor,
-                                                        config.impact_duration)[0, 0]
+        self._peak_force_per_impulse = parameters.peak_force_per_impulse
         self._position_limits = joint_position_limits(plant, model_instance)
         self._velocity_limits = joint_velocity_limits(plant, model_instance)
         self._effort = joint_effort_limits(plant, model_instance)
@@ -176,10 +187,13 @@ class ImpactAwareQpController(LeafSystem):
         # [retract start (-1 before), solved, failures, aware, step ms, last aware time].
         self._mode = self.DeclareDiscreteState(BasicVector([-1.0, 0, 0, 0, 0, -1.0]))
         self._solution = self.DeclareDiscreteState(self._num_x)
-        # [commanded v_n (1), expected torque (n)].
-        self._command = self.DeclareDiscreteState(1 + n)
-        # [approach speed (1), torque bound (n), velocity bound (n), jump (n), impulse (3)].
-        self._predictions = self.DeclareDiscreteState(4 + 3 * n)
+        # [commanded v_n (1), expected torque (n)]; at rest the expected torque is
+        # the gravity torque of the model at q0.
+        self._command = self.DeclareDiscreteState(BasicVector(np.concatenate(
+            [[0.0], -plant.CalcGravityGeneralizedForces(self._plant_context)])))
+        # [approach speed (1), torque bound (n), velocity bound (n), jump (n), impulse (3),
+        #  normal-velocity slack (1)].
+        self._predictions = self.DeclareDiscreteState(5 + 3 * n)
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
@@ -207,8 +221,8 @@ class ImpactAwareQpController(LeafSystem):
             raise ValueError(f"controller.solver must be one of {SOLVERS}, got '{config.solver}'")
         _check_keys("weights", config.weights, TASKS)
         _check_keys("task_gains", config.task_gains, GAINS)
-        for name in ("reference_velocity", "peak_factor", "impact_duration",
-                     "acceleration_limit", "control_period", "retract_duration"):
+        for name in ("reference_velocity", "acceleration_limit", "control_period",
+                     "retract_duration"):
             value = getattr(config, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"controller.{name} must be finite and > 0, got {value}")
@@ -231,18 +245,20 @@ class ImpactAwareQpController(LeafSystem):
     # The program, built once
 
     def _build_program(self):
-        c, n = self._config, self._n
+        c, p, n = self._config, self._parameters, self._n
         # K_mu, fixed by n, mu and the discretisation (eq. 7).
-        self._K = friction_cone_generators(self._normal, None, self._mu, c.num_generators,
-                                           c.approximation)
+        self._K = friction_cone_generators(self._normal, None, p.friction, p.num_generators,
+                                           p.approximation)
         # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
         N = self._K.shape[1] if c.impact_aware and not c.robust else 0
         self._num_lambda = N
-        self._num_x = n + N
+        self._num_slack = 1 if c.impact_aware else 0
+        self._num_x = n + N + self._num_slack
         prog = MathematicalProgram()
         self._qdd = prog.NewContinuousVariables(n, "q_ddot")
         self._lam = prog.NewContinuousVariables(N, "lambda")
-        x = np.concatenate([self._qdd, self._lam])
+        slack = prog.NewContinuousVariables(self._num_slack, "normal_velocity_slack")
+        x = np.concatenate([self._qdd, self._lam, slack])
         self._cost = prog.AddQuadraticCost(np.eye(self._num_x), np.zeros(self._num_x), x,
                                            is_convex=True)
         self._box = prog.AddBoundingBoxConstraint(
@@ -256,7 +272,7 @@ class ImpactAwareQpController(LeafSystem):
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
             np.full(num_rows, np.inf), x)
         self._prog = prog
-        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, self._num_x)),
+        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, n + N)),
                                               np.full(aware_rows, -np.inf),
                                               np.full(aware_rows, np.inf))
         w = c.weights
@@ -269,9 +285,11 @@ class ImpactAwareQpController(LeafSystem):
             # rho: the task costs are stiff next to the rows (75 iterations instead of
             # thousands); max_iter bounds a tick (~1 ms); polishing off: OSQP 1.0 prints
             # "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
-            for name, value in (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 1000),
+            for name, value in (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000),
                                 ("rho", 1e-3), ("polishing", 0)):
                 self._options.SetOption(OsqpSolver.id(), name, value)
+        elif c.solver == "daqp":
+            self._solver = DaqpSolver()
         else:
             self._solver = ClarabelSolver()
         self._result = MathematicalProgramResult()
@@ -294,7 +312,7 @@ class ImpactAwareQpController(LeafSystem):
         distance = self._normal @ (point.contact_point_W - self._wall_point)
         plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
         plan.Q, plan.b = self._task_cost(point, tool, q, v,
-                                         self._target_velocity(now, retract_start))
+                                         self._target_velocity(now, retract_start), plan.aware)
         blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
         lambda_upper = 0.0
         if plan.aware:
@@ -303,15 +321,18 @@ class ImpactAwareQpController(LeafSystem):
         else:
             blocks.append(self._inactive_rows)
         plan.A = np.vstack([block.A for block in blocks])
+        if self._num_slack:
+            plan.A = np.hstack([plan.A, dt * rows.normal_velocity_slack_column(blocks)[:, None]])
         plan.lower = np.concatenate([block.lower for block in blocks])
         plan.upper = np.concatenate([block.upper for block in blocks])
         box_qdd = rows.joint_acceleration_bounds(
             q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
-        plan.box = (np.concatenate([box_qdd[0], np.zeros(N)]),
-                    np.concatenate([box_qdd[1], np.full(N, lambda_upper)]))
+        S = self._num_slack
+        plan.box = (np.concatenate([box_qdd[0], np.zeros(N + S)]),
+                    np.concatenate([box_qdd[1], np.full(N + S, lambda_upper)]))
         return plan
 
-    def _task_cost(self, point, tool, q, v, v_target):
+    def _task_cost(self, point, tool, q, v, v_target, aware):
         """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5)."""
         k = self._config.task_gains
         J_w = tool.J[:3]
@@ -327,6 +348,8 @@ class ImpactAwareQpController(LeafSystem):
         Q[:n, :n] += 2.0 * A.T @ (self._task_weights[:, None] * A)
         b = np.zeros(self._num_x)
         b[:n] = -2.0 * A.T @ (self._task_weights * r)
+        if aware:
+            b[n + self._num_lambda:] = SLACK_COST
         return Q, b
 
     def _aware_rows(self, plan, v):
@@ -335,7 +358,7 @@ class ImpactAwareQpController(LeafSystem):
         c, n, dt, point = self._config, self._n, self._dt, plan.point
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)
-             if c.inverse_inertia == "crb" else CalcInverseInertia(point, c.inverse_inertia))
+             if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
         C = vertex_coefficients(W, self._normal, self._K, self._restitution).T
         J_dq = task_space_jump_map(point.J, W)
         J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
@@ -407,7 +430,7 @@ class ImpactAwareQpController(LeafSystem):
                                                  self._velocity_limits,
                                                  self._config.acceleration_limit, dt)
             qdd = np.clip(-v / dt, *box)
-            x = np.concatenate([qdd, np.zeros(self._num_lambda)])
+            x = np.concatenate([qdd, np.zeros(self._num_lambda + self._num_slack)])
         v_next = v + qdd * dt
         command = np.zeros(1 + n)
         if plan is not None:
@@ -434,10 +457,12 @@ class ImpactAwareQpController(LeafSystem):
         if speed > 0:  # eq. 12 with c_lo, then eq. 21: J_dq iota_n
             jump = plan.J_dq @ ((1.0 + self._restitution[0]) * speed
                                 / (self._normal @ plan.W @ self._normal) * self._normal)
-        chosen = self._K @ lam if self._num_lambda else np.zeros(3)
+        N = self._num_lambda
+        chosen = self._K @ lam[:N] if N else np.zeros(3)
+        slack = self._dt * lam[N:N + 1] if self._num_slack else np.zeros(1)
         return np.concatenate([
             [speed], rows.vertex_extremes(np.zeros(self._n), plan.E_tau, speed),
-            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen])
+            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen, slack])
 
     def _target_velocity(self, now, retract_start):
         c = self._config
@@ -473,4 +498,5 @@ class ImpactAwareQpController(LeafSystem):
             impulsive_torque_bound=p[1:1 + n].copy() if aware_seen else None,
             post_impact_velocity_bound=p[1 + n:1 + 2 * n].copy() if aware_seen else None,
             joint_velocity_jump=p[1 + 2 * n:1 + 3 * n].copy() if aware_seen else None,
-            chosen_impulse=p[1 + 3 * n:].copy() if aware_seen else None)
+            chosen_impulse=p[1 + 3 * n:4 + 3 * n].copy() if aware_seen else None,
+            normal_velocity_slack=float(p[4 + 3 * n]) if aware_seen else None)

@@ -3,21 +3,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from impact_drake.impact.linalg import unit_vector
-from impact_drake.robot import CalcFrameKinematics
-
-
-def damped_pseudo_inverse(J, damping=1e-4):
-    """J^T (J J^T + damping^2 I)^-1, a pseudo-inverse that stays finite near
-    singular configurations."""
-    JJt = J @ J.T
-    return J.T @ np.linalg.solve(JJt + damping**2 * np.eye(JJt.shape[0]), np.eye(JJt.shape[0]))
-
-
-def orientation_error_W(R_WD, R_WT):
-    """The rotation vector (world) that takes orientation R_WT to R_WD."""
-    aa = (R_WD @ R_WT.transpose()).ToAngleAxis()
-    return aa.axis() * aa.angle()
+from impact_drake.impact.linalg import damped_pseudo_inverse, unit_vector
+from impact_drake.robot import CalcFrameKinematics, orientation_error_W
 
 
 class ToolVelocityReferenceController(LeafSystem):

@@ -1,0 +1,67 @@
+"""The impulse polyhedron at one impact point: from the controller model's
+ImpactPointKinematics to W (the jump paper eqs. 20, 22) and X_iota with its
+projections (the QP paper eqs. 12-18). Shared by the polyhedron builder
+system, the impact report, `bench` and the `polyhedron` command."""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
+from impact_drake.impact.polyhedron import (
+    ImpulsePolyhedron, PolyhedronProjections, project_polyhedron)
+from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
+from impact_drake.robot import ImpactPointKinematics
+
+
+def CalcInverseInertia(kinematics: ImpactPointKinematics, kind: str = "crb") -> np.ndarray:
+    """W at the contact point: W_crb (jump paper eq. 20, QP paper eq. 24) or
+    W_gm = J M^-1 J^T (jump paper eq. 22)."""
+    if kind == "crb":
+        return inverse_inertia_crb(kinematics.mass, kinematics.com_W,
+                                   kinematics.inertia_com_W, kinematics.contact_point_W)
+    if kind == "gm":
+        return inverse_inertia_gm(kinematics.M, kinematics.J)
+    raise ValueError(f"inverse_inertia={kind!r} must be crb or gm")
+
+
+@dataclass(frozen=True, eq=False)
+class PolyhedronSnapshot:
+    """What the `impulse_polyhedron` port holds at one instant.
+
+    Fields:
+      polyhedron: the ImpulsePolyhedron (eq. 12) for v^- = the current
+        contact-point velocity, or None when there is no impact to bound:
+        the tool is separating or static (n . v^- >= 0), or the state admits no
+        bounded polyhedron (`reason` says which).
+      projections: its PolyhedronProjections (eqs. 13-18), or None with it.
+      kinematics: the ImpactPointKinematics it was built from (None only in
+        the port's model value, before any evaluation).
+      reason: None when `polyhedron` is set, else why it is not.
+    """
+
+    polyhedron: Optional[ImpulsePolyhedron]
+    projections: Optional[PolyhedronProjections]
+    kinematics: Optional[ImpactPointKinematics]
+    reason: Optional[str] = None
+
+
+def CalcPolyhedronSnapshot(kinematics: ImpactPointKinematics, normal_W: np.ndarray,
+                           v_minus: np.ndarray,
+                           parameters: PolyhedronParameters) -> PolyhedronSnapshot:
+    """The polyhedron of eq. 12 for the pre-impact contact velocity `v_minus`
+    (world) at `kinematics`, with its projections (eqs. 13-18).
+
+    Raises SeparatingVelocityError (a ValueError) when n . v_minus >= 0, and
+    ValueError for an unbounded set or a singular J.
+    """
+    p = parameters
+    W = CalcInverseInertia(kinematics, p.inverse_inertia)
+    polyhedron = ImpulsePolyhedron.build(
+        W, normal_W, v_minus, p.friction, restitution=p.restitution,
+        num_generators=p.num_generators, approximation=p.approximation)
+    projections = project_polyhedron(
+        polyhedron, kinematics.J, kinematics.mass, kinematics.com_W,
+        kinematics.contact_point_W, p.peak_factor, p.impact_duration)
+    return PolyhedronSnapshot(polyhedron, projections, kinematics)

@@ -1,0 +1,230 @@
+"""The two plants of a scenario: the simulated robot and the controller's model.
+
+`MakeScene(scenario, builder)` adds the simulated plant (the scenario's
+directives, its drive model and the wall's contact parameters) to a
+DiagramBuilder, and builds the controller's own nominal plant beside it:
+
+- the simulated plant is the testbed's "truth": Gaz et al.'s link inertials
+  plus, by default, the drives' reflected inertia (models/panda_arm.urdf);
+- the controller model is a second MultibodyPlant, never simulated, made from
+  its own directives (`CONTROLLER_MODELS`). Every model-based part of the
+  controller (impact model, polyhedron, QP, gravity compensation, the torque
+  rule's reference) reads it and nothing else, as a real controller knows only
+  its model of the robot.
+
+Both plants hold the same arm (same joints, in the same order) and the same
+tool, so a state of one is a state of the other.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import ProximityProperties, RoleAssign
+from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import Frame, JointActuatorIndex, ModelInstanceIndex, RigidBody
+from pydrake.systems.framework import DiagramBuilder
+
+from impact_drake.paths import PACKAGE_NAME, PACKAGE_XML
+from impact_drake.robot import RobotImpactModel
+from impact_drake.scenario import Scenario, ScenarioError, resolve_model_path
+
+#: The simulated plant's drive models (`plant_drive_model`).
+#: fr3_reflected_inertia: each joint's reflected inertia gear_ratio^2 *
+#:   rotor_inertia on the diagonal of M (the values and their source are in
+#:   models/panda_arm.urdf); rigid: no drive inertia (links only).
+DRIVE_MODELS = ("fr3_reflected_inertia", "rigid")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerModelSpec:
+    """A nominal model the controller can use: its directives and whether it
+    keeps the drive inertia the URDF declares."""
+    directives: str
+    drive_inertia: bool
+    description: str
+
+
+#: The controller models (`controller_model`).
+CONTROLLER_MODELS = {
+    "gaz": ControllerModelSpec(
+        f"package://{PACKAGE_NAME}/panda_controller.dmd.yaml", False,
+        "Gaz et al. (RA-L 2019) identified link inertials, no drive inertia: the papers' "
+        "rigid-body model with today's published inertials"),
+    "gaz_reflected": ControllerModelSpec(
+        f"package://{PACKAGE_NAME}/panda_controller.dmd.yaml", True,
+        "Gaz et al. link inertials plus the FR3 reflected drive inertia: a controller "
+        "that knows its motors"),
+    "cad": ControllerModelSpec(
+        f"package://{PACKAGE_NAME}/panda_cad_controller.dmd.yaml", False,
+        "the CAD-like inertials of the pre-2022 mc_panda model the papers used, no "
+        "drive inertia"),
+}
+
+
+def reflected_inertia(plant: MultibodyPlant, model_instance: ModelInstanceIndex) -> np.ndarray:
+    """B_i = gear_ratio_i^2 * rotor_inertia_i (kg m^2) of each actuator of
+    `model_instance`, in actuation order, as the plant's defaults hold them."""
+    actuators = [plant.get_joint_actuator(i)
+                 for i in plant.GetJointActuatorIndices(model_instance)]
+    return np.array([a.default_gear_ratio()**2 * a.default_rotor_inertia()
+                     for a in actuators])
+
+
+def _remove_drive_inertia(plant, model_instance):
+    """Zeroes the rotor inertia of `model_instance`'s actuators. Before Finalize,
+    GetJointActuatorIndices(model_instance) is empty: filter all actuators."""
+    for index in range(plant.num_actuators()):
+        actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(index))
+        if actuator.model_instance() == model_instance:
+            actuator.set_default_rotor_inertia(0.0)
+
+
+def _process_directives(plant, directives_url):
+    """Loads `directives_url` into `plant`; ScenarioError naming the file."""
+    path = resolve_model_path(directives_url)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    try:
+        directives = LoadModelDirectives(str(path))
+    except RuntimeError as error:
+        raise ScenarioError(f"directives '{directives_url}' is not a Drake model "
+                            f"directives (*.dmd.yaml) file: {error}") from None
+    try:
+        ProcessModelDirectives(directives, plant, parser)
+    except RuntimeError as error:
+        message = str(error).removeprefix("error: ")
+        raise ScenarioError(f"directives '{directives_url}': {message}") from None
+
+
+def _require_names(plant, scenario, directives_url, models):
+    for name in models:
+        if not plant.HasModelInstanceNamed(name):
+            raise ScenarioError(f"directives '{directives_url}' have no model '{name}'")
+    for kind, name, has in (("body", scenario.contact_body, plant.HasBodyNamed),
+                            ("frame", scenario.tool_tip_frame, plant.HasFrameNamed)):
+        if not has(name):
+            raise ScenarioError(f"directives '{directives_url}' have no {kind} named '{name}'")
+
+
+def _update_proximity_properties(plant, scene_graph, body, values):
+    """Sets `values` ({name: value} in group "material") on every collision
+    geometry of `body`, replacing what the model file had."""
+    inspector = scene_graph.model_inspector()
+    for geometry_id in plant.GetCollisionGeometriesForBody(body):
+        props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
+        for name, value in values.items():
+            if props.HasProperty("material", name):
+                props.UpdateProperty("material", name, value)
+            else:
+                props.AddProperty("material", name, value)
+        scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
+
+
+def _apply_wall_contact(plant, scene_graph, wall_instance, tool_body, wall_config):
+    """Gives the wall the scenario's friction, stiffness and dissipation.
+
+    Drake combines the friction of two geometries as 2 mu1 mu2 / (mu1 + mu2),
+    so the tool gets the same friction: the contact's friction is then exactly
+    `wall.friction` (the papers' mu = 0.279 or 0.114).
+    """
+    friction = CoulombFriction(wall_config.friction, wall_config.friction)
+    for body_index in plant.GetBodyIndices(wall_instance):
+        _update_proximity_properties(plant, scene_graph, plant.get_body(body_index), {
+            "coulomb_friction": friction,
+            "point_contact_stiffness": wall_config.stiffness,
+            "hunt_crossley_dissipation": wall_config.dissipation})
+    _update_proximity_properties(plant, scene_graph, tool_body,
+                                 {"coulomb_friction": friction})
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerModel:
+    """The controller's nominal plant (finalized, never simulated) and what
+    the controller reads from it."""
+    name: str
+    plant: MultibodyPlant
+    robot: ModelInstanceIndex
+    tool_frame: Frame
+    impact_model: RobotImpactModel
+    reflected_inertia: np.ndarray   # kg m^2 per joint that the model includes
+
+
+def MakeControllerModel(scenario: Scenario, name: str = None) -> ControllerModel:
+    """The controller model `name` (default: the scenario's `controller_model`)."""
+    name = scenario.controller_model if name is None else name
+    if name not in CONTROLLER_MODELS:
+        raise ScenarioError(f"'controller_model' must be one of {list(CONTROLLER_MODELS)}, "
+                            f"got '{name}'")
+    spec = CONTROLLER_MODELS[name]
+    plant = MultibodyPlant(time_step=0.0)
+    _process_directives(plant, spec.directives)
+    _require_names(plant, scenario, spec.directives, [scenario.robot_model])
+    robot = plant.GetModelInstanceByName(scenario.robot_model)
+    if not spec.drive_inertia:
+        _remove_drive_inertia(plant, robot)
+    plant.Finalize()
+    tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
+    tool_body = plant.GetBodyByName(scenario.contact_body)
+    impact_model = RobotImpactModel(
+        plant, tool_body, tool_frame.GetFixedPoseInBodyFrame().translation(),
+        model_instances=[robot, tool_body.model_instance()])
+    return ControllerModel(name=name, plant=plant, robot=robot, tool_frame=tool_frame,
+                           impact_model=impact_model,
+                           reflected_inertia=reflected_inertia(plant, robot))
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """The simulated plant of a scenario, the names resolved in it, and the
+    controller's own model."""
+    plant: MultibodyPlant
+    scene_graph: object
+    robot: ModelInstanceIndex        # the arm in the simulated plant
+    tool_body: RigidBody             # the contact body
+    tool_frame: Frame                # the tool-tip frame (contact point)
+    wall_normal_W: np.ndarray        # out of the wall, toward the robot
+    wall_point_W: np.ndarray         # a point on the wall's contact face
+    drive_model: str
+    reflected_inertia: np.ndarray    # of the simulated plant, kg m^2 per joint
+    controller_model: ControllerModel
+
+
+def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
+    """Adds the scenario's simulated plant and SceneGraph to `builder` (a new
+    one if None): directives, drive model, wall contact, Finalize; and builds
+    the controller model beside it. The wall's pose is the directives' weld."""
+    builder = DiagramBuilder() if builder is None else builder
+    if scenario.plant_drive_model not in DRIVE_MODELS:
+        raise ScenarioError(f"'plant_drive_model' must be one of {list(DRIVE_MODELS)}, "
+                            f"got '{scenario.plant_drive_model}'")
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    _process_directives(plant, scenario.directives)
+    _require_names(plant, scenario, scenario.directives,
+                   [scenario.robot_model, scenario.wall_model])
+    robot = plant.GetModelInstanceByName(scenario.robot_model)
+    wall = plant.GetModelInstanceByName(scenario.wall_model)
+    tool_body = plant.GetBodyByName(scenario.contact_body)
+    if scenario.plant_drive_model == "rigid":
+        _remove_drive_inertia(plant, robot)
+    _apply_wall_contact(plant, scene_graph, wall, tool_body, scenario.wall)
+    plant.Finalize()
+    if plant.num_positions(robot) != len(scenario.initial_q):
+        raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
+                            f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
+    tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
+    if tool_frame.body().index() != tool_body.index():
+        raise ScenarioError(f"frame '{scenario.tool_tip_frame}' is not on body "
+                            f"'{scenario.contact_body}'")
+    wall_body = plant.GetBodyByName(scenario.wall_model, wall)
+    X_WWall = plant.EvalBodyPoseInWorld(plant.CreateDefaultContext(), wall_body)
+    controller_model = MakeControllerModel(scenario)
+    if controller_model.plant.num_positions() != plant.num_positions(robot):
+        raise ScenarioError(f"controller model '{controller_model.name}' has "
+                            f"{controller_model.plant.num_positions()} joints; the simulated "
+                            f"arm has {plant.num_positions(robot)}")
+    return Scene(
+        plant=plant, scene_graph=scene_graph, robot=robot, tool_body=tool_body,
+        tool_frame=tool_frame, wall_normal_W=X_WWall.rotation().matrix()[:, 2].copy(),
+        wall_point_W=X_WWall.translation().copy(), drive_model=scenario.plant_drive_model,
+        reflected_inertia=reflected_inertia(plant, robot), controller_model=controller_model)
