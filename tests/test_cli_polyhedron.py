@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from impact_drake.cli import main
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, project_polyhedron
 from impact_drake.paths import DEFAULT_SCENARIO
@@ -40,8 +40,8 @@ def polyhedron_json(capsys, *extra):
 
 @pytest.fixture(scope="module")
 def kinematics():
-    scene = MakeScenarioPlant(LoadScenario(DEFAULT_SCENARIO))
-    return scene.impact_model.Calc(np.array(Q), np.zeros(7))
+    scene = MakeScene(LoadScenario(DEFAULT_SCENARIO))
+    return scene.controller_model.impact_model.Calc(np.array(Q), np.zeros(7))
 
 
 @pytest.mark.parametrize("generators", [8, 5])

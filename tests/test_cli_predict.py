@@ -10,7 +10,7 @@ import pytest
 
 from impact_drake.cli import main
 from impact_drake.commands.common import UsageError, parse_vector
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.impact.impulses import normal_impulse
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.metrics import condition_number, stick_coefficient
@@ -44,8 +44,8 @@ def predict_json(capsys, *extra, **kwargs):
 
 @pytest.fixture(scope="module")
 def kinematics():
-    scene = MakeScenarioPlant(LoadScenario(DEFAULT_SCENARIO))
-    return scene.impact_model.Calc(np.array(Q), np.zeros(7))
+    scene = MakeScene(LoadScenario(DEFAULT_SCENARIO))
+    return scene.controller_model.impact_model.Calc(np.array(Q), np.zeros(7))
 
 
 def test_json_keys_are_exact(capsys):

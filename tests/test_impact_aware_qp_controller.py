@@ -10,7 +10,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
+from impact_drake.scene import MakeScene, MakeSimulationDiagram
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, impulse_to_torque
 from impact_drake.robot import CalcFrameKinematics, joint_velocity_limits
@@ -23,13 +23,13 @@ DT = 0.001
 
 @pytest.fixture(scope="module")
 def scene(experiment):
-    return MakeScenarioPlant(experiment)
+    return MakeScene(experiment)
 
 
 def make_controller(scene, experiment, **changes):
     config = dataclasses.replace(experiment.controller, **changes)
     return ImpactAwareQpController(
-        scene.plant, scene.robot, scene.impact_model, scene.tool_frame, scene.wall_normal_W,
+        scene.plant, scene.robot, scene.controller_model.impact_model, scene.tool_frame, scene.wall_normal_W,
         scene.wall_point_W + config.expected_wall_offset * scene.wall_normal_W,
         experiment.initial_q, config, experiment.wall.friction)
 
@@ -67,7 +67,7 @@ def feasible_speed(scene, experiment, q, scale=1.0):
     (eq. 12, W_crb) keeps |J^T a iota / dt| (eq. 30) within the bounds:
     computed from ImpulsePolyhedron.torque_vertices, not from the QP."""
     c = experiment.controller
-    kinematics = scene.impact_model.Calc(np.asarray(q, float), np.zeros(7))
+    kinematics = scene.controller_model.impact_model.Calc(np.asarray(q, float), np.zeros(7))
     W = inverse_inertia_crb(kinematics.mass, kinematics.com_W, kinematics.inertia_com_W,
                             kinematics.contact_point_W)
     unit = ImpulsePolyhedron.build(W, scene.wall_normal_W, -scene.wall_normal_W,
@@ -129,7 +129,7 @@ def test_the_lambda_form_chooses_one_impulse_and_goes_faster(scene, experiment):
     assert -v_n > 1.8 * robust_speed
     iota = output(controller, context, "chosen_impulse")
     c = experiment.controller
-    state = scene.impact_model.Calc(reference_q(controller, context), np.zeros(7))
+    state = scene.controller_model.impact_model.Calc(reference_q(controller, context), np.zeros(7))
     W = inverse_inertia_crb(state.mass, state.com_W, state.inertia_com_W,
                             state.contact_point_W)
     poly = ImpulsePolyhedron.build(W, scene.wall_normal_W, v_n * scene.wall_normal_W,

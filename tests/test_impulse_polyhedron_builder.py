@@ -7,12 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
+from impact_drake.diagram import MakeSimulationDiagram
+from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
+from impact_drake.impact_point import PolyhedronSnapshot
+from impact_drake.scene import MakeScene
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, project_polyhedron
 from impact_drake.scenario import ImpactAwareQpConfig
-from impact_drake.systems.impulse_polyhedron_builder import (
-    ImpulsePolyhedronBuilder, PolyhedronSnapshot)
+from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 
 # A tool-tip velocity toward the wall (normal +z) with a tangential component.
 TIP_VELOCITY_W = np.array([0.03, -0.02, -0.15])
@@ -20,13 +22,12 @@ TIP_VELOCITY_W = np.array([0.03, -0.02, -0.15])
 
 @pytest.fixture(scope="module")
 def scene(reference_scenario):
-    return MakeScenarioPlant(reference_scenario)
+    return MakeScene(reference_scenario)
 
 
 def make_builder(scene, **parameters):
-    parameters = {"friction": 0.279, **parameters}
-    return ImpulsePolyhedronBuilder(scene.plant, scene.robot, scene.impact_model,
-                                    scene.wall_normal_W, **parameters)
+    parameters = PolyhedronParameters(**{"friction": 0.279, **parameters})
+    return ImpulsePolyhedronBuilder(scene.controller_model, scene.wall_normal_W, parameters)
 
 
 def evaluate(builder, q, v, normal=None):
@@ -39,7 +40,7 @@ def evaluate(builder, q, v, normal=None):
 
 def approaching_velocity(scene, q):
     """Joint velocities that move the tool tip at TIP_VELOCITY_W (least norm)."""
-    k = scene.impact_model.Calc(q, np.zeros(scene.plant.num_velocities()))
+    k = scene.controller_model.impact_model.Calc(q, np.zeros(scene.plant.num_velocities()))
     return np.linalg.pinv(k.J) @ TIP_VELOCITY_W
 
 
@@ -58,7 +59,7 @@ def test_output_equals_build_on_the_same_W_and_velocity(scene, reference_scenari
     snapshot = evaluate(builder, q, v)
     assert isinstance(snapshot, PolyhedronSnapshot) and snapshot.reason is None
 
-    k = scene.impact_model.Calc(q, v)
+    k = scene.controller_model.impact_model.Calc(q, v)
     W = (inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
          if inverse_inertia == "crb" else inverse_inertia_gm(k.M, k.J))
     expected = ImpulsePolyhedron.build(W, scene.wall_normal_W, k.J @ v, 0.279,
@@ -82,7 +83,7 @@ def test_contact_normal_input_overrides_the_construction_normal(scene, reference
     tilted = np.array([0.3, 0.0, 1.0]) / np.hypot(0.3, 1.0)
     snapshot = evaluate(make_builder(scene), q, v, normal=2.0 * tilted)
     assert_same_arrays(snapshot.polyhedron.normal, tilted)
-    k = scene.impact_model.Calc(q, v)
+    k = scene.controller_model.impact_model.Calc(q, v)
     W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
     expected = ImpulsePolyhedron.build(W, tilted, k.J @ v, 0.279)
     assert_same_arrays(snapshot.polyhedron.vertices, expected.vertices)

@@ -16,7 +16,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.common.eigen_geometry import Quaternion
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.simulation import RunSimulation
 from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 from impact_drake.systems.impulse_polyhedron_visualizer import (
@@ -36,11 +36,11 @@ def meshcat():
 def snapshots(reference_scenario):
     """Two snapshots at the initial pose, approaching at two tool velocities,
     and one at rest (no polyhedron)."""
-    scene = MakeScenarioPlant(reference_scenario)
-    builder = ImpulsePolyhedronBuilder(scene.plant, scene.robot, scene.impact_model,
+    scene = MakeScene(reference_scenario)
+    builder = ImpulsePolyhedronBuilder(scene.plant, scene.robot, scene.controller_model.impact_model,
                                        scene.wall_normal_W, 0.279)
     q = np.asarray(reference_scenario.initial_q)
-    J = scene.impact_model.Calc(q, np.zeros(7)).J
+    J = scene.controller_model.impact_model.Calc(q, np.zeros(7)).J
     result = []
     for tip_velocity in ([0.02, 0.0, -0.15], [-0.03, 0.04, -0.1], [0.0, 0.0, 0.0]):
         context = builder.CreateDefaultContext()

@@ -19,7 +19,7 @@ import pytest
 from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.simulation import RunSimulation
 
 FRICTIONS = (0.279, 0.114)
@@ -122,7 +122,7 @@ def test_wall_friction_is_the_contact_friction(reference_scenario, mu):
     """The friction Drake applies between the tool and the wall."""
     scenario = dataclasses.replace(
         reference_scenario, wall=dataclasses.replace(reference_scenario.wall, friction=mu))
-    scene = MakeScenarioPlant(scenario)
+    scene = MakeScene(scenario)
     inspector = scene.scene_graph.model_inspector()
 
     def surface(body):

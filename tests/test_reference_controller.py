@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.systems.reference_controller import (
     ToolVelocityReferenceController)
@@ -12,7 +12,7 @@ from impact_drake.impact.linalg import damped_pseudo_inverse
 
 @pytest.fixture(scope="module")
 def scene(reference_scenario):
-    return MakeScenarioPlant(reference_scenario)
+    return MakeScene(reference_scenario)
 
 
 def _controller(scene, scenario):

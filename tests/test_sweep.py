@@ -8,7 +8,7 @@ import pytest
 
 from impact_drake import cli
 from impact_drake.analysis import measured_velocity_jump
-from impact_drake.diagram import MakeScenarioPlant
+from impact_drake.scene import MakeScene
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.sweep import (
@@ -114,7 +114,7 @@ def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
     job = next(j for j in MakeImpactJobs(benchmark)
                if j.set == "tangential" and j.tangential_velocity == 0.12)
     scenario = _scenario(job.scenario)
-    scene = MakeScenarioPlant(scenario)
+    scene = MakeScene(scenario)
     n = scene.wall_normal_W
     velocity = -0.12 * n + 0.12 * np.array([0.0, 1.0, 0.0])
     np.testing.assert_allclose(job.approach_speed * np.asarray(job.approach_direction_W),
