@@ -16,12 +16,13 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
+from impact_drake.errors import ImpactDrakeError
 from impact_drake.paths import PACKAGE_NAME, REPO_ROOT
 
 NUM_JOINTS = 7
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ImpactDrakeError):
     """A scenario file or value that cannot be used; the message says which."""
 
 
@@ -262,22 +263,138 @@ def yaml_error_message(error):
     return str(error)
 
 
-def LoadScenario(filename=None, data=None):
-    """Loads and validates a scenario from a YAML file or string."""
-    if filename is not None:
-        if Path(filename).is_dir():
-            raise ScenarioError(f"scenario '{filename}' is a directory, not a YAML file")
-        if not Path(filename).is_file():
-            raise ScenarioError(f"scenario file '{filename}' not found")
+MAP_TAG = "tag:yaml.org,2002:map"
+STR_TAG = "tag:yaml.org,2002:str"
+NULL_TAG = "tag:yaml.org,2002:null"
+
+
+def _shorten(text, limit=60):
+    """`text`, cut to `limit` characters with "..." when longer."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _compose(text, where):
+    """The YAML node tree of `text` (None when empty); ScenarioError naming
+    `where` on a syntax error or on a key written twice in one mapping."""
     try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(filename) if filename else None,
-                                   data=data, defaults=Scenario())
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as error:
+        raise ScenarioError(f"{where}: {yaml_error_message(error)}") from None
+    stack, seen = [root], set()
+    while stack:
+        node = stack.pop()
+        if node is None or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            first_line = {}
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode):
+                    line = key.start_mark.line + 1
+                    if key.value in first_line:
+                        raise ScenarioError(
+                            f"{where}: duplicate key '{_shorten(key.value)}' at line {line} "
+                            f"(first at line {first_line[key.value]})")
+                    first_line[key.value] = line
+                stack += [key, value]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += node.value
+    return root
+
+
+def _pop_base(root, where):
+    """Removes the top-level `base: FILE` entry of `root`; returns FILE or None."""
+    if not isinstance(root, yaml.MappingNode):
+        return None
+    for i, (key, value) in enumerate(root.value):
+        if isinstance(key, yaml.ScalarNode) and key.value == "base":
+            if not (isinstance(value, yaml.ScalarNode) and value.tag == STR_TAG
+                    and value.value):
+                raise ScenarioError(f"{where}: 'base' must be a scenario file name, "
+                                    f"got '{_shorten(str(value.value))}'")
+            del root.value[i]
+            return value.value
+    return None
+
+
+def _overlay(root, defaults, where):
+    """`defaults` (a Scenario) with the YAML node tree `root` loaded over it by
+    yaml_load_typed. An untagged `controller` mapping keeps the variant of
+    `defaults.controller`; a tagged one (`!ImpactAwareQpConfig`) may switch."""
+    if isinstance(root, yaml.MappingNode):
+        for key, value in root.value:
+            if (isinstance(key, yaml.ScalarNode) and key.value == "controller"
+                    and isinstance(value, yaml.MappingNode) and value.tag == MAP_TAG):
+                value.tag = f"!{type(defaults.controller).__name__}"
+    try:
+        return yaml_load_typed(schema=Scenario, data=yaml.serialize(root) if root else "{}",
+                               defaults=defaults)
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
-        where = f"'{filename}'" if filename else "the scenario"
         hint = ("; it looks like a sweep benchmark (impact-drake sweep), not a scenario"
                 if "'configurations'" in str(error) else "")
         raise ScenarioError(f"{where}: {yaml_error_message(error)}{hint}") from None
-    return ValidateScenario(scenario)
+
+
+def _load_file(path, chain=()):
+    """The Scenario of file `path` over its bases (not validated); `chain` holds
+    the resolved files that overlay it, to detect a cycle of bases."""
+    path = Path(path)
+    if path.is_dir():
+        raise ScenarioError(f"scenario '{path}' is a directory, not a YAML file")
+    if not path.is_file():
+        raise ScenarioError(f"scenario file '{path}' not found")
+    resolved = path.resolve()
+    if resolved in chain:
+        cycle = " -> ".join(p.name for p in (*chain[chain.index(resolved):], resolved))
+        raise ScenarioError(f"'{path}': the bases form a cycle: {cycle}")
+    where = f"'{path}'"
+    root = _compose(path.read_text(), where)
+    return _overlay(root, _load_base(root, resolved.parent, (*chain, resolved), where), where)
+
+
+def _load_base(root, directory, chain, where):
+    """The Scenario named by the `base:` of `root` (relative to `directory`),
+    removed from `root`; the default Scenario when there is none."""
+    base = _pop_base(root, where)
+    if base is None:
+        return Scenario()
+    path = directory / base
+    if not path.is_file():
+        raise ScenarioError(f"{where}: base '{base}' not found (looked at {path})")
+    return _load_file(path, chain)
+
+
+def ApplyOverrides(scenario, overrides):
+    """`scenario` with each "dotted.key=VALUE" of `overrides` applied in turn
+    (VALUE is YAML, loaded like a one-key overlay) and validated after each;
+    ScenarioError "dotted.key=VALUE: why" for an unknown key or a bad value."""
+    for override in overrides:
+        where = _shorten(override)
+        key, equals, value = override.partition("=")
+        names = key.strip().split(".")
+        if not equals or not all(names):
+            raise ScenarioError(f"{where}: expected dotted.key=VALUE, "
+                                "e.g. controller.robust=false")
+        node = _compose(value, where) or yaml.ScalarNode(NULL_TAG, "")
+        for name in reversed(names):
+            node = yaml.MappingNode(MAP_TAG, [(yaml.ScalarNode(STR_TAG, name), node)])
+        scenario = _overlay(node, scenario, where)
+        try:
+            ValidateScenario(scenario)
+        except ScenarioError as error:
+            raise ScenarioError(f"{where}: {error}") from None
+    return scenario
+
+
+def LoadScenario(filename=None, data=None):
+    """Loads and validates a scenario from a YAML file or string, over its
+    `base:` (a file relative to the overlaying file's directory, or to the
+    current directory for `data`). Overlays are loaded recursively."""
+    if filename is not None:
+        return ValidateScenario(_load_file(filename))
+    root = _compose(data, "the scenario")
+    return ValidateScenario(_overlay(root, _load_base(root, Path.cwd(), (), "the scenario"),
+                                     "the scenario"))
 
 
 def scenario_name(path):

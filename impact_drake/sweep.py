@@ -28,6 +28,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from impact_drake.analysis import first_impact_interval, measured_velocity_jump
+from impact_drake.errors import ImpactDrakeError
 from impact_drake.impact.impulses import check_restitution, normal_component
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.metrics import (
@@ -65,7 +66,7 @@ EXTREMUM_RULE = (
     "with the largest |v_i(t) - v_i(t0)| (analysis.measured_velocity_jump)")
 
 
-class BenchmarkError(ValueError):
+class BenchmarkError(ImpactDrakeError):
     """A benchmark file or value that cannot be used; the message names it."""
 
 

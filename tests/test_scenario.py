@@ -5,7 +5,7 @@ import pytest
 from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
 from impact_drake.scenario import (
-    ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
+    ApplyOverrides, ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
 
 
 # benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
@@ -126,3 +126,179 @@ def test_a_benchmark_given_as_scenario_says_so():
 def test_cli_scenario_directory_exits_2(tmp_path, capsys):
     assert main(["simulate", str(tmp_path), "--out", str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------
+# Overlays (`base:`), duplicate keys, ApplyOverrides (`--set`)
+
+QP_BASE = """\
+duration: 0.7
+wall: {friction: 0.2, stiffness: 1.0e5}
+controller: !ImpactAwareQpConfig {reference_velocity: 0.4, robust: true}
+"""
+
+
+def write(directory, name, text):
+    path = directory / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def test_overlay_overrides_one_key_of_the_base(tmp_path):
+    write(tmp_path, "base.yaml", QP_BASE)
+    over = write(tmp_path, "over.yaml", "base: base.yaml\nwall: {friction: 0.114}\n")
+    scenario = LoadScenario(over)
+    assert scenario.wall.friction == 0.114
+    assert scenario.wall.stiffness == 1.0e5  # a nested dataclass merges field by field
+    assert scenario.duration == 0.7
+    assert scenario.controller.reference_velocity == 0.4 and scenario.controller.robust
+
+
+def test_overlay_base_is_relative_to_the_overlaying_file(tmp_path, monkeypatch):
+    write(tmp_path, "bases/root.yaml", "duration: 0.3\n")
+    write(tmp_path, "bases/middle.yaml", "base: root.yaml\nwall: {friction: 0.5}\n")
+    top = write(tmp_path, "top/top.yaml",
+                "base: ../bases/middle.yaml\nwall: {stiffness: 9.0e4}\n")
+    monkeypatch.chdir(REPO_ROOT)
+    scenario = LoadScenario(top)
+    assert (scenario.duration, scenario.wall.friction, scenario.wall.stiffness) == (0.3, 0.5, 9.0e4)
+
+
+def test_untagged_controller_overlay_keeps_the_base_variant(tmp_path):
+    write(tmp_path, "base.yaml", QP_BASE)
+    scenario = LoadScenario(write(tmp_path, "over.yaml", "base: base.yaml\n"
+                                                         "controller: {robust: false}\n"))
+    assert isinstance(scenario.controller, ImpactAwareQpConfig)
+    assert not scenario.controller.robust and scenario.controller.reference_velocity == 0.4
+
+
+def test_same_tag_overlay_merges_over_the_base_controller(tmp_path):
+    write(tmp_path, "base.yaml", QP_BASE)
+    scenario = LoadScenario(write(tmp_path, "over.yaml", "base: base.yaml\ncontroller: "
+                                                         "!ImpactAwareQpConfig {robust: false}\n"))
+    assert not scenario.controller.robust and scenario.controller.reference_velocity == 0.4
+
+
+def test_other_tag_overlay_switches_to_that_variant_defaults(tmp_path):
+    write(tmp_path, "base.yaml", QP_BASE)
+    scenario = LoadScenario(write(tmp_path, "over.yaml", "base: base.yaml\ncontroller: "
+                                                         "!ReferenceControllerConfig {}\n"))
+    assert scenario.controller == ReferenceControllerConfig()
+
+
+def test_untagged_controller_without_base_is_the_reference_controller():
+    scenario = LoadScenario(data="controller: {approach_speed: 0.2}")
+    assert scenario.controller == ReferenceControllerConfig(approach_speed=0.2)
+
+
+def test_overlay_base_cycle_is_an_error(tmp_path):
+    write(tmp_path, "a.yaml", "base: b.yaml\n")
+    write(tmp_path, "b.yaml", "base: a.yaml\n")
+    with pytest.raises(ScenarioError, match=r"cycle: a.yaml -> b.yaml -> a.yaml"):
+        LoadScenario(tmp_path / "a.yaml")
+
+
+def test_overlay_that_is_its_own_base_is_an_error(tmp_path):
+    with pytest.raises(ScenarioError, match=r"cycle: self.yaml -> self.yaml"):
+        LoadScenario(write(tmp_path, "self.yaml", "base: ./self.yaml\n"))
+
+
+def test_overlay_missing_base_names_both_files(tmp_path):
+    with pytest.raises(ScenarioError, match=r"over.yaml.*base 'gone.yaml' not found"):
+        LoadScenario(write(tmp_path, "over.yaml", "base: gone.yaml\n"))
+
+
+@pytest.mark.parametrize("value", ["3", "[a.yaml]", "''", "null"])
+def test_base_that_is_not_a_file_name_is_an_error(tmp_path, value):
+    with pytest.raises(ScenarioError, match="'base' must be a scenario file name"):
+        LoadScenario(write(tmp_path, "over.yaml", f"base: {value}\n"))
+
+
+def test_base_in_a_base_error_names_the_base(tmp_path):
+    write(tmp_path, "base.yaml", "wall: {frictionn: 0.3}\n")
+    with pytest.raises(ScenarioError, match=r"base.yaml'.*frictionn"):
+        LoadScenario(write(tmp_path, "over.yaml", "base: base.yaml\n"))
+
+
+def test_base_key_is_only_top_level():
+    with pytest.raises(ScenarioError, match="base"):
+        LoadScenario(data="wall: {base: other.yaml}")
+
+
+def test_inline_data_base_is_relative_to_the_current_directory(tmp_path, monkeypatch):
+    write(tmp_path, "base.yaml", QP_BASE)
+    monkeypatch.chdir(tmp_path)
+    assert LoadScenario(data="base: base.yaml\nduration: 0.2").wall.friction == 0.2
+
+
+@pytest.mark.parametrize("text, words", [
+    ("duration: 1.0\nwall: {}\nduration: 2.0\n", ["duplicate key 'duration'", "line 3",
+                                                  "first at line 1"]),
+    ("wall:\n  friction: 0.2\n  friction: 0.3\n", ["duplicate key 'friction'", "line 3"]),
+    ("controller: !ImpactAwareQpConfig\n  weights: {posture: 1, posture: 2}\n",
+     ["duplicate key 'posture'", "line 2"]),
+    ("base: a.yaml\nbase: b.yaml\n", ["duplicate key 'base'", "line 2"]),
+])
+def test_duplicate_yaml_key_is_an_error(text, words):
+    with pytest.raises(ScenarioError) as error:
+        LoadScenario(data=text)
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_duplicate_yaml_key_in_a_file_names_the_file(tmp_path):
+    with pytest.raises(ScenarioError, match=r"dup.yaml': duplicate key 'duration' at line 2"):
+        LoadScenario(write(tmp_path, "dup.yaml", "duration: 1\nduration: 2\n"))
+
+
+def test_set_overrides_nested_fields_and_keeps_the_rest():
+    base = LoadScenario(data=QP_BASE)
+    scenario = ApplyOverrides(base, ["controller.robust=false", "wall.friction=0.114",
+                                     "duration=0.5", "controller.weights.posture=3"])
+    assert scenario.wall.friction == 0.114 and scenario.wall.stiffness == 1.0e5
+    assert scenario.duration == 0.5
+    assert isinstance(scenario.controller, ImpactAwareQpConfig)
+    assert not scenario.controller.robust and scenario.controller.reference_velocity == 0.4
+    assert scenario.controller.weights["posture"] == 3.0
+    assert scenario.controller.weights["orientation"] == 10.0
+    assert base.controller.robust and base.duration == 0.7  # the input is not changed
+
+
+def test_set_a_tagged_controller_switches_the_variant():
+    scenario = ApplyOverrides(LoadScenario(data=QP_BASE),
+                              ["controller=!ReferenceControllerConfig {approach_speed: 0.2}"])
+    assert scenario.controller == ReferenceControllerConfig(approach_speed=0.2)
+
+
+def test_set_empty_value_is_null():
+    scenario = ApplyOverrides(LoadScenario(data=QP_BASE), ["controller.friction=0.3"])
+    assert ApplyOverrides(scenario, ["controller.friction="]).controller.friction is None
+
+
+@pytest.mark.parametrize("override, words", [
+    ("controller.robustt=1", ["controller.robustt=1: ", "robustt", "unknown"]),
+    ("nope=1", ["nope=1: ", "nope"]),
+    ("controller.robust=maybe", ["controller.robust=maybe: ", "bool", "maybe"]),
+    ("duration=-1", ["duration=-1: ", "'duration' must be finite and > 0"]),
+    ("duration.x=1", ["duration.x=1: ", "duration"]),
+    ("initial_q=[1, 2]", ["initial_q=[1, 2]: ", "7 entries"]),
+    ("duration=[1, 2", ["duration=[1, 2: ", "YAML syntax error"]),
+    ("wall={friction: 1, friction: 2}", ["duplicate key 'friction'"]),
+    ("duration", ["duration: expected dotted.key=VALUE"]),
+    ("=1", ["=1: expected dotted.key=VALUE"]),
+    ("wall..friction=1", ["wall..friction=1: expected dotted.key=VALUE"]),
+])
+def test_set_bad_override_names_it(override, words):
+    with pytest.raises(ScenarioError) as error:
+        ApplyOverrides(LoadScenario(data=QP_BASE), [override])
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_set_long_override_is_cut_short_in_the_message():
+    override = "wall.friction=" + "9" * 200 + "x"
+    with pytest.raises(ScenarioError) as error:
+        ApplyOverrides(LoadScenario(data=QP_BASE), [override])
+    assert str(error.value).startswith("wall.friction=999") and "...: " in str(error.value)
+    assert override not in str(error.value).split(": ")[0]
