@@ -1,46 +1,7 @@
-# Experiment 1 with a wrong wall estimate: the controller believes the plate
-# 5 cm farther than it is (expected_wall_offset -0.05 m along n). The
-# impact-aware constraints assume at every tick that the impact happens at the
-# next one (the one-step preview of Sec. 5.3), so while they are on, the
-# contact may come at any time: the surprise impact stays within the bounds,
-# and the run is the same as experiment1.yaml. The offset only moves the
-# switch-on point: aware_distance (0.15 m) must cover the start distance
-# (0.08 m) plus the error, or the constraints come on when the tool is
-# already too fast (Remark 5.1) and the fallback brakes instead.
-plant_config:
-  time_step: 0.0005
-  discrete_contact_approximation: similar
-  contact_model: point
-directives: package://impact_drake_models/panda_wall.dmd.yaml
-initial_q: [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]
-wall:
-  translation: [0.6, 0.0, 0.15]
-  rpy_deg: [0.0, 0.0, 0.0]
-  friction: 0.279
-  stiffness: 8.0e4
-  dissipation: 20.0
+# Panda Experiment 1 with the wall 5 cm nearer than the controller believes
+# (expected_wall_offset -0.05 along the normal). The aware zone (10 cm) covers
+# the error, the robust form's precondition.
+base: experiment1.yaml
 controller: !ImpactAwareQpConfig
-  impact_aware: true
-  reference_velocity: 0.5
-  restitution: [0.0, 0.3]
-  num_generators: 8
-  approximation: outer
-  inverse_inertia: crb
-  peak_factor: 3.0
-  impact_duration: 0.018
-  impulsive_torque_bounds: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
-  # Covers the whole approach (the tip starts 8 cm above the plate), so the
-  # constraints are on before the tool is fast: switching them on at a speed
-  # above the feasible one is infeasible (Remark 5.1).
-  aware_distance: 0.15
   expected_wall_offset: -0.05
-  robust: true
-  solver: osqp
-  retract_speed: 0.1
-  retract_duration: 0.2
-impact_detector:
-  # The force rule: at the contact speeds the constraints allow here
-  # (0.05-0.15 m/s) the joint-5/6 torque error stays below 2.5 N m.
-  rules: [force]
-  force_threshold: 20.0
-duration: 1.8
+  aware_distance: 0.10

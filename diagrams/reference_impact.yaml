@@ -1,15 +1,15 @@
 # The foundation scenario: the simple reference controller drives the Panda's
 # spherical tool into the compliant wall at 0.15 m/s along the wall normal and
-# pulls back once the contact force passes 20 N.
+# pulls back once the contact force passes 20 N (the tool-down plate scene).
 plant_config:
   time_step: 0.0005
   discrete_contact_approximation: similar
   contact_model: point
 directives: package://impact_drake_models/panda_wall.dmd.yaml
+plant_drive_model: fr3_reflected_inertia
+controller_model: gaz
 initial_q: [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]
 wall:
-  translation: [0.6, 0.0, 0.15]
-  rpy_deg: [0.0, 0.0, 0.0]
   friction: 0.279
   stiffness: 8.0e4
   dissipation: 20.0
