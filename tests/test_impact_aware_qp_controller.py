@@ -10,7 +10,8 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.scene import MakeScene, MakeSimulationDiagram
+from impact_drake.diagram import MakeSimulationDiagram
+from impact_drake.scene import MakeScene
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, impulse_to_torque
 from impact_drake.robot import CalcFrameKinematics, joint_velocity_limits
