@@ -1,26 +1,30 @@
 """impact-drake: the command-line front end.
 
   impact-drake simulate SCENARIO ...   run a scenario's diagram (replay, summary, plots)
+  impact-drake diagram SCENARIO ...    the scenario's Diagram as Graphviz (.dot, .svg, .png)
   impact-drake predict ...             joint-velocity-jump predictions (the jump paper)
   impact-drake polyhedron ...          the impulse polyhedron and its projections
   impact-drake bench ...               timing figures
   impact-drake sweep ...               the 250-impact benchmark
 
-Bad input prints `error: ...` and exits with code 2, without a traceback.
+Bad input (an ImpactDrakeError) prints `error: ...` and exits with code 2,
+without a traceback; any other exception is a bug and keeps its traceback.
 """
 
 import argparse
 import importlib
 import sys
 
-from impact_drake.commands.common import UsageError
-from impact_drake.scenario import ScenarioError
+from impact_drake.errors import ImpactDrakeError
 
 EXIT_BAD_INPUT = 2
-COMMANDS = ("simulate", "predict", "polyhedron", "bench", "sweep")
+COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep")
+# Flags whose value is a comma-separated number list, which may start with "-".
+VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
+    """The `impact-drake` parser with one subparser per command module."""
     parser = argparse.ArgumentParser(
         prog="impact-drake",
         description="Impact-aware control of a Franka Panda in Drake.")
@@ -30,12 +34,34 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def _is_number_list(text: str) -> bool:
+    try:
+        [float(entry) for entry in text.split(",")]
+    except ValueError:
+        return False
+    return True
+
+
+def join_vector_values(argv: list[str]) -> list[str]:
+    """`argv` with `--normal -1,0,0` written as `--normal=-1,0,0`: argparse
+    would take a value that starts with "-" (and is not one number) for a flag."""
+    joined = []
+    for token in argv:
+        if (joined and joined[-1] in VECTOR_FLAGS and token.startswith("-")
+                and _is_number_list(token)):
+            joined[-1] = f"{joined[-1]}={token}"
+        else:
+            joined.append(token)
+    return joined
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs one command; returns its exit code (2 for bad input)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(join_vector_values(sys.argv[1:] if argv is None else argv))
     try:
         return args.func(args)
-    except (ScenarioError, UsageError, ValueError) as error:
+    except ImpactDrakeError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

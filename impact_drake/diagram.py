@@ -5,6 +5,7 @@ properties -> Finalize -> controller, gravity compensation, force sensor,
 impact detector, loggers -> Meshcat (optional).
 """
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -49,6 +50,16 @@ class SimulationDiagram:
     loggers: dict             # name -> VectorLogSink
     visualizer: object = None
     polyhedron_builder: object = None
+
+
+@contextlib.contextmanager
+def _scenario_values(key):
+    """Reports the ValueError of a system that checks the parameters it is
+    built from (the scenario's `key` block) as a ScenarioError."""
+    try:
+        yield
+    except ValueError as error:
+        raise ScenarioError(f"'{key}': {error}") from None
 
 
 def wall_pose(wall_config):
@@ -131,8 +142,9 @@ def _add_polyhedron_builder(builder, scene, scenario):
             peak_factor=config.peak_factor, impact_duration=config.impact_duration)
         if config.friction is not None:
             parameters["friction"] = config.friction
-    polyhedron = builder.AddSystem(ImpulsePolyhedronBuilder(
-        scene.plant, scene.robot, scene.impact_model, scene.wall_normal_W, **parameters))
+    with _scenario_values("controller"):
+        polyhedron = builder.AddSystem(ImpulsePolyhedronBuilder(
+            scene.plant, scene.robot, scene.impact_model, scene.wall_normal_W, **parameters))
     polyhedron.set_name("impulse_polyhedron_builder")
     builder.Connect(scene.plant.get_state_output_port(scene.robot),
                     polyhedron.GetInputPort("robot_state"))
@@ -251,10 +263,11 @@ def MakeSimulationDiagram(scenario, meshcat=None):
             plant, robot, tool_frame, direction, scenario.initial_q, controller_config,
             retract_direction_W=normal_W))
     else:
-        controller = builder.AddSystem(ImpactAwareQpController(
-            plant, robot, scene.impact_model, tool_frame, normal_W,
-            scene.wall_point_W + controller_config.expected_wall_offset * normal_W,
-            scenario.initial_q, controller_config, scenario.wall.friction))
+        with _scenario_values("controller"):
+            controller = builder.AddSystem(ImpactAwareQpController(
+                plant, robot, scene.impact_model, tool_frame, normal_W,
+                scene.wall_point_W + controller_config.expected_wall_offset * normal_W,
+                scenario.initial_q, controller_config, scenario.wall.friction))
         builder.Connect(plant.get_state_output_port(robot),
                         controller.GetInputPort("robot_state"))
     controller.set_name("controller")

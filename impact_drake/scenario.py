@@ -364,7 +364,7 @@ def _load_base(root, directory, chain, where):
     return _load_file(path, chain)
 
 
-def ApplyOverrides(scenario, overrides):
+def ApplyOverrides(scenario: Scenario, overrides: typing.Iterable[str]) -> Scenario:
     """`scenario` with each "dotted.key=VALUE" of `overrides` applied in turn
     (VALUE is YAML, loaded like a one-key overlay) and validated after each;
     ScenarioError "dotted.key=VALUE: why" for an unknown key or a bad value."""
@@ -386,7 +386,7 @@ def ApplyOverrides(scenario, overrides):
     return scenario
 
 
-def LoadScenario(filename=None, data=None):
+def LoadScenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
     """Loads and validates a scenario from a YAML file or string, over its
     `base:` (a file relative to the overlaying file's directory, or to the
     current directory for `data`). Overlays are loaded recursively."""

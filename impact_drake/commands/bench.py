@@ -14,9 +14,8 @@ import sys
 import numpy as np
 
 from impact_drake.benchmarks import median_us, time_prediction
-from impact_drake.commands.common import UsageError
+from impact_drake.commands.common import UsageError, add_set_argument, load_scenario
 from impact_drake.paths import DIAGRAMS_DIR
-from impact_drake.scenario import LoadScenario
 from impact_drake.systems.impulse_polyhedron_builder import CalcPolyhedronSnapshot
 
 DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
@@ -34,6 +33,7 @@ def add_parser(sub):
     bench.add_argument("--steps", type=int, default=1000,
                        help="control ticks of the closed-loop run (default: 1000)")
     bench.add_argument("--json", action="store_true", help="print JSON")
+    add_set_argument(bench)
     bench.set_defaults(func=run)
 
 
@@ -42,7 +42,7 @@ def run(args):
 
     if args.steps < 1:
         raise UsageError(f"--steps must be >= 1, got {args.steps}")
-    scenario = LoadScenario(args.scenario)
+    scenario = load_scenario(args)
     period = scenario.controller.control_period
     duration = args.steps * period
     print(f"Closed loop: {args.steps} ticks ({duration:.3f} s) of {args.scenario} ...",

@@ -1,5 +1,6 @@
 """Helpers shared by the command modules."""
 
+import argparse
 import dataclasses
 import json
 import sys
@@ -7,8 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from impact_drake.errors import ImpactDrakeError
+from impact_drake.scenario import ApplyOverrides, LoadScenario, Scenario, ScenarioError
 
-class UsageError(ValueError):
+
+class UsageError(ImpactDrakeError):
     """Bad command-line input; the message says which."""
 
 
@@ -72,11 +76,31 @@ def parse_vector(text, length, flag):
     return array
 
 
+def add_set_argument(parser: argparse.ArgumentParser) -> None:
+    """The repeatable `--set dotted.key=VALUE` flag (args.overrides) that
+    load_scenario applies after the scenario file and its bases."""
+    parser.add_argument("--set", action="append", default=[], dest="overrides",
+                        metavar="KEY=VALUE",
+                        help="override a scenario field, VALUE in YAML, e.g. "
+                             "--set controller.robust=false (repeatable)")
+
+
+def load_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario args.scenario with each --set of args.overrides applied
+    and validated; UsageError "--set KEY=VALUE: why" for a bad override."""
+    scenario = LoadScenario(args.scenario)
+    try:
+        return ApplyOverrides(scenario, args.overrides)
+    except ScenarioError as error:
+        raise UsageError(f"--set {error}") from None
+
+
 def add_impact_state_arguments(parser, default_scenario):
-    """--scenario, --q, --velocity, --normal: the pre-impact state that the
-    `predict` and `polyhedron` commands evaluate (world coordinates)."""
+    """--scenario, --set, --q, --velocity, --normal: the pre-impact state that
+    the `predict` and `polyhedron` commands evaluate (world coordinates)."""
     parser.add_argument("--scenario", default=str(default_scenario),
                         help="scenario YAML (default: %(default)s)")
+    add_set_argument(parser)
     parser.add_argument("--q", required=True, help="joint positions q1,...,q7 (rad)")
     parser.add_argument("--velocity", required=True,
                         help="tool-tip velocity just before impact vx,vy,vz (m/s)")
@@ -105,13 +129,15 @@ def ParseImpactState(args):
     from impact_drake.diagram import MakeScenarioPlant
     from impact_drake.impact.linalg import unit_vector
     from impact_drake.robot import joint_limit_violations
-    from impact_drake.scenario import LoadScenario
 
     velocity = parse_vector(args.velocity, 3, "--velocity")
     normal = None
     if args.normal is not None:
-        normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
-    scenario = LoadScenario(args.scenario)
+        try:
+            normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
+        except ValueError as error:  # a zero normal: the message names --normal
+            raise UsageError(str(error)) from None
+    scenario = load_scenario(args)
     scene = MakeScenarioPlant(scenario)
     plant, robot = scene.plant, scene.robot
     q = parse_vector(args.q, plant.num_positions(robot), "--q")

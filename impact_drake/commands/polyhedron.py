@@ -96,6 +96,10 @@ def run(args):
                          f"{error}; there is no impact") from None
     except SingularConfigurationError as error:
         raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
+    except ValueError as error:  # the math's check of its input: overflow, unbounded set
+        raise UsageError(f"--velocity {velocity.tolist()}, --friction {friction:g}, "
+                         f"--peak-factor {args.peak_factor:g}, --impact-duration "
+                         f"{args.impact_duration:g}: {error}") from None
     poly = snapshot.polyhedron
     projections = snapshot.projections.as_dict()
     joints = kinematics.actuated_velocity_indices

@@ -49,6 +49,9 @@ def run(args):
         p = predict_jumps(k.M, k.J, W_crb, normal, velocity, restitution)
     except SingularConfigurationError as error:
         raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
+    except ValueError as error:  # the math's check of its input, e.g. an overflow
+        raise UsageError(f"--velocity {velocity.tolist()}, --normal {normal.tolist()}: "
+                         f"{error}") from None
     joints = k.actuated_velocity_indices
     data = {
         "q": q.tolist(),

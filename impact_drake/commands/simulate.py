@@ -6,8 +6,9 @@ import time
 from pathlib import Path
 
 from impact_drake.commands.common import (
-    MakeMeshcat, UsageError, check_output_file, make_output_directory, write_json)
-from impact_drake.scenario import LoadScenario, scenario_name
+    MakeMeshcat, UsageError, add_set_argument, check_output_file, load_scenario,
+    make_output_directory, write_json)
+from impact_drake.scenario import scenario_name
 
 
 def add_parser(sub):
@@ -24,6 +25,7 @@ def add_parser(sub):
     simulate.add_argument("--summary", help="summary JSON (default: OUT/<scenario>.summary.json)")
     simulate.add_argument("--plots", help="directory for PNG plots (default: OUT)")
     simulate.add_argument("--out", default="out", help="output directory (default: out)")
+    add_set_argument(simulate)
     simulate.set_defaults(func=run)
 
 
@@ -32,7 +34,7 @@ def run(args):
     from impact_drake.plots import WriteSimulationPlots
     from impact_drake.simulation import RunSimulation, Summarize
 
-    scenario = LoadScenario(args.scenario)
+    scenario = load_scenario(args)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {args.duration}")
     name = scenario_name(args.scenario)
