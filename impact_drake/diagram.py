@@ -101,9 +101,12 @@ def _add_controller(builder, scene, scenario, parameters):
             model.plant, model.robot, model.tool_frame, direction, scenario.initial_q, config,
             retract_direction_W=normal_W))
     else:
-        controller = builder.AddSystem(ImpactAwareQpController(
-            model, normal_W, scene.wall_point_W + config.expected_wall_offset * normal_W,
-            scenario.initial_q, config, parameters))
+        try:  # the controller checks its weights and gains
+            controller = builder.AddSystem(ImpactAwareQpController(
+                model, normal_W, scene.wall_point_W + config.expected_wall_offset * normal_W,
+                scenario.initial_q, config, parameters))
+        except ValueError as error:
+            raise ScenarioError(f"'controller': {error}") from None
         builder.Connect(scene.plant.get_state_output_port(scene.robot),
                         controller.GetInputPort("robot_state"))
     controller.set_name("controller")
