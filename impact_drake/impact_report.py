@@ -20,7 +20,8 @@ import dataclasses
 
 import numpy as np
 
-from impact_drake.analysis import first_impact_interval, measured_velocity_jump
+from impact_drake.analysis import (
+    CONTACT_FORCE_THRESHOLD, ImpactInterval, first_impact_interval, measured_velocity_jump)
 from impact_drake.impact.predictions import predict_jumps
 from impact_drake.systems.impulse_polyhedron_builder import (
     CalcInverseInertia, CalcPolyhedronSnapshot)
@@ -63,20 +64,55 @@ def _impact_window_impulse(times, forces, interval, duration):
     return np.trapezoid(forces[:, lo:hi], times[lo:hi], axis=1)
 
 
-def AnalyzeImpact(result):
-    """An ImpactReport of the run's first impact; None if there was no contact
-    or no detection."""
-    interval = first_impact_interval(result.times, result.contact_force_W)
+@dataclasses.dataclass(frozen=True)
+class PreImpactState:
+    """The first contact of a run and the state just before it: the contact
+    interval, the last logged sample before it (clamped to the first sample
+    when the run starts in contact), the controller model's contact-point
+    kinematics there, the wall normal n, v^- and the impact-window impulse."""
+    interval: ImpactInterval
+    sample: int
+    time: float
+    kinematics: object            # ImpactPointKinematics at the pre-impact sample
+    normal_W: np.ndarray
+    v_minus_W: np.ndarray
+    impact_impulse_W: np.ndarray  # over the impact window (see module docstring)
+    in_contact_at_first_sample: bool
+
+
+def _polyhedron_parameters(built):
+    """The diagram's impulse polyhedron parameters (CalcPolyhedronSnapshot's keywords)."""
+    return built.polyhedron_builder.parameters
+
+
+def FindPreImpactState(result, threshold: float = CONTACT_FORCE_THRESHOLD
+                       ) -> PreImpactState | None:
+    """The PreImpactState of the run's first contact (||f|| > `threshold`);
+    None if there was no contact or no detection."""
+    interval = first_impact_interval(result.times, result.contact_force_W, threshold)
     if interval is None or not result.impact_detected:
         return None
     built = result.built
-    params = built.polyhedron_builder.parameters
-    k = max(int(np.searchsorted(result.times, interval.start)) - 1, 0)
+    before = int(np.searchsorted(result.times, interval.start)) - 1
+    k = max(before, 0)
     kinematics = built.impact_model.Calc(result.q[:, k], result.v[:, k])
-    n = built.wall_normal_W
-    v_minus = kinematics.contact_velocity_W
     impulse = _impact_window_impulse(result.times, result.contact_force_W, interval,
-                                     params["impact_duration"])
+                                     _polyhedron_parameters(built)["impact_duration"])
+    return PreImpactState(
+        interval=interval, sample=k, time=float(result.times[k]), kinematics=kinematics,
+        normal_W=built.wall_normal_W, v_minus_W=kinematics.contact_velocity_W,
+        impact_impulse_W=impulse, in_contact_at_first_sample=before < 0)
+
+
+def AnalyzeImpact(result):
+    """An ImpactReport of the run's first impact; None if there was no contact
+    or no detection."""
+    state = FindPreImpactState(result)
+    if state is None:
+        return None
+    params = _polyhedron_parameters(result.built)
+    interval, kinematics, impulse = state.interval, state.kinematics, state.impact_impulse_W
+    n, v_minus = state.normal_W, state.v_minus_W
     snapshot = None
     inside = False
     if n @ v_minus < 0:
@@ -95,7 +131,7 @@ def AnalyzeImpact(result):
     torque = (kinematics.J.T @ impulse)[actuated] * params["peak_factor"] / params[
         "impact_duration"]
     return ImpactReport(
-        contact_start=interval.start, pre_impact_time=float(result.times[k]),
+        contact_start=interval.start, pre_impact_time=state.time,
         kinematics=kinematics, normal_W=n, v_minus_W=v_minus,
         contact_velocity=float(-n @ v_minus), impact_impulse_W=impulse, snapshot=snapshot,
         inside_polyhedron=inside, predictions=predictions, measured_dq=measured_dq,
