@@ -11,8 +11,10 @@ from impact_drake.analysis import measured_velocity_jump
 from impact_drake.diagram import MakeScenarioPlant
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.robot import CalcFrameKinematics
+from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.sweep import (
-    BenchmarkError, LoadBenchmark, MakeImpactJobs, RunSweep, _scenario)
+    BenchmarkError, CollectSweepResults, LoadBenchmark, MakeImpactJobs, RunImpacts, RunInfo,
+    base_scenario, to_json)
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
 BENCHMARK = DIAGRAMS_DIR / "benchmark.yaml"
@@ -113,7 +115,7 @@ def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
     benchmark = LoadBenchmark(BENCHMARK)
     job = next(j for j in MakeImpactJobs(benchmark)
                if j.set == "tangential" and j.tangential_velocity == 0.12)
-    scenario = _scenario(job.scenario)
+    scenario = base_scenario(job.scenario)
     scene = MakeScenarioPlant(scenario)
     n = scene.wall_normal_W
     velocity = -0.12 * n + 0.12 * np.array([0.0, 1.0, 0.0])
@@ -223,7 +225,6 @@ def mini(tmp_path_factory):
 def test_mini_sweep_writes_results_table_and_figures(mini):
     _, out = mini
     results = json.loads((out / "results.json").read_text())
-    assert set(results) == {"benchmark", "extremum_rule", "summary", "cells", "impacts", "run"}
     assert results["run"]["num_impacts"] == 2
     assert results["run"]["jobs"] == 2        # --jobs 4, but one process per impact at most
     assert [i["set"] for i in results["impacts"]] == ["normal", "tangential"]
@@ -255,11 +256,150 @@ def test_mini_sweep_writes_results_table_and_figures(mini):
         assert (out / f"{name}.png").stat().st_size > 10_000
 
 
-def test_results_do_not_depend_on_the_number_of_processes(mini):
-    path, out = mini
+@pytest.fixture(scope="module")
+def mini_in_process(mini):
+    """The mini sweep again, in this process: its records and results."""
+    path, _ = mini
+    benchmark = LoadBenchmark(path)
+    records = RunImpacts(MakeImpactJobs(benchmark), num_jobs=1, progress=False)
+    results = CollectSweepResults(benchmark, records, RunInfo(1, len(records), 0.0))
+    return benchmark, records, json.loads(json.dumps(to_json(results)))
+
+
+def test_results_do_not_depend_on_the_number_of_processes(mini, mini_in_process):
+    _, out = mini
     with_two = json.loads((out / "results.json").read_text())
-    with_one = json.loads(json.dumps(RunSweep(LoadBenchmark(path), num_jobs=1,
-                                              progress=False)))
+    *_, with_one = mini_in_process
     assert with_one["impacts"] == with_two["impacts"]
     assert with_one["cells"] == with_two["cells"]
     assert with_one["summary"] == with_two["summary"]
+    assert with_one["inside_polyhedron_fraction"] == with_two["inside_polyhedron_fraction"]
+
+
+def _key_tree(value):
+    """The keys of a JSON value: dicts by key, a list of dicts by its first item."""
+    if isinstance(value, dict):
+        return {key: _key_tree(item) for key, item in value.items()}
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        assert all(_key_tree(item) == _key_tree(value[0]) for item in value)
+        return [_key_tree(value[0])]
+    return None
+
+
+_MODELS = ("crb", "classical", "gm")
+_ALL_MODELS = _MODELS + ("classical_full",)
+_MEAN_STD = {"mean": None, "std": None}
+_ERRORS = {"dq": None, "absolute_error": None, "average_error": None}
+_PREDICTIONS = {
+    "calculated_impulse": {m: {**_ERRORS, "impulse_W": None} for m in _ALL_MODELS},
+    "measured_impulse": {m: _ERRORS for m in _MODELS},
+    "measured_impulse_in_polyhedron": None, "measured_impulse_in_polyhedron_gm": None,
+    "n_W_n": {"crb": None, "gm": None}, "condition_number_M": None,
+    "condition_number_JJt": None}
+_SET_SUMMARY = {
+    "mean_average_error": dict.fromkeys(_ALL_MODELS),
+    "mean_average_error_measured_impulse": dict.fromkeys(_MODELS),
+    "mean_per_impact_average_error": dict.fromkeys(_ALL_MODELS),
+    "best_model": None, "crb_reduction_over_classical_percent": None,
+    "commanded_change_mean_average_error": None,
+    "model_errors_against_command": dict.fromkeys(_ALL_MODELS)}
+MINI_RESULTS_KEYS = {
+    "benchmark": {
+        "scenario": None, "configurations": [{"name": None, "initial_q": None}],
+        "normal_velocities": None, "repetitions": None, "seed": None,
+        "tangential": dict.fromkeys(["configuration", "normal_velocity",
+                                     "tangential_velocities", "tangential_direction_W"]),
+        "perturbation": {"q_std": None, "v_std": None},
+        "measurement": dict.fromkeys(["window_before", "window_after",
+                                      "contact_force_threshold", "settle_time"]),
+        "prediction": dict.fromkeys(["restitution", "polyhedron_restitution",
+                                     "num_generators", "approximation"])},
+    "extremum_rule": None,
+    "summary": {
+        "normal": _SET_SUMMARY, "tangential": _SET_SUMMARY,
+        "all": {"mean_average_error": dict.fromkeys(_ALL_MODELS), "best_model": None,
+                "crb_reduction_over_classical_percent": None},
+        "impulse": {"measured_over_calculated": {m: _MEAN_STD for m in ("crb", "gm",
+                                                                         "classical")},
+                    "gm_to_crb_position": _MEAN_STD, "in_polyhedron_fraction": None,
+                    "in_polyhedron_gm_fraction": None},
+        "state_spread": None,
+        "contact": {"duration": _MEAN_STD, "detection_delay": _MEAN_STD,
+                    "restitution": _MEAN_STD, "max_velocity_ratio": None,
+                    "condition_number_M": {"a": None}},
+        "paper": {"table_i": {m: dict.fromkeys("ace") for m in ("crb", "classical", "gm")},
+                  "stated_reduction_percent": None, "table_i_reduction_percent": None}},
+    "cells": [{
+        **dict.fromkeys([
+            "set", "configuration", "normal_velocity", "tangential_velocity", "count",
+            "mean_q", "std_q", "mean_v", "std_v", "mean_contact_velocity_W",
+            "mean_tangential_speed", "dq_measured_mean", "dq_measured_std",
+            "measured_impulse_mean_W"]),
+        "commanded_change_mean": {"dq": None, "average_error": None,
+                                  "model_errors": dict.fromkeys(_ALL_MODELS)},
+        "predictions": _PREDICTIONS,
+        "per_impact_average_error": {
+            "calculated_impulse": {m: _MEAN_STD for m in _ALL_MODELS},
+            "measured_impulse": {m: _MEAN_STD for m in _MODELS}},
+        "measured_impulse_in_polyhedron_fraction": None, "restitution": _MEAN_STD,
+        "contact_duration": _MEAN_STD, "detection_delay": _MEAN_STD,
+        "max_velocity_ratio": None}],
+    "impacts": [{
+        "index": None, "set": None, "configuration": None, "repetition": None,
+        "reference": {"normal_velocity": None, "tangential_velocity": None},
+        "initial_q": None, "initial_v": None, "duration": None,
+        "contact": dict.fromkeys(["start", "end", "duration", "impulse_W", "peak_force",
+                                  "detection_time", "detection_delay"]),
+        "pre_impact": dict.fromkeys(["time", "q", "v", "contact_velocity_W",
+                                     "normal_velocity", "tangential_speed"]),
+        "post_impact": {"normal_velocity": None, "restitution": None},
+        "measured": {"dq": None, "window_start_v": None},
+        "commanded_change": {"dq": None, "average_error": None},
+        "max_velocity_ratio": None,
+        "predictions": _PREDICTIONS}],
+    "run": {"jobs": None, "num_impacts": None, "wall_time": None},
+}
+"""The keys of the mini sweep's results.json, captured from the code before the
+sweep became a package with typed records."""
+
+
+def test_results_json_keys_are_unchanged(mini):
+    _, out = mini
+    results = json.loads((out / "results.json").read_text())
+    assert _key_tree(results) == {**MINI_RESULTS_KEYS,
+                                  "inside_polyhedron_fraction": {"crb": None, "gm": None}}
+
+
+def test_inside_polyhedron_fraction_recounts_the_impacts(mini, mini_in_process):
+    """Each impact-window impulse checked again against a polyhedron (QP paper
+    eq. 12) built from W_crb (eq. 20) and W_gm = J M^-1 J^T (eq. 22) at the
+    record's pre-impact state, then counted."""
+    _, out = mini
+    benchmark, records, _ = mini_in_process
+    fraction = json.loads((out / "results.json").read_text())["inside_polyhedron_fraction"]
+    assert set(fraction) == {"crb", "gm"}
+    scene = MakeScenarioPlant(base_scenario(benchmark.scenario))
+    n = scene.wall_normal_W
+    p = benchmark.prediction
+    count = {"crb": 0, "gm": 0}
+    for r in records:
+        k = scene.impact_model.Calc(np.asarray(r.pre_impact.q), np.asarray(r.pre_impact.v))
+        r_c = k.contact_point_W - k.com_W
+        skew = np.array([[0, -r_c[2], r_c[1]], [r_c[2], 0, -r_c[0]], [-r_c[1], r_c[0], 0]])
+        W = {"crb": np.eye(3) / k.mass - skew @ np.linalg.solve(k.inertia_com_W, skew),
+             "gm": k.J @ np.linalg.solve(k.M, k.J.T)}
+        for w in count:
+            inside = ImpulsePolyhedron.build(
+                W[w], n, np.asarray(r.pre_impact.contact_velocity_W),
+                base_scenario(benchmark.scenario).wall.friction,
+                restitution=tuple(p.polyhedron_restitution),
+                num_generators=p.num_generators, approximation=p.approximation,
+            ).contains(np.asarray(r.impact_window.impulse_W), tol=1e-6)
+            assert inside == r.impact_window.inside_polyhedron[w]
+            count[w] += inside
+        # The impact window is the contact's start: its impulse is at most the whole one.
+        assert 0 < n @ r.impact_window.impulse_W <= n @ np.asarray(r.contact.impulse_W) + 1e-9
+    for w in count:
+        assert 0.0 <= fraction[w] <= 1.0
+        assert fraction[w] == count[w] / len(records)
+    assert "Impact-window impulse in the impulse polyhedron" in (out / "table.md").read_text()

@@ -26,7 +26,7 @@ def add_parser(sub):
 
 def run(args):
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
-    from impact_drake.sweep_plots import WriteSweepPlots
+    from impact_drake.sweep.plots import WriteSweepPlots
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")

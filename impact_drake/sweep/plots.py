@@ -1,6 +1,6 @@
 """PNG figures of a sweep, after the jump paper's Figs. 4, 5, 8, 9, 10-12.
 
-Each takes the `results` dictionary of `sweep.RunSweep` (results.json) and
+Each takes the `results` dictionary of `RunSweep` (results.json) and
 an output directory, and returns the written path.
 """
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from impact_drake.plots import _save, plt
-from impact_drake.sweep import MODELS, PAPER_TABLE_I, PAPER_VELOCITIES
+from impact_drake.sweep.paper import MODELS, PAPER_TABLE_I, PAPER_VELOCITIES
 
 LABELS = {"crb": "CRB (21)", "classical": r"classical (6), normal $\iota_c$", "gm": "GM (23)",
           "classical_full": r"classical (6), full $\iota_c$"}
@@ -43,7 +43,7 @@ def _figure(results, height=3.4):
     return fig, list(zip(axes[0], panels))
 
 
-def plot_average_error(results, out):
+def plot_average_error(results: dict, out: str | Path) -> Path:
     """Fig. 4: the average prediction error (26) per cell for the three models."""
     fig, pairs = _figure(results)
     for ax, (title, xlabel, x, group) in pairs:
@@ -75,21 +75,21 @@ def _per_joint(results, out, filename, values, ylabel, suptitle):
     return _save(fig, Path(out) / filename)
 
 
-def plot_measured_jumps(results, out):
+def plot_measured_jumps(results: dict, out: str | Path) -> Path:
     """Fig. 8 (and Fig. 6 for the tangential set): mean measured dq° per joint."""
     return _per_joint(results, out, "fig8_measured_dq.png",
                       lambda c: c["dq_measured_mean"], "mean measured Δq̇° [rad/s]",
                       "Mean measured joint velocity jump over the repetitions")
 
 
-def plot_measured_std(results, out):
+def plot_measured_std(results: dict, out: str | Path) -> Path:
     """Fig. 9: the standard deviation of dq° across the repetitions."""
     return _per_joint(results, out, "fig9_dq_std.png",
                       lambda c: c["dq_measured_std"], "std of Δq̇° [rad/s]",
                       "Standard deviation of the measured joint velocity jump")
 
 
-def plot_absolute_errors(results, out):
+def plot_absolute_errors(results: dict, out: str | Path) -> list[Path]:
     """Figs. 10-12: the absolute prediction error (25) per joint, per model."""
     paths = []
     for number, m in ((10, "classical"), (11, "crb"), (12, "gm")):
@@ -100,7 +100,7 @@ def plot_absolute_errors(results, out):
     return paths
 
 
-def plot_impulse_robustness(results, out):
+def plot_impulse_robustness(results: dict, out: str | Path) -> Path:
     """Fig. 5: predictions with the calculated and the measured impulse (Sec.
     VI-A), for the second configuration (the paper's (c)): per joint at the
     highest velocity (left), average error per velocity (right)."""
@@ -139,7 +139,7 @@ def plot_impulse_robustness(results, out):
     return _save(fig, Path(out) / "fig5_impulse_robustness.png")
 
 
-def WriteSweepPlots(results, out):
+def WriteSweepPlots(results: dict, out: str | Path) -> list[Path]:
     """All the sweep's figures into `out`; returns their paths."""
     Path(out).mkdir(parents=True, exist_ok=True)
     return [plot_average_error(results, out), plot_measured_jumps(results, out),

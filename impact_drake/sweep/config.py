@@ -1,0 +1,177 @@
+"""The benchmark protocol of the jump paper (Sec. V): its YAML schema, loaded
+with `yaml_load_typed`, and the checks the schema cannot make."""
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from impact_drake.impact.impulses import check_restitution
+from impact_drake.impact.polyhedron import APPROXIMATIONS
+from impact_drake.scenario import NUM_JOINTS, yaml_error_message
+from impact_drake.sweep.paper import PAPER_VELOCITIES
+
+
+class BenchmarkError(ValueError):
+    """A benchmark file or value that cannot be used; the message names it."""
+
+
+@dataclasses.dataclass
+class ImpactConfiguration:
+    """One impact posture (Fig. 2 (a), (c), (e)): a name and initial q (rad)."""
+    name: str = ""
+    initial_q: typing.List[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class TangentialSetConfig:
+    """The second experiment set (Sec. V-2): v_n fixed, v_t along
+    `tangential_direction_W` (unit, normal to the wall) stepping through
+    `tangential_velocities`, all from `configuration`."""
+    configuration: str = "a"
+    normal_velocity: float = 0.12
+    tangential_velocities: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10, 0.11, 0.12])
+    tangential_direction_W: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 1.0, 0.0])
+
+
+@dataclasses.dataclass
+class PerturbationConfig:
+    """Standard deviations of the Gaussian initial-state perturbations
+    (the spread the paper measured, Sec. V)."""
+    q_std: float = 0.000954
+    v_std: float = 0.0042
+
+
+@dataclasses.dataclass
+class MeasurementConfig:
+    """The dq° window around detection (Sec. V-A), the contact-force
+    threshold of the impact interval (N) and the simulated time after the
+    expected impact (s)."""
+    window_before: float = 0.005
+    window_after: float = 0.020
+    contact_force_threshold: float = 1.0
+    settle_time: float = 0.1
+
+
+@dataclasses.dataclass
+class PredictionConfig:
+    """The coefficient of restitution of eq. 12 and the impulse polyhedron
+    (QP paper eqs. 7-12) the measured impulse is checked against; the
+    friction coefficient is the scenario wall's."""
+    restitution: float = 0.0
+    polyhedron_restitution: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.3])
+    num_generators: int = 8
+    approximation: str = "outer"
+
+
+@dataclasses.dataclass
+class Benchmark:
+    """The benchmark protocol. `scenario` is relative to the benchmark file."""
+    scenario: str = "reference_impact.yaml"
+    configurations: typing.List[ImpactConfiguration] = dataclasses.field(default_factory=list)
+    normal_velocities: typing.List[float] = dataclasses.field(
+        default_factory=lambda: list(PAPER_VELOCITIES))
+    repetitions: int = 10
+    seed: int = 0
+    tangential: TangentialSetConfig = dataclasses.field(default_factory=TangentialSetConfig)
+    perturbation: PerturbationConfig = dataclasses.field(default_factory=PerturbationConfig)
+    measurement: MeasurementConfig = dataclasses.field(default_factory=MeasurementConfig)
+    prediction: PredictionConfig = dataclasses.field(default_factory=PredictionConfig)
+
+
+def _finite(name: str, value: float, positive: bool = False,
+            nonnegative: bool = False) -> float:
+    value = float(value)
+    if not math.isfinite(value) or (positive and value <= 0) or (nonnegative and value < 0):
+        need = "> 0" if positive else ">= 0" if nonnegative else "finite"
+        raise BenchmarkError(f"'{name}' must be {need}, got {value}")
+    return value
+
+
+def ValidateBenchmark(benchmark: Benchmark) -> Benchmark:
+    """Checks values the YAML schema cannot; raises BenchmarkError naming the key."""
+    if not benchmark.configurations:
+        raise BenchmarkError("'configurations' must list at least one configuration")
+    names = [c.name for c in benchmark.configurations]
+    for i, c in enumerate(benchmark.configurations):
+        if not c.name:
+            raise BenchmarkError(f"'configurations[{i}].name' is empty")
+        if len(c.initial_q) != NUM_JOINTS:
+            raise BenchmarkError(f"'configurations[{i}].initial_q' must have {NUM_JOINTS} "
+                                 f"entries, got {len(c.initial_q)}")
+        for x in c.initial_q:
+            _finite(f"configurations[{i}].initial_q", x)
+    if len(set(names)) != len(names):
+        raise BenchmarkError(f"'configurations' names must be unique, got {names}")
+    for v in benchmark.normal_velocities:
+        _finite("normal_velocities", v, positive=True)
+    if benchmark.repetitions < 1:
+        raise BenchmarkError(f"'repetitions' must be >= 1, got {benchmark.repetitions}")
+    if benchmark.seed < 0:
+        raise BenchmarkError(f"'seed' must be >= 0, got {benchmark.seed}")
+    t = benchmark.tangential
+    if t.tangential_velocities and t.configuration not in names:
+        raise BenchmarkError(f"'tangential.configuration' is '{t.configuration}', "
+                             f"not one of {names}")
+    _finite("tangential.normal_velocity", t.normal_velocity, positive=True)
+    for v in t.tangential_velocities:
+        _finite("tangential.tangential_velocities", v, nonnegative=True)
+    direction = np.asarray(t.tangential_direction_W, float)
+    if direction.shape != (3,) or not np.all(np.isfinite(direction)) or \
+            abs(np.linalg.norm(direction) - 1.0) > 1e-9:
+        raise BenchmarkError("'tangential.tangential_direction_W' must be a unit 3-vector, "
+                             f"got {t.tangential_direction_W}")
+    _finite("perturbation.q_std", benchmark.perturbation.q_std, nonnegative=True)
+    _finite("perturbation.v_std", benchmark.perturbation.v_std, nonnegative=True)
+    m = benchmark.measurement
+    _finite("measurement.window_before", m.window_before, positive=True)
+    _finite("measurement.window_after", m.window_after, positive=True)
+    _finite("measurement.contact_force_threshold", m.contact_force_threshold, positive=True)
+    if not _finite("measurement.settle_time", m.settle_time) > m.window_after:
+        raise BenchmarkError(f"'measurement.settle_time' ({m.settle_time}) must exceed "
+                             f"'measurement.window_after' ({m.window_after})")
+    p = benchmark.prediction
+    try:
+        check_restitution(p.restitution)
+    except ValueError as error:
+        raise BenchmarkError(f"'prediction.restitution': {error}") from None
+    if len(p.polyhedron_restitution) != 2 or not \
+            0 <= p.polyhedron_restitution[0] <= p.polyhedron_restitution[1] <= 1:
+        raise BenchmarkError("'prediction.polyhedron_restitution' must be [lo, hi] with "
+                             f"0 <= lo <= hi <= 1, got {p.polyhedron_restitution}")
+    if p.num_generators < 3:
+        raise BenchmarkError(f"'prediction.num_generators' must be >= 3, got {p.num_generators}")
+    if p.approximation not in APPROXIMATIONS:
+        raise BenchmarkError(f"'prediction.approximation' must be one of {APPROXIMATIONS}, "
+                             f"got '{p.approximation}'")
+    return benchmark
+
+
+def LoadBenchmark(filename: str | Path) -> Benchmark:
+    """Loads and validates a benchmark YAML file; BenchmarkError names the problem."""
+    path = Path(filename)
+    if path.is_dir():
+        raise BenchmarkError(f"benchmark '{filename}' is a directory, not a YAML file")
+    if not path.is_file():
+        raise BenchmarkError(f"benchmark file '{filename}' not found")
+    try:
+        benchmark = yaml_load_typed(schema=Benchmark, filename=str(path), defaults=Benchmark())
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
+        hint = ("; it looks like a scenario (impact-drake simulate), not a benchmark such "
+                "as diagrams/benchmark.yaml" if "'directives'" in str(error) else "")
+        raise BenchmarkError(f"'{filename}': {yaml_error_message(error)}{hint}") from None
+    scenario_path = Path(benchmark.scenario)
+    if not scenario_path.is_absolute():
+        scenario_path = path.resolve().parent / scenario_path
+    if not scenario_path.is_file():
+        raise BenchmarkError(f"'scenario': file '{benchmark.scenario}' not found "
+                             f"(looked at {scenario_path})")
+    benchmark.scenario = str(scenario_path)
+    return ValidateBenchmark(benchmark)
