@@ -8,13 +8,13 @@ import pytest
 
 from impact_drake import cli
 from impact_drake.analysis import measured_velocity_jump
-from impact_drake.diagram import MakeScenarioPlant
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.sweep import (
     BenchmarkError, CollectSweepResults, LoadBenchmark, MakeImpactJobs, RunImpacts, RunInfo,
     base_scenario, to_json)
+from impact_drake.sweep.base_scene import base_scene, scene_kinematics
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
 BENCHMARK = DIAGRAMS_DIR / "benchmark.yaml"
@@ -116,7 +116,7 @@ def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
     job = next(j for j in MakeImpactJobs(benchmark)
                if j.set == "tangential" and j.tangential_velocity == 0.12)
     scenario = base_scenario(job.scenario)
-    scene = MakeScenarioPlant(scenario)
+    scene = base_scene(job.scenario)
     n = scene.wall_normal_W
     velocity = -0.12 * n + 0.12 * np.array([0.0, 1.0, 0.0])
     np.testing.assert_allclose(job.approach_speed * np.asarray(job.approach_direction_W),
@@ -378,12 +378,12 @@ def test_inside_polyhedron_fraction_recounts_the_impacts(mini, mini_in_process):
     benchmark, records, _ = mini_in_process
     fraction = json.loads((out / "results.json").read_text())["inside_polyhedron_fraction"]
     assert set(fraction) == {"crb", "gm"}
-    scene = MakeScenarioPlant(base_scenario(benchmark.scenario))
-    n = scene.wall_normal_W
+    n = base_scene(benchmark.scenario).wall_normal_W
     p = benchmark.prediction
     count = {"crb": 0, "gm": 0}
     for r in records:
-        k = scene.impact_model.Calc(np.asarray(r.pre_impact.q), np.asarray(r.pre_impact.v))
+        k = scene_kinematics(benchmark.scenario, np.asarray(r.pre_impact.q),
+                             np.asarray(r.pre_impact.v))
         r_c = k.contact_point_W - k.com_W
         skew = np.array([[0, -r_c[2], r_c[1]], [r_c[2], 0, -r_c[0]], [-r_c[1], r_c[0], 0]])
         W = {"crb": np.eye(3) / k.mass - skew @ np.linalg.solve(k.inertia_com_W, skew),
