@@ -129,6 +129,7 @@ def AnalyzeImpact(result):
     # robot's 1 kHz joint encoders around the detection could not).
     after = np.flatnonzero((result.times > interval.start) & (n @ result.tool_velocity_W >= 0))
     end = int(after[0]) if after.size else len(result.times) - 1
+    k = state.sample
     compression_impulse = np.trapezoid(result.contact_force_W[:, k:end + 1],
                                        result.times[k:end + 1], axis=1)
     torque = (kinematics.J.T @ impulse)[actuated] * params.peak_force_per_impulse

@@ -20,9 +20,14 @@ def experiment():
     return LoadScenario(DIAGRAMS_DIR / "experiment1.yaml")
 
 
+#: Experiment 1's approach line, 1.5 cm before the wall (x = 0.725 m, z = 0.68 m,
+#: tool along +x), found by the same kinematics as the scenario's initial_q.
+NEAR_WALL_Q = [0.0, 0.052, 0.0, -1.864, 0.0, 3.487, 0.785]
+
+
 def short_experiment(experiment, **controller_changes):
-    """Experiment 1 with the plate 6 cm higher (the tip starts 2 cm above it)
-    so that the run is short."""
-    wall = dataclasses.replace(experiment.wall, translation=[0.6, 0.0, 0.21])
+    """Experiment 1 starting 1.5 cm from the wall, inside the aware zone, so
+    that the run is short."""
     controller = dataclasses.replace(experiment.controller, **controller_changes)
-    return dataclasses.replace(experiment, wall=wall, controller=controller, duration=0.45)
+    return dataclasses.replace(experiment, initial_q=NEAR_WALL_Q, controller=controller,
+                               duration=0.9)

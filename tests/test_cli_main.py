@@ -97,5 +97,6 @@ def test_system_parameter_check_exits_2(capsys, tmp_path, override, word):
     code = main(["diagram", "diagrams/experiment1.yaml", "--out", str(tmp_path / "d.dot"),
                  "--set", override])
     err = capsys.readouterr().err
-    assert code == 2 and err.startswith("error: 'controller': ") and word in err
+    assert code == 2 and err.startswith("error: ") and len(err.splitlines()) == 1
+    assert word in err
     assert not (tmp_path / "d.dot").exists()

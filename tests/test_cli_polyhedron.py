@@ -14,14 +14,14 @@ from impact_drake.cli import main
 from impact_drake.scene import MakeScene
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, project_polyhedron
-from impact_drake.paths import DEFAULT_SCENARIO
+from impact_drake.paths import IMPACT_STATE_SCENARIO as DEFAULT_SCENARIO
 from impact_drake.scenario import LoadScenario
 
 Q = [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]
 Q_ARG = ",".join(map(str, Q))
 VELOCITY = np.array([0.02, -0.01, -0.15])
 VELOCITY_ARG = "--velocity=" + ",".join(map(str, VELOCITY))
-KEYS = ["W", "normal_W", "friction", "restitution", "generators_W", "vertices_W", "A", "b",
+KEYS = ["W", "normal_W", "controller_model", "friction", "restitution", "generators_W", "vertices_W", "A", "b",
         "velocity_jump_vertices", "force_vertices", "dq_vertices", "torque_vertices",
         "com_velocity_vertices", "angular_momentum_vertices"]
 
@@ -98,15 +98,15 @@ def test_summary_gives_vertex_count_and_bounds(capsys):
 
 
 @pytest.mark.parametrize("extra, velocity, message", [
-    (["--friction", "0"], VELOCITY_ARG, "--friction must be > 0, got 0"),
-    (["--friction", "-0.2"], VELOCITY_ARG, "--friction must be > 0, got -0.2"),
-    (["--restitution", "0.4,0.2"], VELOCITY_ARG, "LO = 0.4 exceeds HI = 0.2"),
-    (["--restitution", "0,1.5"], VELOCITY_ARG, "in [0, 1], got 0, 1.5"),
-    (["--restitution=-0.1,0.3"], VELOCITY_ARG, "in [0, 1], got -0.1, 0.3"),
+    (["--friction", "0"], VELOCITY_ARG, "--friction: friction must be a finite positive number, got 0"),
+    (["--friction", "-0.2"], VELOCITY_ARG, "--friction: friction must be a finite positive number, got -0.2"),
+    (["--restitution", "0.4,0.2"], VELOCITY_ARG, "--restitution: restitution c_lo=0.4 exceeds c_hi=0.2"),
+    (["--restitution", "0,1.5"], VELOCITY_ARG, "--restitution: restitution must be in [0, 1], got 1.5"),
+    (["--restitution=-0.1,0.3"], VELOCITY_ARG, "--restitution: restitution must be in [0, 1], got -0.1"),
     (["--restitution", "0.3"], VELOCITY_ARG, "--restitution needs 2"),
-    (["--generators", "2"], VELOCITY_ARG, "--generators must be >= 3"),
-    (["--peak-factor", "0"], VELOCITY_ARG, "--peak-factor must be > 0"),
-    (["--impact-duration", "nan"], VELOCITY_ARG, "--impact-duration must be > 0"),
+    (["--generators", "2"], VELOCITY_ARG, "--generators: num_generators=2 must be >= 3"),
+    (["--peak-factor", "0"], VELOCITY_ARG, "--peak-factor: peak_factor must be a finite positive number"),
+    (["--impact-duration", "nan"], VELOCITY_ARG, "--impact-duration: impact_duration must be a finite positive number"),
     (["--normal", "0,0,1,0"], VELOCITY_ARG, "--normal needs 3"),
     ([], "--velocity=0,0", "--velocity needs 3"),
     ([], "--velocity=0.1,0,0.05", "v_n = n.v_minus = 0.05 is not negative"),

@@ -15,7 +15,7 @@ from impact_drake.impact.impulses import normal_impulse
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.metrics import condition_number, stick_coefficient
 from impact_drake.impact.predictions import predict_task_space
-from impact_drake.paths import DEFAULT_SCENARIO, REPO_ROOT
+from impact_drake.paths import IMPACT_STATE_SCENARIO as DEFAULT_SCENARIO, REPO_ROOT
 from impact_drake.scenario import LoadScenario
 
 Q = [0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]
@@ -24,7 +24,8 @@ Q_ARG = ",".join(map(str, Q))
 # the tool tip on the line through those axes, so the translational J loses
 # rank (cond(J J^T) ~ 1e17, found by minimising sigma_min / sigma_max of J).
 Q_SINGULAR = "0,0,0,-0.46700242,0,2.99768952,0"
-KEYS = ["q", "model_directives", "contact_body", "contact_point_B", "contact_point_W",
+KEYS = ["q", "model_directives", "contact_body", "contact_point_B", "controller_model",
+        "contact_point_W",
         "normal_W", "mass", "com_W", "cond_M", "W_gm", "W_crb", "impulse_classical",
         "impulse_gm", "impulse_crb", "dq_classical", "dq_gm", "dq_crb",
         "stick_coefficient_crb"]

@@ -8,7 +8,7 @@ import pytest
 from impact_drake.cli import main
 
 Q = "0,0.2,0,-2,0,2.2,0.785"
-SCENARIO = "diagrams/experiment1.yaml"
+SCENARIO = "diagrams/experiment1_plate.yaml"
 
 
 def argv_for(command, tmp_path):
@@ -59,11 +59,17 @@ def test_set_long_value_is_cut_short(capsys, tmp_path):
 
 
 def test_set_applies_in_predict(capsys):
-    code = main(["predict", "--q", Q, "--velocity", "0,0,0.1", "--json",
-                 "--set", "wall.rpy_deg=[180, 0, 0]"])
-    out, err = capsys.readouterr()
-    assert code == 0, err
-    np.testing.assert_allclose(json.loads(out)["normal_W"], [0, 0, -1], atol=1e-12)
+    """--set controller_model=cad evaluates the CAD-inertial model: a lighter
+    arm (the mc_panda masses sum to 15.1 kg, Gaz's to 17.6 kg, plus the tool)."""
+    def mass(*extra):
+        code = main(["predict", "--q", Q, "--velocity", "0,0,-0.1", "--json", *extra])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        return json.loads(out)["mass"]
+    cad, gaz = mass("--set", "controller_model=cad"), mass()
+    np.testing.assert_allclose(gaz - cad, (4.970684 + 0.646926 + 3.228604 + 3.587895
+                                           + 1.225946 + 1.666555 + 0.735522)
+                               - (2.74 + 2.74 + 2.38 + 2.38 + 2.74 + 1.55 + 0.54), atol=1e-9)
 
 
 def test_set_applies_in_polyhedron(capsys):

@@ -127,7 +127,7 @@ def test_simulation_diagram_builder_takes_the_qp_parameters_or_the_papers(
     """MakeSimulationDiagram: the QP controller's polyhedron parameters when it
     is the controller (friction None -> the wall's), else the QP paper's."""
     built = MakeSimulationDiagram(reference_scenario)
-    assert built.polyhedron_builder.parameters == dict(
+    assert built.polyhedron_builder.parameters == PolyhedronParameters(
         friction=0.279, restitution=(0.0, 0.3), num_generators=8, approximation="outer",
         inverse_inertia="crb", peak_factor=3.0, impact_duration=0.018)
     qp = ImpactAwareQpConfig(friction=None, restitution=[0.05, 0.25], num_generators=6,
@@ -136,7 +136,7 @@ def test_simulation_diagram_builder_takes_the_qp_parameters_or_the_papers(
     scenario = dataclasses.replace(
         reference_scenario, controller=qp,
         wall=dataclasses.replace(reference_scenario.wall, friction=0.114))
-    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters == dict(
+    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters == PolyhedronParameters(
         friction=0.114, restitution=(0.05, 0.25), num_generators=6, approximation="inner",
         inverse_inertia="gm", peak_factor=2.0, impact_duration=0.02)
     scenario = dataclasses.replace(scenario, controller=dataclasses.replace(qp, friction=0.2))

@@ -18,6 +18,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from impact_drake.analysis import first_impact_interval
 from impact_drake.scene import MakeScene
 from impact_drake.simulation import RunSimulation
+from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 from impact_drake.systems.impulse_polyhedron_visualizer import (
     ImpulsePolyhedronVisualizer, polyhedron_triangles)
@@ -37,8 +38,8 @@ def snapshots(reference_scenario):
     """Two snapshots at the initial pose, approaching at two tool velocities,
     and one at rest (no polyhedron)."""
     scene = MakeScene(reference_scenario)
-    builder = ImpulsePolyhedronBuilder(scene.plant, scene.robot, scene.controller_model.impact_model,
-                                       scene.wall_normal_W, 0.279)
+    builder = ImpulsePolyhedronBuilder(scene.controller_model, scene.wall_normal_W,
+                                       PolyhedronParameters(friction=0.279))
     q = np.asarray(reference_scenario.initial_q)
     J = scene.controller_model.impact_model.Calc(q, np.zeros(7)).J
     result = []

@@ -41,7 +41,7 @@ def test_defaults_are_the_reference_controller():
     ("duration: fast", ["fast"]),
     ("controller: !NoSuchController {}", ["NoSuchController"]),
     ("initial_q: [0, 0, 0]", ["initial_q", "7"]),
-    ("wall: {translation: [0, 0]}", ["wall.translation"]),
+    ("wall: {translation: [0, 0]}", ["translation", "unknown"]),
     ("wall: {friction: -0.1}", ["wall.friction"]),
     ("duration: 0", ["duration"]),
     ("directives: models/missing.dmd.yaml", ["models/missing.dmd.yaml"]),
@@ -50,7 +50,7 @@ def test_defaults_are_the_reference_controller():
     ("impact_detector: {rules: [vibes]}", ["impact_detector.rules"]),
     ("controller: !ImpactAwareQpConfig {restitution: [0.5, 0.2]}", ["restitution"]),
     ("controller: !ImpactAwareQpConfig {restitution: [0, 0.1, 0.2]}",
-     ["controller.restitution", "2 entries"]),
+     ["controller.restitution", "must be a pair"]),
     ("controller: !ImpactAwareQpConfig {expected_wall_offset: .nan}",
      ["controller.expected_wall_offset", "finite"]),
     # YAML syntax errors name the line and column.

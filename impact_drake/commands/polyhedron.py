@@ -12,7 +12,7 @@ from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.polyhedron import (
     APPROXIMATIONS, DEFAULT_IMPACT_DURATION, DEFAULT_PEAK_FACTOR, bounds)
 from impact_drake.impact.predictions import SingularConfigurationError
-from impact_drake.paths import DEFAULT_SCENARIO
+from impact_drake.paths import IMPACT_STATE_SCENARIO
 from impact_drake.impact.polyhedron_parameters import INVERSE_INERTIAS, PolyhedronParameters
 from impact_drake.impact_point import CalcPolyhedronSnapshot
 
@@ -36,7 +36,7 @@ def add_parser(sub):
                     "and its projections (eqs. 13-18). Every vector is in world "
                     "coordinates; write a value that starts with a minus sign as "
                     "--velocity=-0.1,0,-0.15.")
-    add_impact_state_arguments(polyhedron, DEFAULT_SCENARIO)
+    add_impact_state_arguments(polyhedron, IMPACT_STATE_SCENARIO)
     polyhedron.add_argument("--friction", type=float,
                             help="Coulomb friction mu > 0 (default: the scenario wall's)")
     polyhedron.add_argument("--restitution", default="0,0.3",
@@ -95,7 +95,7 @@ def run(args):
     except SingularConfigurationError as error:
         raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
     except ValueError as error:  # the math's check of its input: overflow, unbounded set
-        raise UsageError(f"--velocity {velocity.tolist()}, --friction {friction:g}, "
+        raise UsageError(f"--velocity {velocity.tolist()}, --friction {parameters.friction:g}, "
                          f"--peak-factor {args.peak_factor:g}, --impact-duration "
                          f"{args.impact_duration:g}: {error}") from None
     poly = snapshot.polyhedron

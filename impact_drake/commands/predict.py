@@ -12,7 +12,7 @@ from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.metrics import condition_number, stick_coefficient
 from impact_drake.impact.predictions import SingularConfigurationError, predict_jumps
-from impact_drake.paths import DEFAULT_SCENARIO, REPO_ROOT
+from impact_drake.paths import IMPACT_STATE_SCENARIO, REPO_ROOT
 from impact_drake.scenario import resolve_model_path
 
 
@@ -23,7 +23,7 @@ def add_parser(sub):
                     "impact-induced joint velocity jump. Every vector is in world "
                     "coordinates; write a value that starts with a minus sign as "
                     "--normal=-1,0,0.")
-    add_impact_state_arguments(predict, DEFAULT_SCENARIO)
+    add_impact_state_arguments(predict, IMPACT_STATE_SCENARIO)
     predict.add_argument("--restitution", default="0",
                          help="coefficient of restitution in [0, 1] (default: 0)")
     predict.add_argument("--json", action="store_true", help="print JSON instead of a table")

@@ -20,7 +20,7 @@ def check_restitution(restitution):
     """`restitution` as a float in [0, 1]; ValueError naming the bad value otherwise."""
     c_r = float(restitution)
     if not (0.0 <= c_r <= 1.0):
-        raise ValueError(f"restitution must be in [0, 1], got {restitution!r}")
+        raise ValueError(f"restitution must be in [0, 1], got {float(restitution):g}")
     return c_r
 
 
