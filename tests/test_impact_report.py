@@ -79,24 +79,24 @@ def test_report_follows_the_equations(aware):
     assert summary["contact_velocity_at_impact"] == pytest.approx(
         -n @ result.tool_velocity_W[:, pre], rel=1e-12)
     # The impulse over the first dt = 18 ms of the contact (or the whole contact).
-    end = min(times[last], times[first] + params["impact_duration"])
+    end = min(times[last], times[first] + params.impact_duration)
     window = (times >= times[pre]) & (times <= end + 1e-12)
     impulse = np.trapezoid(force[:, window], times[window], axis=1)
     np.testing.assert_allclose(summary["impact_window_impulse_W"], impulse, rtol=1e-12)
     assert 0 < n @ impulse <= n @ np.asarray(summary["impulse_W"]) + 1e-9
     # Eq. 16 at the pre-impact J, actuated joints.
     k = built.controller_model.impact_model.Calc(result.q[:, pre], result.v[:, pre])
-    torque = k.J.T @ impulse * params["peak_factor"] / params["impact_duration"]
+    torque = k.J.T @ impulse * params.peak_factor / params.impact_duration
     np.testing.assert_allclose(summary["measured_impulsive_torque"],
                                torque[k.actuated_velocity_indices], rtol=1e-12)
     # The polyhedron of the diagram's parameters at the pre-impact state.
     W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
     poly = ImpulsePolyhedron.build(W_crb, n, k.contact_velocity_W, params["friction"],
-                                   params["restitution"], params["num_generators"],
+                                   params.restitution, params["num_generators"],
                                    params["approximation"])
     assert summary["impulse_inside_polyhedron"] == poly.contains(impulse)
     # Eq. 12 with c_lo along n, then eq. 21.
-    iota = (1 + params["restitution"][0]) * -(n @ k.contact_velocity_W) / (n @ W_crb @ n) * n
+    iota = (1 + params.restitution[0]) * -(n @ k.contact_velocity_W) / (n @ W_crb @ n) * n
     dq = k.J.T @ np.linalg.solve(k.J @ k.J.T, W_crb @ iota)
     np.testing.assert_allclose(summary["predicted_dq_crb"], dq[k.actuated_velocity_indices],
                                rtol=1e-9, atol=1e-12)

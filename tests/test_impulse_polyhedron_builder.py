@@ -140,4 +140,4 @@ def test_simulation_diagram_builder_takes_the_qp_parameters_or_the_papers(
         friction=0.114, restitution=(0.05, 0.25), num_generators=6, approximation="inner",
         inverse_inertia="gm", peak_factor=2.0, impact_duration=0.02)
     scenario = dataclasses.replace(scenario, controller=dataclasses.replace(qp, friction=0.2))
-    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters["friction"] == 0.2
+    assert MakeSimulationDiagram(scenario).polyhedron_builder.parameters.friction == 0.2
