@@ -4,16 +4,19 @@ contact speed from the impulse polyhedron, the switch on detection, the
 fallbacks, and a short closed-loop Experiment 1 (Sec. 6.1)."""
 
 import dataclasses
+import types
 
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
-from impact_drake.diagram import MakeScenarioPlant, MakeSimulationDiagram
+from impact_drake.diagram import MakeSimulationDiagram
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, impulse_to_torque
 from impact_drake.robot import CalcFrameKinematics, joint_velocity_limits
+from impact_drake.scenario import ResolvePolyhedronParameters
+from impact_drake.scene import MakeScene
 from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
 
 from conftest import short_experiment
@@ -23,15 +26,25 @@ DT = 0.001
 
 @pytest.fixture(scope="module")
 def scene(experiment):
-    return MakeScenarioPlant(experiment)
+    """The controller model's plant and names, and the wall of experiment 1."""
+    built = MakeScene(experiment)
+    model = built.controller_model
+    return types.SimpleNamespace(
+        model=model, plant=model.plant, robot=model.robot, tool_frame=model.tool_frame,
+        impact_model=model.impact_model, wall_normal_W=built.wall_normal_W,
+        wall_point_W=built.wall_point_W)
 
 
 def make_controller(scene, experiment, **changes):
-    config = dataclasses.replace(experiment.controller, **changes)
+    """Experiment 1's controller with `changes`; aware_distance 1 m unless
+    given, so that the aware constraints are on at initial_q (19 cm from the
+    wall)."""
+    config = dataclasses.replace(experiment.controller, **{"aware_distance": 1.0, **changes})
+    parameters = ResolvePolyhedronParameters(dataclasses.replace(experiment, controller=config))
     return ImpactAwareQpController(
-        scene.plant, scene.robot, scene.impact_model, scene.tool_frame, scene.wall_normal_W,
+        scene.model, scene.wall_normal_W,
         scene.wall_point_W + config.expected_wall_offset * scene.wall_normal_W,
-        experiment.initial_q, config, experiment.wall.friction)
+        experiment.initial_q, config, parameters)
 
 
 def fixed_context(controller, q, v, detected=0.0, measured=None):

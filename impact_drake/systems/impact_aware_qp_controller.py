@@ -1,42 +1,18 @@
-"""ImpactAwareQpController: the impact-aware task-space QP (QP paper eqs. 34-36)."""
+"""ImpactAwareQpController: the impact-aware task-space QP (QP paper eqs. 34-36)
+as a LeafSystem; the program itself is impact_drake.impact_aware_qp.ImpactAwareQp."""
 
 import dataclasses
 import time
 
 import numpy as np
-from pydrake.solvers import (
-    ClarabelSolver, DaqpSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver, SolverOptions)
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from impact_drake.impact import aware_constraints as rows
-from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
-from impact_drake.impact.linalg import skew, unit_vector
-from impact_drake.impact.polyhedron import (
-    friction_cone_generators, vertex_coefficients)
-from impact_drake.impact.predictions import task_space_jump_map
-from impact_drake.impact_point import CalcInverseInertia
-from impact_drake.robot import (
-    CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits,
-    orientation_error_W)
-
-#: OSQP statuses that count as a solution: OSQP_SOLVED, OSQP_SOLVED_INACCURATE.
-OSQP_SUCCESS = (1, 2)
-
-SOLVERS = ("osqp", "daqp", "clarabel")
+from impact_drake.impact_aware_qp import ImpactAwareQp
 
 #: The output ports besides `desired_state`, for loggers.
 QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
                   "predicted_impulsive_torque", "predicted_post_impact_velocity",
                   "predicted_joint_velocity_jump", "chosen_impulse")
-TASKS = ("contact_velocity", "orientation", "posture", "regularization")
-
-#: Linear cost of the normal-velocity slack, per m/s^2: the slack variable is
-#: sigma / dt (aware_constraints.normal_velocity_slack_column), so that its
-#: column and cost are of the scale of the q_ddot columns. 1e5 is about 100
-#: times any task's marginal cost per m/s^2 of tool acceleration, so the slack
-#: is zero whenever the aware rows can hold.
-SLACK_COST = 1.0e4
-GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,29 +41,11 @@ class ControllerStatistics:
     normal_velocity_slack: float
 
 
-class _Plan:
-    """One tick's kinematics and program coefficients (see `_plan`)."""
-
-    def __init__(self, point, h):
-        self.point, self.h = point, h
-
-
-def _check_keys(name, mapping, keys):
-    missing = [key for key in keys if key not in mapping]
-    unknown = [key for key in mapping if key not in keys]
-    if missing or unknown:
-        raise ValueError(f"controller.{name} must have exactly the keys {list(keys)}; "
-                         f"missing {missing}, unknown {unknown}")
-    bad = {key: value for key, value in mapping.items() if not value >= 0}
-    if bad:
-        raise ValueError(f"controller.{name} must be >= 0, got {bad}")
-
-
 class ImpactAwareQpController(LeafSystem):
     """The impact-aware task-space QP (eqs. 34-36) as a kinematic controller.
 
     Every control period it solves one MathematicalProgram, built once and
-    updated in place, with OSQP (or Clarabel: `solver`), in x = [q_ddot (n);
+    updated in place (ImpactAwareQp), with OSQP (or DAQP, Clarabel: `solver`), in x = [q_ddot (n);
     lambda (N)] (lambda only in the lambda form):
 
       min  sum_i w_i ||e_i||^2                                     (eq. 5)
@@ -148,329 +106,72 @@ class ImpactAwareQpController(LeafSystem):
     def __init__(self, controller_model, normal_W, expected_wall_point_W, initial_q, config,
                  parameters):
         super().__init__()
-        plant, model_instance = controller_model.plant, controller_model.robot
-        tool_frame = controller_model.tool_frame
-        self._plant = plant
-        self._instance = model_instance
-        self._impact_model = controller_model.impact_model
-        self._tool_frame = tool_frame
-        self._config = config
-        self._parameters = parameters
-        self._plant_context = plant.CreateDefaultContext()
-        tool_instance = tool_frame.body().model_instance()
-        self._moving_instances = [model_instance] + (
-            [tool_instance] if tool_instance != model_instance else [])
-        n = plant.num_velocities(model_instance)
-        if plant.num_positions(model_instance) != n or plant.num_velocities() != n:
-            raise ValueError("ImpactAwareQpController needs a fixed-base arm whose "
-                             "joints are the plant's only degrees of freedom")
-        self._n = n
-        self._normal = unit_vector(normal_W, "wall normal")
-        self._wall_point = np.asarray(expected_wall_point_W, float).reshape(3)
-        self._q0 = np.asarray(initial_q, float).reshape(n)
-        self._dt = float(config.control_period)
-        self._validate(config)
-        self._restitution = parameters.restitution
-        self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
-        self._peak_force_per_impulse = parameters.peak_force_per_impulse
-        self._position_limits = joint_position_limits(plant, model_instance)
-        self._velocity_limits = joint_velocity_limits(plant, model_instance)
-        self._effort = joint_effort_limits(plant, model_instance)
-        plant.SetPositions(self._plant_context, model_instance, self._q0)
-        self._R_WT0 = tool_frame.CalcPoseInWorld(self._plant_context).rotation()
+        self._qp = qp = ImpactAwareQp(controller_model, normal_W, expected_wall_point_W,
+                                      initial_q, config, parameters)
+        n = self._n = qp.n
+        # Step times (ms) of every update since construction: a Python list on the
+        # system, outside the Context (GetStatistics reads it).
         self._step_ms = []
-        self._build_program()
 
-        # Discrete state groups; one periodic update writes them all.
-        self._reference = self.DeclareDiscreteState(
-            BasicVector(np.concatenate([self._q0, np.zeros(n)])))
-        # [retract start (-1 before), solved, failures, aware, step ms, last aware time].
-        self._mode = self.DeclareDiscreteState(BasicVector([-1.0, 0, 0, 0, 0, -1.0]))
-        self._solution = self.DeclareDiscreteState(self._num_x)
-        # [commanded v_n (1), expected torque (n)]; at rest the expected torque is
-        # the gravity torque of the model at q0.
-        self._command = self.DeclareDiscreteState(BasicVector(np.concatenate(
-            [[0.0], -plant.CalcGravityGeneralizedForces(self._plant_context)])))
-        # [approach speed (1), torque bound (n), velocity bound (n), jump (n), impulse (3),
-        #  normal-velocity slack (1)].
-        self._predictions = self.DeclareDiscreteState(5 + 3 * n)
+        def group(value, output=None):
+            index = self.DeclareDiscreteState(BasicVector(value))
+            if output is not None:
+                self.DeclareStateOutputPort(output, index)
+            return index
+
+        self._reference = group(np.concatenate([qp.q0, np.zeros(n)]), "desired_state")
+        self._expected_torque = group(qp.rest_torque, "expected_torque")
+        # [solved, failures, aware, step ms]
+        self._status = group(np.zeros(4), "qp_status")
+        self._normal_velocity = group(np.zeros(1), "commanded_normal_velocity")
+        # The predictions of the last solved aware tick (held otherwise).
+        self._torque_bound = group(np.zeros(n), "predicted_impulsive_torque")
+        self._velocity_bound = group(np.zeros(n), "predicted_post_impact_velocity")
+        self._jump = group(np.zeros(n), "predicted_joint_velocity_jump")
+        self._impulse = group(np.zeros(3), "chosen_impulse")
+        # [approach speed, normal-velocity slack sigma].
+        self._speed_and_slack = group(np.zeros(2))
+        # [retract start, last aware time] (-1: not yet).
+        self._times = group(np.array([-1.0, -1.0]))
+        self._solution = group(np.zeros(qp.num_x))  # the warm start
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
-
-        def output(name, size, group, start):
-            ticket = {self.discrete_state_ticket(group)}
-
-            def calc(context, value):
-                value.SetFromVector(
-                    context.get_discrete_state(group).get_value()[start:start + size])
-            self.DeclareVectorOutputPort(name, size, calc, ticket)
-
-        output("desired_state", 2 * n, self._reference, 0)
-        output("expected_torque", n, self._command, 1)
-        output("qp_status", 4, self._mode, 1)
-        output("commanded_normal_velocity", 1, self._command, 0)
-        output("predicted_impulsive_torque", n, self._predictions, 1)
-        output("predicted_post_impact_velocity", n, self._predictions, 1 + n)
-        output("predicted_joint_velocity_jump", n, self._predictions, 1 + 2 * n)
-        output("chosen_impulse", 3, self._predictions, 1 + 3 * n)
-
-    @staticmethod
-    def _validate(config):
-        if config.solver not in SOLVERS:
-            raise ValueError(f"controller.solver must be one of {SOLVERS}, got '{config.solver}'")
-        _check_keys("weights", config.weights, TASKS)
-        _check_keys("task_gains", config.task_gains, GAINS)
-        for name in ("reference_velocity", "acceleration_limit", "control_period",
-                     "retract_duration"):
-            value = getattr(config, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"controller.{name} must be finite and > 0, got {value}")
-        if not np.isfinite(config.aware_distance) or not np.isfinite(config.retract_speed) \
-                or config.retract_speed < 0:
-            raise ValueError("controller.aware_distance must be finite and "
-                             f"controller.retract_speed finite and >= 0, got "
-                             f"{config.aware_distance}, {config.retract_speed}")
-        if not np.all(np.asarray(config.impulsive_torque_bounds, float) > 0):
-            raise ValueError("controller.impulsive_torque_bounds must be > 0, got "
-                             f"{config.impulsive_torque_bounds}")
-        if config.centroidal_constraints:
-            for name, size in (("com_velocity_bounds", 2), ("angular_momentum_bounds", 3)):
-                value = np.asarray(getattr(config, name), float)
-                if value.shape != (size,) or not np.all(value > 0):
-                    raise ValueError(f"controller.{name} must be {size} values > 0, "
-                                     f"got {getattr(config, name)}")
-
-    # ------------------------------------------------------------------
-    # The program, built once
-
-    def _build_program(self):
-        c, p, n = self._config, self._parameters, self._n
-        # K_mu, fixed by n, mu and the discretisation (eq. 7).
-        self._K = friction_cone_generators(self._normal, None, p.friction, p.num_generators,
-                                           p.approximation)
-        # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
-        N = self._K.shape[1] if c.impact_aware and not c.robust else 0
-        self._num_lambda = N
-        self._num_slack = 1 if c.impact_aware else 0
-        self._num_x = n + N + self._num_slack
-        prog = MathematicalProgram()
-        self._qdd = prog.NewContinuousVariables(n, "q_ddot")
-        self._lam = prog.NewContinuousVariables(N, "lambda")
-        slack = prog.NewContinuousVariables(self._num_slack, "normal_velocity_slack")
-        x = np.concatenate([self._qdd, self._lam, slack])
-        self._cost = prog.AddQuadraticCost(np.eye(self._num_x), np.zeros(self._num_x), x,
-                                           is_convex=True)
-        self._box = prog.AddBoundingBoxConstraint(
-            np.full(self._num_x, -np.inf), np.full(self._num_x, np.inf), x)
-        # Rows: torque limits (n), then the aware block.
-        centroidal = 5 if c.centroidal_constraints else 0
-        aware_rows = 2 * (2 * n + centroidal) if c.robust else 2 + 2 * n + centroidal
-        self._num_aware_rows = aware_rows
-        num_rows = n + aware_rows
-        self._rows = prog.AddLinearConstraint(
-            np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
-            np.full(num_rows, np.inf), x)
-        self._prog = prog
-        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, n + N)),
-                                              np.full(aware_rows, -np.inf),
-                                              np.full(aware_rows, np.inf))
-        w = c.weights
-        self._task_weights = np.repeat(
-            [w["contact_velocity"], w["orientation"], w["posture"]], [3, 3, n])
-        self._regularization = 2.0 * w["regularization"] * np.eye(self._num_x)
-        self._options = SolverOptions()
-        if c.solver == "osqp":
-            self._solver = OsqpSolver()
-            # rho: the task costs are stiff next to the rows (75 iterations instead of
-            # thousands); max_iter bounds a tick (~1 ms); polishing off: OSQP 1.0 prints
-            # "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
-            for name, value in (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000),
-                                ("rho", 1e-3), ("polishing", 0)):
-                self._options.SetOption(OsqpSolver.id(), name, value)
-        elif c.solver == "daqp":
-            self._solver = DaqpSolver()
-        else:
-            self._solver = ClarabelSolver()
-        self._result = MathematicalProgramResult()
-
-    # ------------------------------------------------------------------
-    # One tick
-
-    def _plan(self, q, v, now, retract_start):
-        """Kinematics at (q, v) and the program's coefficients for this tick."""
-        c, dt, N = self._config, self._dt, self._num_lambda
-        plant, ctx = self._plant, self._plant_context
-        plant.SetPositions(ctx, self._instance, q)
-        plant.SetVelocities(ctx, self._instance, v)
-        point = self._impact_model.CalcFromContext(ctx)
-        tool = CalcFrameKinematics(plant, ctx, self._tool_frame)
-        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)  # C v - tau_g
-        plan = _Plan(point=point, h=h)
-        plan.c0, plan.g = rows.normal_velocity_prediction(
-            self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
-        distance = self._normal @ (point.contact_point_W - self._wall_point)
-        plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
-        plan.Q, plan.b = self._task_cost(point, tool, q, v,
-                                         self._target_velocity(now, retract_start), plan.aware)
-        blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
-        lambda_upper = 0.0
-        if plan.aware:
-            blocks += self._aware_rows(plan, v)
-            lambda_upper = np.inf
-        else:
-            blocks.append(self._inactive_rows)
-        plan.A = np.vstack([block.A for block in blocks])
-        if self._num_slack:
-            plan.A = np.hstack([plan.A, dt * rows.normal_velocity_slack_column(blocks)[:, None]])
-        plan.lower = np.concatenate([block.lower for block in blocks])
-        plan.upper = np.concatenate([block.upper for block in blocks])
-        box_qdd = rows.joint_acceleration_bounds(
-            q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
-        S = self._num_slack
-        plan.box = (np.concatenate([box_qdd[0], np.zeros(N + S)]),
-                    np.concatenate([box_qdd[1], np.full(N + S, lambda_upper)]))
-        return plan
-
-    def _task_cost(self, point, tool, q, v, v_target, aware):
-        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5)."""
-        k = self._config.task_gains
-        J_w = tool.J[:3]
-        k_o = k["orientation"]
-        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        A = np.vstack([point.J, J_w, np.eye(self._n)])
-        r = np.concatenate([
-            k["contact_velocity"] * (v_target - point.J @ v) - point.Jdot_v,
-            k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3],
-            k["posture_kp"] * (self._q0 - q) - k["posture_kd"] * v])
-        Q = self._regularization.copy()
-        n = self._n
-        Q[:n, :n] += 2.0 * A.T @ (self._task_weights[:, None] * A)
-        b = np.zeros(self._num_x)
-        b[:n] = -2.0 * A.T @ (self._task_weights * r)
-        if aware:
-            b[n + self._num_lambda:] = SLACK_COST
-        return Q, b
-
-    def _aware_rows(self, plan, v):
-        """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
-        eqs. 29-32 at the polyhedron's vertices (robust form)."""
-        c, n, dt, point = self._config, self._n, self._dt, plan.point
-        W = (rigid_body_inverse_inertia_unchecked(
-            point.mass, point.inertia_com_W, point.com_to_contact_W)
-             if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-        C = vertex_coefficients(W, self._normal, self._K, self._restitution).T
-        J_dq = task_space_jump_map(point.J, W)
-        J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
-        plan.W, plan.J_dq = W, J_dq
-        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
-        maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),                # eq. 29
-                (np.zeros(n), np.zeros((n, n)), J_tau, -self._torque_bounds,
-                 self._torque_bounds)]                                           # eq. 30
-        if c.centroidal_constraints:
-            ctx, instances = self._plant_context, self._moving_instances
-            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(
-                ctx, instances, point.com_W).rotational()
-            com_velocity = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
-                ctx, instances)
-            L_bar = np.asarray(c.angular_momentum_bounds, float)
-            c_bar = np.asarray(c.com_velocity_bounds, float)
-            maps += [(L, np.zeros((3, n)), skew(point.com_to_contact_W), -L_bar, L_bar),  # 31
-                     (com_velocity[:2], np.zeros((2, n)), np.eye(3)[:2] / point.mass,
-                      -c_bar, c_bar)]                                                  # 32
-        if c.robust:
-            return [rows.vertex_form_rows(d, d_qdd, J @ C, plan.c0, plan.g, lo, hi, 0)
-                    for d, d_qdd, J, lo, hi in maps]
-        blocks = [rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
-                                              self._restitution)]
-        return blocks + [rows.lambda_form_rows(d, d_qdd, J @ self._K, lo, hi)
-                         for d, d_qdd, J, lo, hi in maps]
-
-    def _solve(self, plan, warm_start):
-        """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
-        self._cost.evaluator().UpdateCoefficients(plan.Q, plan.b, 0.0, is_convex=True)
-        self._box.evaluator().set_bounds(*plan.box)
-        self._rows.evaluator().UpdateCoefficients(plan.A, plan.lower, plan.upper)
-        self._solver.Solve(self._prog, warm_start, self._options, self._result)
-        if self._config.solver == "osqp":
-            success = self._result.get_solver_details().status_val in OSQP_SUCCESS
-        else:
-            success = self._result.is_success()
-        x = self._result.get_x_val()
-        return x if success and np.all(np.isfinite(x)) else None
+        self.DeclarePeriodicDiscreteUpdateEvent(qp.dt, 0.0, self._update)
 
     def _update(self, context, discrete_state):
         start = time.perf_counter()
-        n, dt = self._n, self._dt
+        n = self._n
         reference = context.get_discrete_state(self._reference).get_value()
-        q, v = reference[:n].copy(), reference[n:].copy()
-        retract_start, _, failures, _, _, last_aware = \
-            context.get_discrete_state(self._mode).get_value()
-        predictions = context.get_discrete_state(self._predictions).get_value()
+        q, v = reference[:n], reference[n:]
+        retract_start, last_aware = context.get_discrete_state(self._times).get_value()
+        failures = context.get_discrete_state(self._status).get_value()[1]
         measured = self._state_port.Eval(context)
         sensor_ok = bool(np.all(np.isfinite(measured)))
         now = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = now
             if sensor_ok:  # Remark 5.1: switch by full initialisation.
-                q, v = measured[:n].copy(), measured[n:].copy()
-        plan, x = None, None
-        try:
-            plan = self._plan(q, v, now, retract_start)
-            if sensor_ok:
-                x = self._solve(plan, context.get_discrete_state(self._solution).get_value())
-        except (ValueError, RuntimeError):  # e.g. a singular J or an unbounded set
-            x = None
-        solved = x is not None
-        if solved:
-            qdd = x[:n]
-        else:  # the safe command: decelerate to rest within the limits
-            failures += 1
-            box = rows.joint_acceleration_bounds(q, v, self._position_limits,
-                                                 self._velocity_limits,
-                                                 self._config.acceleration_limit, dt)
-            qdd = np.clip(-v / dt, *box)
-            x = np.concatenate([qdd, np.zeros(self._num_lambda + self._num_slack)])
-        v_next = v + qdd * dt
-        command = np.zeros(1 + n)
-        if plan is not None:
-            v_n = plan.c0 + plan.g @ qdd
-            command = np.concatenate([[v_n], plan.point.M @ qdd + plan.h])
-            if solved and plan.aware:
-                last_aware = now
-                predictions = self._predictions_at(plan, v_next, v_n, x[n:])
-        discrete_state.set_value(self._reference, np.concatenate([q + v_next * dt, v_next]))
-        discrete_state.set_value(self._solution, x)
-        discrete_state.set_value(self._command, command)
-        discrete_state.set_value(self._predictions, predictions)
+                q, v = measured[:n], measured[n:]
+        tick = self._qp.Step(q, v, now, retract_start,
+                             context.get_discrete_state(self._solution).get_value(), sensor_ok)
+        if tick.predictions is not None:
+            last_aware = now
+            p = tick.predictions
+            discrete_state.set_value(self._speed_and_slack, p[[0, 4 + 3 * n]])
+            discrete_state.set_value(self._torque_bound, p[1:1 + n])
+            discrete_state.set_value(self._velocity_bound, p[1 + n:1 + 2 * n])
+            discrete_state.set_value(self._jump, p[1 + 2 * n:1 + 3 * n])
+            discrete_state.set_value(self._impulse, p[1 + 3 * n:4 + 3 * n])
+        discrete_state.set_value(self._reference, np.concatenate([tick.q_next, tick.v_next]))
+        discrete_state.set_value(self._solution, tick.x)
+        discrete_state.set_value(self._expected_torque, tick.expected_torque)
+        discrete_state.set_value(self._normal_velocity, [tick.normal_velocity])
+        discrete_state.set_value(self._times, [retract_start, last_aware])
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
-        aware = float(plan is not None and plan.aware)
-        discrete_state.set_value(self._mode, [retract_start, float(solved), failures, aware,
-                                              step_ms, last_aware])
-
-    def _predictions_at(self, plan, v_next, v_n, lam):
-        """[approach speed, max |J^T a iota / dt| (eq. 30), max |q_dot+ + dq| (eq. 29),
-        eq. 21 jump, K lambda] at the commanded v_n^-."""
-        speed = max(-v_n, 0.0)
-        jump = np.zeros(self._n)
-        if speed > 0:  # eq. 12 with c_lo, then eq. 21: J_dq iota_n
-            jump = plan.J_dq @ ((1.0 + self._restitution[0]) * speed
-                                / (self._normal @ plan.W @ self._normal) * self._normal)
-        N = self._num_lambda
-        chosen = self._K @ lam[:N] if N else np.zeros(3)
-        slack = self._dt * lam[N:N + 1] if self._num_slack else np.zeros(1)
-        return np.concatenate([
-            [speed], rows.vertex_extremes(np.zeros(self._n), plan.E_tau, speed),
-            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen, slack])
-
-    def _target_velocity(self, now, retract_start):
-        c = self._config
-        if retract_start < 0:
-            return -c.reference_velocity * self._normal
-        if now - retract_start < c.retract_duration:
-            return c.retract_speed * self._normal
-        return np.zeros(3)
+        discrete_state.set_value(self._status, [float(tick.solved),
+                                                failures + (not tick.solved),
+                                                float(tick.aware), step_ms])
 
     # ------------------------------------------------------------------
     # Read-out
@@ -485,18 +186,21 @@ class ImpactAwareQpController(LeafSystem):
     def GetStatistics(self, context):
         """A ControllerStatistics from `context` (this system's) and the step times
         measured since construction."""
-        mode = context.get_discrete_state(self._mode).get_value()
-        p = context.get_discrete_state(self._predictions).get_value()
-        n = self._n
+        def value(group):
+            return context.get_discrete_state(group).get_value().copy()
+
         times = np.asarray(self._step_ms) if self._step_ms else np.zeros(1)
-        aware_seen = mode[5] >= 0
+        last_aware = value(self._times)[1]
+        seen = last_aware >= 0
+        speed, slack = value(self._speed_and_slack)
         return ControllerStatistics(
             steps=len(self._step_ms), step_ms_median=float(np.median(times)),
-            step_ms_p99=float(np.percentile(times, 99)), failures=int(mode[2]),
-            last_aware_time=float(mode[5]) if aware_seen else None,
-            approach_speed=float(p[0]) if aware_seen else None,
-            impulsive_torque_bound=p[1:1 + n].copy() if aware_seen else None,
-            post_impact_velocity_bound=p[1 + n:1 + 2 * n].copy() if aware_seen else None,
-            joint_velocity_jump=p[1 + 2 * n:1 + 3 * n].copy() if aware_seen else None,
-            chosen_impulse=p[1 + 3 * n:4 + 3 * n].copy() if aware_seen else None,
-            normal_velocity_slack=float(p[4 + 3 * n]) if aware_seen else None)
+            step_ms_p99=float(np.percentile(times, 99)),
+            failures=int(value(self._status)[1]),
+            last_aware_time=float(last_aware) if seen else None,
+            approach_speed=float(speed) if seen else None,
+            impulsive_torque_bound=value(self._torque_bound) if seen else None,
+            post_impact_velocity_bound=value(self._velocity_bound) if seen else None,
+            joint_velocity_jump=value(self._jump) if seen else None,
+            chosen_impulse=value(self._impulse) if seen else None,
+            normal_velocity_slack=float(slack) if seen else None)

@@ -1,0 +1,365 @@
+"""ImpactAwareQp: one tick of the impact-aware task-space QP (QP paper eqs. 34-36)
+on plain arrays, without a Context. ImpactAwareQpController wraps it in Drake state."""
+
+import dataclasses
+
+import numpy as np
+from pydrake.solvers import (
+    ClarabelSolver, DaqpSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver,
+    SolverOptions)
+
+from impact_drake.impact import aware_constraints as rows
+from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
+from impact_drake.impact.linalg import skew, unit_vector
+from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
+from impact_drake.impact.predictions import task_space_jump_map
+from impact_drake.impact_point import CalcInverseInertia
+from impact_drake.robot import (
+    CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits,
+    orientation_error_W)
+
+#: OSQP statuses that count as a solution: OSQP_SOLVED, OSQP_SOLVED_INACCURATE.
+OSQP_SUCCESS = (1, 2)
+
+SOLVERS = ("osqp", "daqp", "clarabel")
+TASKS = ("contact_velocity", "orientation", "posture", "regularization")
+GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
+
+#: Linear cost of the normal-velocity slack, per m/s^2: the slack variable is
+#: sigma / dt (aware_constraints.normal_velocity_slack_column), so that its
+#: column and cost are of the scale of the q_ddot columns. 1e5 is about 100
+#: times any task's marginal cost per m/s^2 of tool acceleration, so the slack
+#: is zero whenever the aware rows can hold.
+SLACK_COST = 1.0e4
+
+#: OSQP settings. rho: the task costs are stiff next to the rows (75 iterations
+#: instead of thousands); max_iter bounds a tick (~1 ms); polishing off: OSQP 1.0
+#: prints "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
+OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000), ("rho", 1e-3),
+                 ("polishing", 0))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class QpTick:
+    """What one tick returns. `x` = [q_ddot; lambda; slack] (the safe
+    fallback's when not `solved`); `q_next`, `v_next`: the integrated
+    reference; `normal_velocity` (v_n^- at t_k+1) and `expected_torque`
+    (M q_ddot + h) are zero when the tick could not be planned;
+    `predictions` (ImpactAwareQp.num_predictions) only on solved aware ticks,
+    else None."""
+    x: np.ndarray
+    solved: bool
+    aware: bool
+    q_next: np.ndarray
+    v_next: np.ndarray
+    normal_velocity: float
+    expected_torque: np.ndarray
+    predictions: np.ndarray = None
+
+
+def _check_keys(name, mapping, keys):
+    missing = [key for key in keys if key not in mapping]
+    unknown = [key for key in mapping if key not in keys]
+    if missing or unknown:
+        raise ValueError(f"controller.{name} must have exactly the keys {list(keys)}; "
+                         f"missing {missing}, unknown {unknown}")
+    bad = {key: value for key, value in mapping.items() if not value >= 0}
+    if bad:
+        raise ValueError(f"controller.{name} must be >= 0, got {bad}")
+
+
+def validate_config(config) -> None:
+    """Raises ValueError naming the first bad key of an ImpactAwareQpConfig."""
+    if config.solver not in SOLVERS:
+        raise ValueError(f"controller.solver must be one of {SOLVERS}, got '{config.solver}'")
+    _check_keys("weights", config.weights, TASKS)
+    _check_keys("task_gains", config.task_gains, GAINS)
+    for name in ("reference_velocity", "acceleration_limit", "control_period",
+                 "retract_duration"):
+        value = getattr(config, name)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"controller.{name} must be finite and > 0, got {value}")
+    if not np.isfinite(config.aware_distance) or not np.isfinite(config.retract_speed) \
+            or config.retract_speed < 0:
+        raise ValueError("controller.aware_distance must be finite and "
+                         f"controller.retract_speed finite and >= 0, got "
+                         f"{config.aware_distance}, {config.retract_speed}")
+    if not np.all(np.asarray(config.impulsive_torque_bounds, float) > 0):
+        raise ValueError("controller.impulsive_torque_bounds must be > 0, got "
+                         f"{config.impulsive_torque_bounds}")
+    if config.centroidal_constraints:
+        for name, size in (("com_velocity_bounds", 2), ("angular_momentum_bounds", 3)):
+            value = np.asarray(getattr(config, name), float)
+            if value.shape != (size,) or not np.all(value > 0):
+                raise ValueError(f"controller.{name} must be {size} values > 0, "
+                                 f"got {getattr(config, name)}")
+
+
+class _Plan:
+    """One tick's kinematics and program coefficients (see `ImpactAwareQp._plan`)."""
+
+    def __init__(self, point, h):
+        self.point, self.h = point, h
+
+
+class ImpactAwareQp:
+    """The program of ImpactAwareQpController (see there for the QP, eqs. 5,
+    29-36), built once and updated in place every tick, on the controller
+    model's own plant context. `Step` takes the reference (q, v), the time and
+    the retract start time (< 0 before detection) and returns a QpTick."""
+
+    def __init__(self, controller_model, normal_W, expected_wall_point_W, initial_q, config,
+                 parameters):
+        plant, model_instance = controller_model.plant, controller_model.robot
+        tool_frame = controller_model.tool_frame
+        self._plant = plant
+        self._instance = model_instance
+        self._impact_model = controller_model.impact_model
+        self._tool_frame = tool_frame
+        self._config = config
+        self._parameters = parameters
+        self._plant_context = plant.CreateDefaultContext()
+        tool_instance = tool_frame.body().model_instance()
+        self._moving_instances = [model_instance] + (
+            [tool_instance] if tool_instance != model_instance else [])
+        n = plant.num_velocities(model_instance)
+        if plant.num_positions(model_instance) != n or plant.num_velocities() != n:
+            raise ValueError("ImpactAwareQpController needs a fixed-base arm whose "
+                             "joints are the plant's only degrees of freedom")
+        self.n = n
+        self._normal = unit_vector(normal_W, "wall normal")
+        self._wall_point = np.asarray(expected_wall_point_W, float).reshape(3)
+        self.q0 = np.asarray(initial_q, float).reshape(n)
+        self.dt = float(config.control_period)
+        validate_config(config)
+        self._restitution = parameters.restitution
+        self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
+        self._peak_force_per_impulse = parameters.peak_force_per_impulse
+        self._position_limits = joint_position_limits(plant, model_instance)
+        self._velocity_limits = joint_velocity_limits(plant, model_instance)
+        self._effort = joint_effort_limits(plant, model_instance)
+        plant.SetPositions(self._plant_context, model_instance, self.q0)
+        self._R_WT0 = tool_frame.CalcPoseInWorld(self._plant_context).rotation()
+        #: The expected torque at rest: the model's gravity torque at q0.
+        self.rest_torque = -plant.CalcGravityGeneralizedForces(self._plant_context)
+        self._build_program()
+
+    @property
+    def num_x(self) -> int:
+        """Size of x = [q_ddot (n); lambda (N); slack (0 or 1)]."""
+        return self._num_x
+
+    @property
+    def num_lambda(self) -> int:
+        return self._num_lambda
+
+    def _build_program(self):
+        c, p, n = self._config, self._parameters, self.n
+        # K_mu, fixed by n, mu and the discretisation (eq. 7).
+        self._K = friction_cone_generators(self._normal, None, p.friction, p.num_generators,
+                                           p.approximation)
+        # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
+        N = self._K.shape[1] if c.impact_aware and not c.robust else 0
+        self._num_lambda = N
+        self._num_slack = 1 if c.impact_aware else 0
+        self._num_x = n + N + self._num_slack
+        prog = MathematicalProgram()
+        qdd = prog.NewContinuousVariables(n, "q_ddot")
+        lam = prog.NewContinuousVariables(N, "lambda")
+        slack = prog.NewContinuousVariables(self._num_slack, "normal_velocity_slack")
+        x = np.concatenate([qdd, lam, slack])
+        self._cost = prog.AddQuadraticCost(np.eye(self._num_x), np.zeros(self._num_x), x,
+                                           is_convex=True)
+        self._box = prog.AddBoundingBoxConstraint(
+            np.full(self._num_x, -np.inf), np.full(self._num_x, np.inf), x)
+        # Rows: torque limits (n), then the aware block.
+        centroidal = 5 if c.centroidal_constraints else 0
+        aware_rows = 2 * (2 * n + centroidal) if c.robust else 2 + 2 * n + centroidal
+        num_rows = n + aware_rows
+        self._rows = prog.AddLinearConstraint(
+            np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
+            np.full(num_rows, np.inf), x)
+        self._prog = prog
+        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, n + N)),
+                                              np.full(aware_rows, -np.inf),
+                                              np.full(aware_rows, np.inf))
+        w = c.weights
+        self._task_weights = np.repeat(
+            [w["contact_velocity"], w["orientation"], w["posture"]], [3, 3, n])
+        self._regularization = 2.0 * w["regularization"] * np.eye(self._num_x)
+        self._options = SolverOptions()
+        if c.solver == "osqp":
+            self._solver = OsqpSolver()
+            for name, value in OSQP_SETTINGS:
+                self._options.SetOption(OsqpSolver.id(), name, value)
+        elif c.solver == "daqp":
+            self._solver = DaqpSolver()
+        else:
+            self._solver = ClarabelSolver()
+        self._result = MathematicalProgramResult()
+
+    # ------------------------------------------------------------------
+    # One tick
+
+    def Step(self, q: np.ndarray, v: np.ndarray, now: float, retract_start: float,
+             warm_start: np.ndarray, sensor_ok: bool = True) -> QpTick:
+        """Plans and solves the tick at the reference (q, v); on any failure
+        (or `sensor_ok` False: no solve) the safe fallback: decelerate to rest
+        at the acceleration limit inside the joint limits. Then integrates
+        v+ = v + q_ddot dt, q+ = q + v+ dt."""
+        n, dt = self.n, self.dt
+        plan, x = None, None
+        try:
+            plan = self._plan(q, v, now, retract_start)
+            if sensor_ok:
+                x = self._solve(plan, warm_start)
+        except (ValueError, RuntimeError):  # e.g. a singular J or an unbounded set
+            x = None
+        solved = x is not None
+        if solved:
+            qdd = x[:n]
+        else:
+            box = rows.joint_acceleration_bounds(q, v, self._position_limits,
+                                                 self._velocity_limits,
+                                                 self._config.acceleration_limit, dt)
+            qdd = np.clip(-v / dt, *box)
+            x = np.concatenate([qdd, np.zeros(self._num_lambda + self._num_slack)])
+        v_next = v + qdd * dt
+        if plan is None:
+            return QpTick(x, solved, False, q + v_next * dt, v_next, 0.0, np.zeros(n))
+        v_n = plan.c0 + plan.g @ qdd
+        predictions = (self._predictions_at(plan, v_next, v_n, x[n:])
+                       if solved and plan.aware else None)
+        return QpTick(x, solved, plan.aware, q + v_next * dt, v_next, float(v_n),
+                      plan.point.M @ qdd + plan.h, predictions)
+
+    def _plan(self, q, v, now, retract_start):
+        """Kinematics at (q, v) and the program's coefficients for this tick."""
+        c, dt, N = self._config, self.dt, self._num_lambda
+        plant, ctx = self._plant, self._plant_context
+        plant.SetPositions(ctx, self._instance, q)
+        plant.SetVelocities(ctx, self._instance, v)
+        point = self._impact_model.CalcFromContext(ctx)
+        tool = CalcFrameKinematics(plant, ctx, self._tool_frame)
+        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)  # C v - tau_g
+        plan = _Plan(point=point, h=h)
+        plan.c0, plan.g = rows.normal_velocity_prediction(
+            self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
+        distance = self._normal @ (point.contact_point_W - self._wall_point)
+        plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
+        plan.Q, plan.b = self._task_cost(point, tool, q, v,
+                                         self._target_velocity(now, retract_start), plan.aware)
+        blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
+        lambda_upper = 0.0
+        if plan.aware:
+            blocks += self._aware_rows(plan, v)
+            lambda_upper = np.inf
+        else:
+            blocks.append(self._inactive_rows)
+        plan.A = np.vstack([block.A for block in blocks])
+        if self._num_slack:
+            plan.A = np.hstack([plan.A, dt * rows.normal_velocity_slack_column(blocks)[:, None]])
+        plan.lower = np.concatenate([block.lower for block in blocks])
+        plan.upper = np.concatenate([block.upper for block in blocks])
+        box_qdd = rows.joint_acceleration_bounds(
+            q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
+        S = self._num_slack
+        plan.box = (np.concatenate([box_qdd[0], np.zeros(N + S)]),
+                    np.concatenate([box_qdd[1], np.full(N + S, lambda_upper)]))
+        return plan
+
+    def _task_cost(self, point, tool, q, v, v_target, aware):
+        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5)."""
+        k = self._config.task_gains
+        J_w = tool.J[:3]
+        k_o = k["orientation"]
+        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
+        A = np.vstack([point.J, J_w, np.eye(self.n)])
+        r = np.concatenate([
+            k["contact_velocity"] * (v_target - point.J @ v) - point.Jdot_v,
+            k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3],
+            k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v])
+        Q = self._regularization.copy()
+        n = self.n
+        Q[:n, :n] += 2.0 * A.T @ (self._task_weights[:, None] * A)
+        b = np.zeros(self._num_x)
+        b[:n] = -2.0 * A.T @ (self._task_weights * r)
+        if aware:
+            b[n + self._num_lambda:] = SLACK_COST
+        return Q, b
+
+    def _aware_rows(self, plan, v):
+        """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
+        eqs. 29-32 at the polyhedron's vertices (robust form)."""
+        c, n, dt, point = self._config, self.n, self.dt, plan.point
+        W = (rigid_body_inverse_inertia_unchecked(
+            point.mass, point.inertia_com_W, point.com_to_contact_W)
+             if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
+        C = vertex_coefficients(W, self._normal, self._K, self._restitution).T
+        J_dq = task_space_jump_map(point.J, W)
+        J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
+        plan.W, plan.J_dq = W, J_dq
+        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
+        maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),                # eq. 29
+                (np.zeros(n), np.zeros((n, n)), J_tau, -self._torque_bounds,
+                 self._torque_bounds)]                                           # eq. 30
+        if c.centroidal_constraints:
+            ctx, instances = self._plant_context, self._moving_instances
+            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(
+                ctx, instances, point.com_W).rotational()
+            com_velocity = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
+                ctx, instances)
+            L_bar = np.asarray(c.angular_momentum_bounds, float)
+            c_bar = np.asarray(c.com_velocity_bounds, float)
+            maps += [(L, np.zeros((3, n)), skew(point.com_to_contact_W), -L_bar, L_bar),  # 31
+                     (com_velocity[:2], np.zeros((2, n)), np.eye(3)[:2] / point.mass,
+                      -c_bar, c_bar)]                                                  # 32
+        if c.robust:
+            return [rows.vertex_form_rows(d, d_qdd, J @ C, plan.c0, plan.g, lo, hi, 0)
+                    for d, d_qdd, J, lo, hi in maps]
+        blocks = [rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
+                                              self._restitution)]
+        return blocks + [rows.lambda_form_rows(d, d_qdd, J @ self._K, lo, hi)
+                         for d, d_qdd, J, lo, hi in maps]
+
+    def _solve(self, plan, warm_start):
+        """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
+        self._cost.evaluator().UpdateCoefficients(plan.Q, plan.b, 0.0, is_convex=True)
+        self._box.evaluator().set_bounds(*plan.box)
+        self._rows.evaluator().UpdateCoefficients(plan.A, plan.lower, plan.upper)
+        self._solver.Solve(self._prog, warm_start, self._options, self._result)
+        if self._config.solver == "osqp":
+            success = self._result.get_solver_details().status_val in OSQP_SUCCESS
+        else:
+            success = self._result.is_success()
+        x = self._result.get_x_val()
+        return x if success and np.all(np.isfinite(x)) else None
+
+    @property
+    def num_predictions(self) -> int:
+        """[approach speed (1), torque bound (n), velocity bound (n), jump (n),
+        impulse (3), normal-velocity slack (1)]."""
+        return 5 + 3 * self.n
+
+    def _predictions_at(self, plan, v_next, v_n, lam):
+        """[approach speed, max |J^T a iota / dt| (eq. 30), max |q_dot+ + dq| (eq. 29),
+        eq. 21 jump, K lambda, slack sigma] at the commanded v_n^-."""
+        speed = max(-v_n, 0.0)
+        jump = np.zeros(self.n)
+        if speed > 0:  # eq. 12 with c_lo, then eq. 21: J_dq iota_n
+            jump = plan.J_dq @ ((1.0 + self._restitution[0]) * speed
+                                / (self._normal @ plan.W @ self._normal) * self._normal)
+        N = self._num_lambda
+        chosen = self._K @ lam[:N] if N else np.zeros(3)
+        slack = self.dt * lam[N:N + 1] if self._num_slack else np.zeros(1)
+        return np.concatenate([
+            [speed], rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed),
+            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen, slack])
+
+    def _target_velocity(self, now, retract_start):
+        c = self._config
+        if retract_start < 0:
+            return -c.reference_velocity * self._normal
+        if now - retract_start < c.retract_duration:
+            return c.retract_speed * self._normal
+        return np.zeros(3)
