@@ -32,11 +32,15 @@ GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 #: is zero whenever the aware rows can hold.
 SLACK_COST = 1.0e4
 
-#: OSQP settings. rho: the task costs are stiff next to the rows (75 iterations
-#: instead of thousands); max_iter bounds a tick (~1 ms); polishing off: OSQP 1.0
+#: OSQP settings. rho: the task costs are stiff next to the rows (hundreds of
+#: iterations instead of thousands). adaptive_rho off: OSQP rescales rho by its
+#: primal and dual residuals, each relative to its largest term; SLACK_COST
+#: makes the dual's 1e4, so the update drives rho up to where ADMM stalls, and
+#: about 10 % of experiment1's aware ticks ended at max_iter (status 7). With
+#: rho fixed at 1e-3 none do. max_iter bounds a tick; polishing off: OSQP 1.0
 #: prints "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
 OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000), ("rho", 1e-3),
-                 ("polishing", 0))
+                 ("adaptive_rho", 0), ("polishing", 0))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
