@@ -6,10 +6,15 @@ Functions here return figures; they assert nothing about speed.
 import time
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
 from impact_drake.impact.impulses import normal_impulse
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.predictions import predict_jumps, predict_task_space
+from impact_drake.scene import MakeScene
 
 
 def median_us(function, repeats):
@@ -55,3 +60,29 @@ def time_prediction(impact_model, q, velocity_W, normal_W, restitution=0.0, repe
         "all_math_us": median_us(lambda: all_three(kinematics), repeats),
         "plant_evaluation_us": median_us(lambda: impact_model.Calc(q, v), repeats),
     }
+
+
+def plant_only_real_time_factor(scenario, duration: float) -> float:
+    """Simulated over wall-clock seconds of `scenario`'s scene alone: the same
+    plant (MakeScene), its joint PD holding initial_q and the gravity
+    feed-forward on the controller model (both C++, as in the closed loop),
+    no Python system. The closed loop's real-time factor over this one is
+    what its Python systems cost."""
+    builder = DiagramBuilder()
+    scene = MakeScene(scenario, builder)
+    plant, robot = scene.plant, scene.robot
+    q0 = np.asarray(scenario.initial_q, float)
+    hold = builder.AddSystem(ConstantVectorSource(np.concatenate([q0, np.zeros(len(q0))])))
+    builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(robot))
+    gravity = builder.AddSystem(InverseDynamics(
+        scene.controller_model.plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    builder.Connect(plant.get_state_output_port(robot), gravity.get_input_port_estimated_state())
+    builder.Connect(gravity.get_output_port_generalized_force(),
+                    plant.get_actuation_input_port(robot))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), robot, q0)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)

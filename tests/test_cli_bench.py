@@ -22,8 +22,20 @@ def test_json_has_every_figure(capsys):
     figures = json.loads(capsys.readouterr().out)
     assert figures["steps"] == 20 and figures["control_period_ms"] == 1.0
     assert figures["qp_failures"] == 0
-    for key in TIMES_US + ["real_time_factor"]:
+    for key in TIMES_US + ["real_time_factor", "plant_only_real_time_factor",
+                           "closed_loop_to_plant_only_ratio"]:
         assert np.isfinite(figures[key]) and figures[key] > 0, key
+    assert figures["closed_loop_to_plant_only_ratio"] == pytest.approx(
+        figures["real_time_factor"] / figures["plant_only_real_time_factor"])
+    # The same closed loop with each solver; the scenario's (OSQP) is the main run.
+    assert set(figures["solvers"]) == {"osqp", "daqp"}
+    for solver, values in figures["solvers"].items():
+        assert values["qp_failures"] == 0, solver
+        for stat in ("median", "p99"):
+            value = values[f"controller_step_us_{stat}"]
+            assert np.isfinite(value) and value > 0, (solver, stat)
+    assert figures["solvers"]["osqp"]["controller_step_us_median"] == \
+        figures["controller_step_us_median"]
     # The fractions of the control period are the step times over 1 ms.
     for stat in ("median", "p99"):
         assert figures[f"controller_step_fraction_of_period_{stat}"] == pytest.approx(
@@ -35,6 +47,7 @@ def test_table_for_the_reference_controller_has_no_qp_rows(capsys):
                  "--steps", "10"]) == 0
     out = capsys.readouterr().out
     assert "closed-loop real-time factor" in out and "prediction dq_crb" in out
+    assert "plant-only real-time factor" in out
     assert "controller step" not in out and "QP failures" not in out
 
 

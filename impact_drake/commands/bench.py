@@ -5,21 +5,28 @@
 Runs the scenario's closed loop headless for N control ticks and reports the
 controller step time (median, p99, as a fraction of the control period), the
 polyhedron build time, the prediction time and the real-time factor. Medians:
-these machines are shared and noisy.
+these machines are shared and noisy. Under the QP controller it also runs the
+same closed loop with each solver of BENCH_SOLVERS (`solvers`: step median,
+p99, QP failures) and the plant alone (`plant_only_real_time_factor`, and the
+closed loop's real-time factor over it).
 """
 
+import dataclasses
 import json
 import sys
 
 import numpy as np
 
-from impact_drake.benchmarks import median_us, time_prediction
+from impact_drake.benchmarks import median_us, plant_only_real_time_factor, time_prediction
 from impact_drake.commands.common import UsageError
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.scenario import LoadScenario
 from impact_drake.impact_point import CalcPolyhedronSnapshot
 
 DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
+
+#: The solvers `bench` compares on the same closed loop.
+BENCH_SOLVERS = ("osqp", "daqp")
 
 
 def add_parser(sub):
@@ -48,19 +55,29 @@ def run(args):
     print(f"Closed loop: {args.steps} ticks ({duration:.3f} s) of {args.scenario} ...",
           file=sys.stderr)
     result = RunSimulation(scenario, duration=duration, progress=True)
-    built = result.built
     figures = {"scenario": args.scenario, "steps": args.steps,
                "control_period_ms": period * 1e3,
                "real_time_factor": result.sim_duration / result.wall_time}
-    controller_context = built.controller.GetMyContextFromRoot(result.root_context)
+    built = result.built
     if hasattr(built.controller, "GetStatistics"):
-        stats = built.controller.GetStatistics(controller_context)
-        figures.update({
-            "controller_step_us_median": stats.step_ms_median * 1e3,
-            "controller_step_us_p99": stats.step_ms_p99 * 1e3,
-            "controller_step_fraction_of_period_median": stats.step_ms_median * 1e-3 / period,
-            "controller_step_fraction_of_period_p99": stats.step_ms_p99 * 1e-3 / period,
-            "qp_failures": stats.failures})
+        solver_figures = {scenario.controller.solver: _controller_figures(result)}
+        for solver in BENCH_SOLVERS:
+            if solver not in solver_figures:
+                print(f"Closed loop with {solver} ...", file=sys.stderr)
+                other = dataclasses.replace(scenario, controller=dataclasses.replace(
+                    scenario.controller, solver=solver))
+                solver_figures[solver] = _controller_figures(
+                    RunSimulation(other, duration=duration, progress=True))
+        figures.update(solver_figures[scenario.controller.solver])
+        figures["controller_step_fraction_of_period_median"] = \
+            figures["controller_step_us_median"] * 1e-6 / period
+        figures["controller_step_fraction_of_period_p99"] = \
+            figures["controller_step_us_p99"] * 1e-6 / period
+        figures["solvers"] = solver_figures
+    print("Plant alone ...", file=sys.stderr)
+    figures["plant_only_real_time_factor"] = plant_only_real_time_factor(scenario, duration)
+    figures["closed_loop_to_plant_only_ratio"] = \
+        figures["real_time_factor"] / figures["plant_only_real_time_factor"]
     q = np.asarray(scenario.initial_q)
     v_minus = -0.15 * built.scene.wall_normal_W
     print("Timing the polyhedron and the prediction ...", file=sys.stderr)
@@ -84,6 +101,15 @@ def run(args):
     return 0
 
 
+def _controller_figures(result):
+    """Step median, p99 (us) and QP failures of a RunSimulation result."""
+    controller = result.built.controller
+    stats = controller.GetStatistics(controller.GetMyContextFromRoot(result.root_context))
+    return {"controller_step_us_median": stats.step_ms_median * 1e3,
+            "controller_step_us_p99": stats.step_ms_p99 * 1e3,
+            "qp_failures": stats.failures}
+
+
 def _print_table(figures):
     rows = [
         ("controller step, median", "controller_step_us_median", "us"),
@@ -97,6 +123,8 @@ def _print_table(figures):
         ("prediction dq_crb (math only), median", "prediction_crb_math_us_median", "us"),
         ("all three predictions (plant + math)", "prediction_all_with_plant_us_median", "us"),
         ("closed-loop real-time factor", "real_time_factor", ""),
+        ("plant-only real-time factor", "plant_only_real_time_factor", ""),
+        ("  closed loop / plant only", "closed_loop_to_plant_only_ratio", ""),
     ]
     print(f"impact-drake bench: {figures['scenario']}, {figures['steps']} ticks of "
           f"{figures['control_period_ms']:.1f} ms")
@@ -106,3 +134,7 @@ def _print_table(figures):
             text = f"{value:.0f}" if unit == "us" else (
                 f"{value}" if isinstance(value, int) else f"{value:.3f}")
             print(f"  {label:44s} {text:>10s} {unit}")
+    for solver, values in figures.get("solvers", {}).items():
+        print(f"  {solver:8s} step median {values['controller_step_us_median']:8.0f} us, "
+              f"p99 {values['controller_step_us_p99']:8.0f} us, "
+              f"QP failures {values['qp_failures']}")
