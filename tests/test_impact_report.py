@@ -91,9 +91,9 @@ def test_report_follows_the_equations(aware):
                                torque[k.actuated_velocity_indices], rtol=1e-12)
     # The polyhedron of the diagram's parameters at the pre-impact state.
     W_crb = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
-    poly = ImpulsePolyhedron.build(W_crb, n, k.contact_velocity_W, params["friction"],
-                                   params.restitution, params["num_generators"],
-                                   params["approximation"])
+    poly = ImpulsePolyhedron.build(W_crb, n, k.contact_velocity_W, params.friction,
+                                   params.restitution, params.num_generators,
+                                   params.approximation)
     assert summary["impulse_inside_polyhedron"] == poly.contains(impulse)
     # Eq. 12 with c_lo along n, then eq. 21.
     iota = (1 + params.restitution[0]) * -(n @ k.contact_velocity_W) / (n @ W_crb @ n) * n
