@@ -62,7 +62,7 @@ def _impact_window_impulse(times, forces, interval, duration):
     """The force integrated over the first `duration` of `interval` (or all of it)."""
     end = min(interval.end, interval.start + duration)
     lo = max(np.searchsorted(times, interval.start) - 1, 0)
-    hi = np.searchsorted(times, end, side="right")
+    hi = np.searchsorted(times, end + 1e-9, side="right")  # a sample on the end counts
     return np.trapezoid(forces[:, lo:hi], times[lo:hi], axis=1)
 
 

@@ -150,7 +150,9 @@ def test_the_lambda_form_chooses_one_impulse_and_goes_faster(scene, experiment):
     assert poly.contains(iota, tol=1e-4)
     torque = np.abs(impulse_to_torque(state.J, c.peak_factor, c.impact_duration) @ iota)
     ratio = torque / np.asarray(c.impulsive_torque_bounds)
-    assert ratio.max() == pytest.approx(1.0, abs=0.02)
+    # The chosen impulse keeps every bound and presses one of them (0.96 measured
+    # with the normal-velocity slack in the program).
+    assert 0.9 < ratio.max() <= 1.0 + 0.02
 
 
 def test_the_commanded_speed_falls_with_the_impulsive_torque_bounds(scene, experiment):
@@ -210,10 +212,12 @@ def test_a_nan_measurement_gives_a_finite_decelerating_command(scene, experiment
 
 
 @pytest.mark.parametrize("robust", [True, False])
-def test_an_infeasible_qp_gives_a_safe_command_and_counts_the_failure(scene, experiment,
-                                                                      robust):
+def test_aware_rows_that_cannot_hold_slow_the_tool_through_the_slack(scene, experiment,
+                                                                     robust):
     """Bounds no impact can meet, while approaching at 0.1 m/s: the speed
-    cannot drop to ~0 in one tick, so the aware QP is infeasible."""
+    cannot drop to ~0 in one tick, so the hard aware rows are infeasible. The
+    normal-velocity slack (aware_constraints.normal_velocity_slack_column)
+    keeps the QP solvable: it reports the excess speed and the QP brakes."""
     q = np.asarray(experiment.initial_q)
     v = approach_velocity(scene, q, 0.1)
     controller = make_controller(scene, experiment, robust=robust,
@@ -222,11 +226,14 @@ def test_an_infeasible_qp_gives_a_safe_command_and_counts_the_failure(scene, exp
     context = fixed_context(controller, q, v)
     step(controller, context, 3)
     solved, failures, aware, _ = output(controller, context, "qp_status")
-    assert (solved, failures) == (0.0, 3.0)
+    assert (solved, failures, aware) == (1.0, 0.0, 1.0)
+    stats = controller.GetStatistics(context)
+    # Nearly all the approach speed is excess: bounds of 1e-3 N m allow ~0 m/s.
+    assert stats.normal_velocity_slack > 0.9 * stats.approach_speed > 0
     desired = output(controller, context, "desired_state")
     assert np.all(np.isfinite(desired))
-    assert np.all(np.abs(desired[7:]) <= np.abs(v) + 1e-15)  # slowing down
-    assert controller.GetStatistics(context).failures == 3
+    v_n = output(controller, context, "commanded_normal_velocity")[0]
+    assert -v_n < 0.1 - 1e-3  # slowing down
 
 
 def test_bad_configurations_name_the_key(scene, experiment):

@@ -20,7 +20,6 @@ import numpy as np
 from impact_drake.benchmarks import median_us, plant_only_real_time_factor, time_prediction
 from impact_drake.commands.common import UsageError, add_set_argument, load_scenario
 from impact_drake.paths import DIAGRAMS_DIR
-from impact_drake.scenario import LoadScenario
 from impact_drake.impact_point import CalcPolyhedronSnapshot
 
 DEFAULT_BENCH_SCENARIO = DIAGRAMS_DIR / "experiment1.yaml"
