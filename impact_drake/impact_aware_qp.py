@@ -184,13 +184,30 @@ class ImpactAwareQp:
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
             np.full(num_rows, np.inf), x)
         self._prog = prog
-        self._inactive_rows = rows.LinearRows(np.zeros((aware_rows, n + N)),
-                                              np.full(aware_rows, -np.inf),
-                                              np.full(aware_rows, np.inf))
+        # The row coefficients, rewritten in place every tick; the aware block
+        # (rows n:) stays zero and unbounded while it is off.
+        self._A = np.zeros((num_rows, self._num_x))
+        self._lower = np.full(num_rows, -np.inf)
+        self._upper = np.full(num_rows, np.inf)
+        # The aware maps of eqs. 29-32 stacked into one template (eqs. 26-28),
+        # d + d_qdd q_ddot + J_Delta iota within [lo, hi]: their constant parts.
+        self._maps_d_qdd = np.zeros((2 * n + centroidal, n))
+        self._maps_d_qdd[:n] = self.dt * np.eye(n)  # eq. 29: q_dot+ = v + dt q_ddot
+        self._maps_d = np.zeros(2 * n + centroidal)
+        self._maps_J = np.zeros((2 * n + centroidal, 3))
+        (v_lo, v_hi), tau_bar = self._velocity_limits, self._torque_bounds
+        self._maps_lower = np.concatenate([v_lo, -tau_bar])
+        self._maps_upper = np.concatenate([v_hi, tau_bar])
+        if centroidal:
+            L_bar = np.asarray(c.angular_momentum_bounds, float)
+            c_bar = np.asarray(c.com_velocity_bounds, float)
+            self._maps_lower = np.concatenate([self._maps_lower, -L_bar, -c_bar])
+            self._maps_upper = np.concatenate([self._maps_upper, L_bar, c_bar])
         w = c.weights
-        self._task_weights = np.repeat(
-            [w["contact_velocity"], w["orientation"], w["posture"]], [3, 3, n])
+        self._weights = w
         self._regularization = 2.0 * w["regularization"] * np.eye(self._num_x)
+        self._Q = self._regularization.copy()
+        self._b = np.zeros(self._num_x)
         self._options = SolverOptions()
         if c.solver == "osqp":
             self._solver = OsqpSolver()
@@ -253,18 +270,22 @@ class ImpactAwareQp:
         plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
         plan.Q, plan.b = self._task_cost(point, tool, q, v,
                                          self._target_velocity(now, retract_start), plan.aware)
-        blocks = [rows.torque_limit_rows(point.M, plan.h, self._effort, N)]
+        n, A, lower, upper = self.n, self._A, self._lower, self._upper
+        A[:n, :n] = point.M  # torque limits (eq. 2): -tau_max <= M q_ddot + h <= tau_max
+        np.subtract(-self._effort, plan.h, out=lower[:n])
+        np.subtract(self._effort, plan.h, out=upper[:n])
         lambda_upper = 0.0
         if plan.aware:
-            blocks += self._aware_rows(plan, v)
+            block = self._aware_rows(plan, v)
+            A[n:, :n + N] = block.A
+            lower[n:], upper[n:] = block.lower, block.upper
+            if self._num_slack:
+                A[n:, -1] = dt * block.normal_velocity_coefficient
             lambda_upper = np.inf
         else:
-            blocks.append(self._inactive_rows)
-        plan.A = np.vstack([block.A for block in blocks])
-        if self._num_slack:
-            plan.A = np.hstack([plan.A, dt * rows.normal_velocity_slack_column(blocks)[:, None]])
-        plan.lower = np.concatenate([block.lower for block in blocks])
-        plan.upper = np.concatenate([block.upper for block in blocks])
+            A[n:] = 0.0
+            lower[n:], upper[n:] = -np.inf, np.inf
+        plan.A, plan.lower, plan.upper = A, lower, upper
         box_qdd = rows.joint_acceleration_bounds(
             q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
         S = self._num_slack
@@ -273,28 +294,27 @@ class ImpactAwareQp:
         return plan
 
     def _task_cost(self, point, tool, q, v, v_target, aware):
-        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5)."""
-        k = self._config.task_gains
-        J_w = tool.J[:3]
+        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5),
+        with A_i = J (tool-tip velocity), J_w (orientation), I (posture)."""
+        k, w, n = self._config.task_gains, self._weights, self.n
+        J, J_w = point.J, tool.J[:3]
         k_o = k["orientation"]
         e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        A = np.vstack([point.J, J_w, np.eye(self.n)])
-        r = np.concatenate([
-            k["contact_velocity"] * (v_target - point.J @ v) - point.Jdot_v,
-            k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3],
-            k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v])
-        Q = self._regularization.copy()
-        n = self.n
-        Q[:n, :n] += 2.0 * A.T @ (self._task_weights[:, None] * A)
-        b = np.zeros(self._num_x)
-        b[:n] = -2.0 * A.T @ (self._task_weights * r)
-        if aware:
-            b[n + self._num_lambda:] = SLACK_COST
+        r_v = k["contact_velocity"] * (v_target - J @ v) - point.Jdot_v
+        r_o = k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3]
+        r_p = k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v
+        w_v, w_o, w_p = w["contact_velocity"], w["orientation"], w["posture"]
+        Q, b = self._Q, self._b
+        Q[:n, :n] = (2.0 * w_v) * (J.T @ J) + (2.0 * w_o) * (J_w.T @ J_w)
+        Q[:n, :n] += self._regularization[:n, :n]
+        Q[range(n), range(n)] += 2.0 * w_p
+        b[:n] = -2.0 * (w_v * (J.T @ r_v) + w_o * (J_w.T @ r_o) + w_p * r_p)
+        b[n + self._num_lambda:] = SLACK_COST if aware else 0.0
         return Q, b
 
     def _aware_rows(self, plan, v):
-        """The impact-aware block: eq. 33 and eqs. 29-32 (lambda form), or
-        eqs. 29-32 at the polyhedron's vertices (robust form)."""
+        """The impact-aware block as one LinearRows: eq. 33 and eqs. 29-32
+        (lambda form), or eqs. 29-32 at the polyhedron's vertices (robust form)."""
         c, n, dt, point = self._config, self.n, self.dt, plan.point
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)
@@ -303,28 +323,33 @@ class ImpactAwareQp:
         J_dq = task_space_jump_map(point.J, W)
         J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
         plan.W, plan.J_dq = W, J_dq
-        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
-        maps = [(v, dt * np.eye(n), J_dq, *self._velocity_limits),                # eq. 29
-                (np.zeros(n), np.zeros((n, n)), J_tau, -self._torque_bounds,
-                 self._torque_bounds)]                                           # eq. 30
+        # The stacked maps: eq. 29 (d = q_dot, J_Delta = J_dq), eq. 30 (d = 0,
+        # J_Delta = J^T a / dt) and, if on, eqs. 31-32 (centroidal).
+        d, J_Delta = self._maps_d, self._maps_J
+        d[:n], J_Delta[:n], J_Delta[n:2 * n] = v, J_dq, J_tau
         if c.centroidal_constraints:
             ctx, instances = self._plant_context, self._moving_instances
-            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(
-                ctx, instances, point.com_W).rotational()
-            com_velocity = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
-                ctx, instances)
-            L_bar = np.asarray(c.angular_momentum_bounds, float)
-            c_bar = np.asarray(c.com_velocity_bounds, float)
-            maps += [(L, np.zeros((3, n)), skew(point.com_to_contact_W), -L_bar, L_bar),  # 31
-                     (com_velocity[:2], np.zeros((2, n)), np.eye(3)[:2] / point.mass,
-                      -c_bar, c_bar)]                                                  # 32
+            d[2 * n:2 * n + 3] = self._plant.CalcSpatialMomentumInWorldAboutPoint(
+                ctx, instances, point.com_W).rotational()                      # eq. 31
+            d[2 * n + 3:] = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
+                ctx, instances)[:2]                                            # eq. 32
+            J_Delta[2 * n:2 * n + 3] = skew(point.com_to_contact_W)
+            J_Delta[2 * n + 3:] = np.eye(3)[:2] / point.mass
         if c.robust:
-            return [rows.vertex_form_rows(d, d_qdd, J @ C, plan.c0, plan.g, lo, hi, 0)
-                    for d, d_qdd, J, lo, hi in maps]
-        blocks = [rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
-                                              self._restitution)]
-        return blocks + [rows.lambda_form_rows(d, d_qdd, J @ self._K, lo, hi)
-                         for d, d_qdd, J, lo, hi in maps]
+            E = J_Delta @ C
+            plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
+            return rows.vertex_form_rows(d, self._maps_d_qdd, E, plan.c0, plan.g,
+                                         self._maps_lower, self._maps_upper, 0)
+        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
+        planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
+                                             self._restitution)
+        template = rows.lambda_form_rows(d, self._maps_d_qdd, J_Delta @ self._K,
+                                         self._maps_lower, self._maps_upper)
+        m = len(template.lower)
+        return rows.LinearRows(
+            np.vstack([planes.A, template.A]), np.concatenate([planes.lower, template.lower]),
+            np.concatenate([planes.upper, template.upper]),
+            np.concatenate([planes.normal_velocity_coefficient, np.zeros(m)]))
 
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
