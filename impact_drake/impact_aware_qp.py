@@ -27,9 +27,9 @@ GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 
 #: Linear cost of the normal-velocity slack, per m/s^2: the slack variable is
 #: sigma / dt (aware_constraints.normal_velocity_slack_column), so that its
-#: column and cost are of the scale of the q_ddot columns. 1e5 is about 100
-#: times any task's marginal cost per m/s^2 of tool acceleration, so the slack
-#: is zero whenever the aware rows can hold.
+#: column and cost are of the scale of the q_ddot columns. A task's marginal
+#: cost per m/s^2 of tool acceleration was estimated at about 1e3 in
+#: experiment1, so 1e4 leaves the slack zero whenever the aware rows can hold.
 SLACK_COST = 1.0e4
 
 #: OSQP settings. rho: the task costs are stiff next to the rows (hundreds of
@@ -44,13 +44,27 @@ OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000), ("rho
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
+class AwarePredictions:
+    """What a solved aware tick predicts at the commanded v_n^-: the approach
+    speed -v_n^-, max over the polyhedron of |J^T a iota / dt| (eq. 30) and of
+    the post-impact |q_dot| (eq. 29) per joint, the eq. 21 jump for eq. 12's
+    iota_n with c_lo, the lambda form's chosen impulse K lambda (zeros in the
+    robust form) and the normal-velocity slack sigma (m/s)."""
+    approach_speed: float
+    impulsive_torque_bound: np.ndarray
+    post_impact_velocity_bound: np.ndarray
+    joint_velocity_jump: np.ndarray
+    chosen_impulse: np.ndarray
+    normal_velocity_slack: float
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class QpTick:
     """What one tick returns. `x` = [q_ddot; lambda; slack] (the safe
     fallback's when not `solved`); `q_next`, `v_next`: the integrated
     reference; `normal_velocity` (v_n^- at t_k+1) and `expected_torque`
     (M q_ddot + h) are zero when the tick could not be planned;
-    `predictions` (ImpactAwareQp.num_predictions) only on solved aware ticks,
-    else None."""
+    `predictions` only on solved aware ticks, else None."""
     x: np.ndarray
     solved: bool
     aware: bool
@@ -58,7 +72,7 @@ class QpTick:
     v_next: np.ndarray
     normal_velocity: float
     expected_torque: np.ndarray
-    predictions: np.ndarray = None
+    predictions: AwarePredictions = None
 
 
 def _check_keys(name, mapping, keys):
@@ -364,15 +378,8 @@ class ImpactAwareQp:
         x = self._result.get_x_val()
         return x if success and np.all(np.isfinite(x)) else None
 
-    @property
-    def num_predictions(self) -> int:
-        """[approach speed (1), torque bound (n), velocity bound (n), jump (n),
-        impulse (3), normal-velocity slack (1)]."""
-        return 5 + 3 * self.n
-
     def _predictions_at(self, plan, v_next, v_n, lam):
-        """[approach speed, max |J^T a iota / dt| (eq. 30), max |q_dot+ + dq| (eq. 29),
-        eq. 21 jump, K lambda, slack sigma] at the commanded v_n^-."""
+        """The AwarePredictions at the commanded v_n^-."""
         speed = max(-v_n, 0.0)
         jump = np.zeros(self.n)
         if speed > 0:  # eq. 12 with c_lo, then eq. 21: J_dq iota_n
@@ -380,10 +387,12 @@ class ImpactAwareQp:
                                 / (self._normal @ plan.W @ self._normal) * self._normal)
         N = self._num_lambda
         chosen = self._K @ lam[:N] if N else np.zeros(3)
-        slack = self.dt * lam[N:N + 1] if self._num_slack else np.zeros(1)
-        return np.concatenate([
-            [speed], rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed),
-            rows.vertex_extremes(v_next, plan.E_dq, speed), jump, chosen, slack])
+        return AwarePredictions(
+            approach_speed=speed,
+            impulsive_torque_bound=rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed),
+            post_impact_velocity_bound=rows.vertex_extremes(v_next, plan.E_dq, speed),
+            joint_velocity_jump=jump, chosen_impulse=chosen,
+            normal_velocity_slack=float(self.dt * lam[N]) if self._num_slack else 0.0)
 
     def _target_velocity(self, now, retract_start):
         c = self._config

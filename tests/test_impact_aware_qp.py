@@ -17,6 +17,13 @@ from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpControl
 N = 7
 
 
+def flat(p):
+    """AwarePredictions in the recorded layout (RecordedTick.predictions)."""
+    return np.concatenate([[p.approach_speed], p.impulsive_torque_bound,
+                           p.post_impact_velocity_bound, p.joint_velocity_jump,
+                           p.chosen_impulse, [p.normal_velocity_slack]])
+
+
 @dataclasses.dataclass(frozen=True)
 class RecordedTick:
     """One update of the controller at commit 7635ad2 in diagrams/experiment1.yaml
@@ -87,7 +94,8 @@ def test_the_program_gives_the_recorded_tick(scene, daqp_experiment, tick):
     assert result.normal_velocity == pytest.approx(tick.normal_velocity, abs=1e-9)
     np.testing.assert_allclose(result.expected_torque, tick.expected_torque, rtol=0, atol=1e-9)
     if tick.aware:
-        np.testing.assert_allclose(result.predictions, tick.predictions, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(flat(result.predictions), tick.predictions, rtol=0,
+                                   atol=1e-9)
     else:
         assert result.predictions is None
 
@@ -147,8 +155,8 @@ def test_daqp_and_osqp_agree_along_the_approach(scene, experiment):
             assert other.solved and other.aware, now
             np.testing.assert_allclose(other.x[:N], reference.x[:N], rtol=0, atol=1e-2)
             assert other.normal_velocity == pytest.approx(reference.normal_velocity, abs=1e-5)
-            np.testing.assert_allclose(other.predictions, reference.predictions, rtol=0,
-                                       atol=1e-3)
-            slack_ticks += reference.predictions[-1] > 1e-6
+            np.testing.assert_allclose(flat(other.predictions), flat(reference.predictions),
+                                       rtol=0, atol=1e-3)
+            slack_ticks += reference.predictions.normal_velocity_slack > 1e-6
         q, v, x = reference.q_next, reference.v_next, reference.x
     assert aware_ticks >= 100 and slack_ticks >= 5

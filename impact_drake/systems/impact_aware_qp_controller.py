@@ -45,8 +45,9 @@ class ImpactAwareQpController(LeafSystem):
     """The impact-aware task-space QP (eqs. 34-36) as a kinematic controller.
 
     Every control period it solves one MathematicalProgram, built once and
-    updated in place (ImpactAwareQp), with OSQP (or DAQP, Clarabel: `solver`), in x = [q_ddot (n);
-    lambda (N)] (lambda only in the lambda form):
+    updated in place (ImpactAwareQp), with OSQP (or DAQP, Clarabel: `solver`), in
+    x = [q_ddot (n); lambda (N); sigma / dt (1)] (lambda only in the lambda form,
+    the normal-velocity slack sigma only with the aware constraints):
 
       min  sum_i w_i ||e_i||^2                                     (eq. 5)
       e_v = J q_ddot + Jdot v - K_v (v_target - J v)   tool-tip velocity
@@ -80,8 +81,11 @@ class ImpactAwareQpController(LeafSystem):
     for `retract_duration`, then holds.
 
     Switching the aware constraints on while the tool is faster than they
-    allow is infeasible (Remark 5.1): `aware_distance` should cover the
-    approach.
+    allow would make them infeasible (Remark 5.1); the slack sigma
+    (aware_constraints.normal_velocity_slack_column) enforces them for
+    v_n^- + sigma at a large linear cost instead, so the QP brakes as hard as it
+    can, and `normal_velocity_slack` reports sigma > 0. `aware_distance` should
+    cover the braking distance, or the impact comes with sigma > 0.
 
     Faults: on a solver failure, an infeasible QP, a numerical error or a
     non-finite measured state, the command is the safe fallback (decelerate
@@ -157,11 +161,12 @@ class ImpactAwareQpController(LeafSystem):
         if tick.predictions is not None:
             last_aware = now
             p = tick.predictions
-            discrete_state.set_value(self._speed_and_slack, p[[0, 4 + 3 * n]])
-            discrete_state.set_value(self._torque_bound, p[1:1 + n])
-            discrete_state.set_value(self._velocity_bound, p[1 + n:1 + 2 * n])
-            discrete_state.set_value(self._jump, p[1 + 2 * n:1 + 3 * n])
-            discrete_state.set_value(self._impulse, p[1 + 3 * n:4 + 3 * n])
+            discrete_state.set_value(self._speed_and_slack,
+                                     [p.approach_speed, p.normal_velocity_slack])
+            discrete_state.set_value(self._torque_bound, p.impulsive_torque_bound)
+            discrete_state.set_value(self._velocity_bound, p.post_impact_velocity_bound)
+            discrete_state.set_value(self._jump, p.joint_velocity_jump)
+            discrete_state.set_value(self._impulse, p.chosen_impulse)
         discrete_state.set_value(self._reference, np.concatenate([tick.q_next, tick.v_next]))
         discrete_state.set_value(self._solution, tick.x)
         discrete_state.set_value(self._expected_torque, tick.expected_torque)
