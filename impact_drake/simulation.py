@@ -127,12 +127,14 @@ def _controller_fields(result):
         "controller": "impact_aware_qp" if config.impact_aware else "impact_unaware_qp",
         "reference_velocity": config.reference_velocity,
         "robust": config.robust,
-        "predicted_impulsive_torque_bound": _list(stats.impulsive_torque_bound),
+        "predicted_impulsive_torque_bound":
+            _list(stats.last_aware.impulsive_torque_bound) if stats.last_aware else None,
         "impulsive_torque_bounds": list(config.impulsive_torque_bounds),
         "qp_failures": stats.failures,
         "controller_step_ms_median": stats.step_ms_median,
         "controller_step_ms_p99": stats.step_ms_p99,
-        "normal_velocity_slack": stats.normal_velocity_slack})
+        "normal_velocity_slack":
+            stats.last_aware.normal_velocity_slack if stats.last_aware else None})
     return fields
 
 

@@ -129,8 +129,7 @@ def test_the_leaf_system_gives_the_recorded_tick(scene, daqp_experiment, tick):
         np.testing.assert_allclose(port(name), values, rtol=0, atol=1e-9, err_msg=name)
     statistics = controller.GetStatistics(context)
     assert statistics.steps == 1 and statistics.last_aware_time == tick.time
-    assert statistics.approach_speed == pytest.approx(p[0], abs=1e-9)
-    assert statistics.normal_velocity_slack == pytest.approx(p[25], abs=1e-9)
+    np.testing.assert_allclose(flat(statistics.last_aware), p, rtol=0, atol=1e-9)
 
 
 def test_daqp_and_osqp_agree_along_the_approach(scene, experiment):

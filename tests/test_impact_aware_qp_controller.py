@@ -227,9 +227,9 @@ def test_aware_rows_that_cannot_hold_slow_the_tool_through_the_slack(scene, expe
     step(controller, context, 3)
     solved, failures, aware, _ = output(controller, context, "qp_status")
     assert (solved, failures, aware) == (1.0, 0.0, 1.0)
-    stats = controller.GetStatistics(context)
     # Nearly all the approach speed is excess: bounds of 1e-3 N m allow ~0 m/s.
-    assert stats.normal_velocity_slack > 0.9 * stats.approach_speed > 0
+    last = controller.GetStatistics(context).last_aware
+    assert last.normal_velocity_slack > 0.9 * last.approach_speed > 0
     desired = output(controller, context, "desired_state")
     assert np.all(np.isfinite(desired))
     v_n = output(controller, context, "commanded_normal_velocity")[0]
@@ -276,8 +276,8 @@ def test_closed_loop_experiment1_stays_within_every_bound(experiment):
     assert result["statistics"].failures == 0
     assert np.all(np.abs(result["torque"]) <= bounds)
     assert np.all(result["post_velocity"] <= result["limits"])
-    assert result["contact_speed"] == pytest.approx(result["statistics"].approach_speed,
-                                                    rel=0.02)
+    planned = result["statistics"].last_aware.approach_speed
+    assert result["contact_speed"] == pytest.approx(planned, rel=0.02)
 
 
 def test_closed_loop_unaware_exceeds_the_impulsive_torque_bound(experiment):

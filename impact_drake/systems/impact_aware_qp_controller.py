@@ -7,7 +7,7 @@ import time
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from impact_drake.impact_aware_qp import ImpactAwareQp
+from impact_drake.impact_aware_qp import AwarePredictions, ImpactAwareQp
 
 #: The output ports besides `desired_state`, for loggers.
 QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
@@ -19,26 +19,15 @@ QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
 class ControllerStatistics:
     """What one run of the controller did. Step times are wall-clock
     milliseconds of the whole discrete update (kinematics, assembly, solve);
-    `failures` counts ticks whose command came from the safe fallback.
-    The predictions are those of the last tick with the aware constraints on
-    (None if there was none): the approach speed -v_n^- the QP commanded,
-    max over the polyhedron of |J^T a iota / dt| (eq. 30) and of the
-    post-impact |q_dot| (eq. 29) per joint, the eq. 21 joint-velocity jump
-    J^T (J J^T)^-1 W iota_n (iota_n: eq. 12 with c_lo) and the lambda form's
-    chosen impulse K lambda (zeros in the robust form), and the normal-velocity
-    slack sigma of that tick (m/s; > 0 means the aware constraints could not
-    hold at the commanded speed: see aware_constraints.normal_velocity_slack_column)."""
+    `failures` counts ticks whose command came from the safe fallback;
+    `last_aware` holds the AwarePredictions of the last tick with the aware
+    constraints on, at `last_aware_time` (both None if there was none)."""
     steps: int
     step_ms_median: float
     step_ms_p99: float
     failures: int
     last_aware_time: float
-    approach_speed: float
-    impulsive_torque_bound: np.ndarray
-    post_impact_velocity_bound: np.ndarray
-    joint_velocity_jump: np.ndarray
-    chosen_impulse: np.ndarray
-    normal_velocity_slack: float
+    last_aware: AwarePredictions
 
 
 class ImpactAwareQpController(LeafSystem):
@@ -104,7 +93,7 @@ class ImpactAwareQpController(LeafSystem):
         toward the wall);
       `predicted_impulsive_torque` (n), `predicted_post_impact_velocity` (n),
       `predicted_joint_velocity_jump` (n), `chosen_impulse` (3): see
-        ControllerStatistics; updated on aware ticks and held otherwise.
+        AwarePredictions; updated on aware ticks and held otherwise.
     """
 
     def __init__(self, controller_model, normal_W, expected_wall_point_W, initial_q, config,
@@ -195,17 +184,17 @@ class ImpactAwareQpController(LeafSystem):
             return context.get_discrete_state(group).get_value().copy()
 
         times = np.asarray(self._step_ms) if self._step_ms else np.zeros(1)
-        last_aware = value(self._times)[1]
-        seen = last_aware >= 0
+        last_aware_time = value(self._times)[1]
+        seen = last_aware_time >= 0
         speed, slack = value(self._speed_and_slack)
+        last_aware = AwarePredictions(
+            approach_speed=float(speed), impulsive_torque_bound=value(self._torque_bound),
+            post_impact_velocity_bound=value(self._velocity_bound),
+            joint_velocity_jump=value(self._jump), chosen_impulse=value(self._impulse),
+            normal_velocity_slack=float(slack)) if seen else None
         return ControllerStatistics(
             steps=len(self._step_ms), step_ms_median=float(np.median(times)),
             step_ms_p99=float(np.percentile(times, 99)),
             failures=int(value(self._status)[1]),
-            last_aware_time=float(last_aware) if seen else None,
-            approach_speed=float(speed) if seen else None,
-            impulsive_torque_bound=value(self._torque_bound) if seen else None,
-            post_impact_velocity_bound=value(self._velocity_bound) if seen else None,
-            joint_velocity_jump=value(self._jump) if seen else None,
-            chosen_impulse=value(self._impulse) if seen else None,
-            normal_velocity_slack=float(slack) if seen else None)
+            last_aware_time=float(last_aware_time) if seen else None,
+            last_aware=last_aware)
