@@ -32,7 +32,7 @@ from impact_drake.systems.reference_controller import ToolVelocityReferenceContr
 
 #: Loggers every diagram has (the controller may add its QP_DEBUG_PORTS).
 BASE_LOGGERS = ("state", "contact_force_W", "desired_state", "impact_state",
-                "net_actuation", "joint_torque")
+                "net_actuation")
 
 
 @dataclasses.dataclass
@@ -176,7 +176,6 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
         "desired_state": controller.GetOutputPort("desired_state"),
         "impact_state": detector.GetOutputPort("impact_state"),
         "net_actuation": plant.get_net_actuation_output_port(robot),
-        "joint_torque": torque_sensor.GetOutputPort("joint_torque"),
     }
     loggers = {name: LogVectorOutput(port, builder, period) for name, port in sources.items()}
     if isinstance(scenario.controller, ImpactAwareQpConfig):

@@ -17,7 +17,8 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
+from impact_drake.impact.polyhedron_parameters import (
+    PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.paths import PACKAGE_NAME, REPO_ROOT
 
 NUM_JOINTS = 7
@@ -187,7 +188,13 @@ def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
 def ValidateScenario(scenario):
     """Checks values that the YAML schema cannot (lengths, finiteness, ranges,
     choices); raises ScenarioError naming the key."""
+    from impact_drake.scene import CONTROLLER_MODELS, DRIVE_MODELS  # scene imports this module
     resolve_model_path(scenario.directives)
+    for key, value, choices in (("plant_drive_model", scenario.plant_drive_model, DRIVE_MODELS),
+                                ("controller_model", scenario.controller_model,
+                                 list(CONTROLLER_MODELS))):
+        if value not in choices:
+            raise ScenarioError(f"'{key}' must be one of {list(choices)}, got '{value}'")
     _require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
     _require_numbers("wall", scenario.wall, positive=("friction", "stiffness"),
                      nonnegative=("dissipation",))
@@ -255,8 +262,8 @@ def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
             num_generators=config.num_generators, approximation=config.approximation,
             inverse_inertia=config.inverse_inertia, peak_factor=config.peak_factor,
             impact_duration=config.impact_duration)
-    except (TypeError, ValueError) as error:
-        raise ScenarioError(f"controller.{error}") from None
+    except PolyhedronParameterError as error:
+        raise ScenarioError(f"controller.{error.field}: {error}") from None
 
 
 def yaml_error_message(error):

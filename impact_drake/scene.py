@@ -193,11 +193,9 @@ class Scene:
 def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
     """Adds the scenario's simulated plant and SceneGraph to `builder` (a new
     one if None): directives, drive model, wall contact, Finalize; and builds
-    the controller model beside it. The wall's pose is the directives' weld."""
+    the controller model beside it. The wall's pose is the directives' weld.
+    `scenario` is a validated one (ValidateScenario checks the model names)."""
     builder = DiagramBuilder() if builder is None else builder
-    if scenario.plant_drive_model not in DRIVE_MODELS:
-        raise ScenarioError(f"'plant_drive_model' must be one of {list(DRIVE_MODELS)}, "
-                            f"got '{scenario.plant_drive_model}'")
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     _process_directives(plant, scenario.directives)
     _require_names(plant, scenario, scenario.directives,

@@ -26,17 +26,24 @@ class SimulationResult:
     v_desired: np.ndarray
     contact_force_W: np.ndarray
     net_actuation: np.ndarray
-    joint_torque: np.ndarray      # link-side tau_J (JointTorqueSensor)
     tool_position_W: np.ndarray
     tool_velocity_W: np.ndarray
     impact_state: np.ndarray      # the detector's logged state (ImpactDetector)
-    impact_detected: bool
-    impact_time: float
     wall_time: float
     sim_duration: float
     root_context: object = None   # the Diagram's context after the run
     controller_logs: dict = dataclasses.field(default_factory=dict)  # name -> (n, N)
     controller_log_times: np.ndarray = None
+
+    @property
+    def impact_detected(self) -> bool:
+        """The detector's latch at the end of the run."""
+        return bool(self.impact_state[0, -1] > 0.5)
+
+    @property
+    def impact_time(self):
+        """The detection time (s), None if nothing was detected."""
+        return float(self.impact_state[1, -1]) if self.impact_detected else None
 
     @property
     def tool_normal_velocity(self):
@@ -94,7 +101,6 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
     desired = log("desired_state").data()
     impact_state = log("impact_state").data()
     tool_p, tool_v = _tool_kinematics(built, q, v)
-    detected = bool(impact_state[0, -1] > 0.5)
     controller_logs = {name: log(name).data() for name in built.loggers
                        if name not in BASE_LOGGERS}
     controller_log_times = (log(next(iter(controller_logs))).sample_times()
@@ -103,10 +109,7 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
         scenario=scenario, built=built, times=state.sample_times(), q=q, v=v,
         q_desired=desired[:n], v_desired=desired[n:],
         contact_force_W=log("contact_force_W").data(), net_actuation=log("net_actuation").data(),
-        joint_torque=log("joint_torque").data(),
         tool_position_W=tool_p, tool_velocity_W=tool_v, impact_state=impact_state,
-        impact_detected=detected,
-        impact_time=float(impact_state[1, -1]) if detected else None,
         wall_time=wall_time, sim_duration=duration, root_context=context,
         controller_logs=controller_logs, controller_log_times=controller_log_times)
 

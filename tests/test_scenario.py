@@ -42,6 +42,8 @@ def test_defaults_are_the_reference_controller():
     ("controller: !NoSuchController {}", ["NoSuchController"]),
     ("initial_q: [0, 0, 0]", ["initial_q", "7"]),
     ("wall: {translation: [0, 0]}", ["translation", "unknown"]),
+    ("plant_drive_model: springs", ["plant_drive_model", "springs", "rigid"]),
+    ("controller_model: nominal", ["controller_model", "nominal", "gaz"]),
     ("wall: {friction: -0.1}", ["wall.friction"]),
     ("duration: 0", ["duration"]),
     ("directives: models/missing.dmd.yaml", ["models/missing.dmd.yaml"]),

@@ -13,7 +13,8 @@ from impact_drake.impact.polyhedron import (
     APPROXIMATIONS, DEFAULT_IMPACT_DURATION, DEFAULT_PEAK_FACTOR, bounds)
 from impact_drake.impact.predictions import SingularConfigurationError
 from impact_drake.paths import IMPACT_STATE_SCENARIO
-from impact_drake.impact.polyhedron_parameters import INVERSE_INERTIAS, PolyhedronParameters
+from impact_drake.impact.polyhedron_parameters import (
+    INVERSE_INERTIAS, PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.impact_point import CalcPolyhedronSnapshot
 
 # The projections of PolyhedronProjections: JSON key, label, unit, equation.
@@ -78,9 +79,8 @@ def _parameters(args, scenario):
         impact_duration=args.impact_duration)
     try:
         return PolyhedronParameters(**values)
-    except ValueError as error:
-        field = next(name for name in _FLAGS if str(error).startswith(name))
-        raise UsageError(f"{_FLAGS[field]}: {error}") from None
+    except PolyhedronParameterError as error:
+        raise UsageError(f"{_FLAGS[error.field]}: {error}") from None
 
 
 def run(args):

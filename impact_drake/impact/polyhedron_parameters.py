@@ -16,6 +16,33 @@ INVERSE_INERTIAS = ("crb", "gm")
 MAX_GENERATORS = 64
 
 
+class PolyhedronParameterError(ValueError):
+    """A bad PolyhedronParameters field; `field` names it."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+
+def _at_most_max_generators(value):
+    value = _num_generators(value)
+    if value > MAX_GENERATORS:
+        raise ValueError(f"num_generators={value} must be <= {MAX_GENERATORS}")
+    return value
+
+
+def _one_of(name, choices):
+    def check(value):
+        if value not in choices:
+            raise ValueError(f"{name}={value!r} must be one of {choices}")
+        return value
+    return check
+
+
+def _positive(name):
+    return lambda value: as_positive_scalar(value, name)
+
+
 @dataclass(frozen=True)
 class PolyhedronParameters:
     """What builds X_iota (eq. 12) and X_f (eq. 14), besides the state:
@@ -29,8 +56,8 @@ class PolyhedronParameters:
       peak_factor, impact_duration: a and dt of the peak force a iota / dt
         (eq. 14).
 
-    Construction validates every field (ValueError naming it), so whoever
-    holds one can use it without checking again.
+    Construction validates every field (PolyhedronParameterError naming it),
+    so whoever holds one can use it without checking again.
     """
     friction: float
     restitution: Tuple[float, float] = DEFAULT_RESTITUTION
@@ -41,24 +68,22 @@ class PolyhedronParameters:
     impact_duration: float = DEFAULT_IMPACT_DURATION
 
     def __post_init__(self):
-        set_field = object.__setattr__
-        set_field(self, "friction", as_positive_scalar(self.friction, "friction"))
-        set_field(self, "restitution", _restitution(self.restitution))
-        set_field(self, "num_generators", _num_generators(self.num_generators))
-        if self.num_generators > MAX_GENERATORS:
-            raise ValueError(f"num_generators={self.num_generators} must be <= "
-                             f"{MAX_GENERATORS}")
-        if self.approximation not in APPROXIMATIONS:
-            raise ValueError(f"approximation={self.approximation!r} must be one of "
-                             f"{APPROXIMATIONS}")
-        if self.inverse_inertia not in INVERSE_INERTIAS:
-            raise ValueError(f"inverse_inertia={self.inverse_inertia!r} must be one of "
-                             f"{INVERSE_INERTIAS}")
-        set_field(self, "peak_factor", as_positive_scalar(self.peak_factor, "peak_factor"))
-        set_field(self, "impact_duration",
-                  as_positive_scalar(self.impact_duration, "impact_duration"))
+        for field, check in _CHECKS:
+            try:
+                object.__setattr__(self, field, check(getattr(self, field)))
+            except (TypeError, ValueError) as error:
+                raise PolyhedronParameterError(field, str(error)) from None
 
     @property
     def peak_force_per_impulse(self) -> float:
         """a / dt (1/s), the scalar of eq. 14's impulse-to-force map."""
         return self.peak_factor / self.impact_duration
+
+
+#: Each field's check, in field order; a check returns the normalised value.
+_CHECKS = (("friction", _positive("friction")), ("restitution", _restitution),
+           ("num_generators", _at_most_max_generators),
+           ("approximation", _one_of("approximation", APPROXIMATIONS)),
+           ("inverse_inertia", _one_of("inverse_inertia", INVERSE_INERTIAS)),
+           ("peak_factor", _positive("peak_factor")),
+           ("impact_duration", _positive("impact_duration")))
