@@ -167,17 +167,26 @@ def test_vertex_form_is_the_template_at_every_vertex():
     assert agree[True] > 10 and agree[False] > 10
 
 
-def test_lambda_form_is_the_template_for_one_impulse():
+def test_lambda_form_is_eq_29_for_one_impulse():
+    """Eq. 29 written out: -v_max <= q_dot + dt q_ddot + J^T (J J^T)^-1 W K lambda
+    <= v_max, against the rows' verdict on random (q_ddot, lambda) near the
+    boundary, with a non-zero q_dot and dt I (the terms the template adds)."""
     rng = np.random.default_rng(3)
     K = friction_cone_generators(NORMAL, None, MU, 8)
-    J_tau = impulse_to_torque(J)
-    tau_max = np.full(N_JOINTS, 12.0)
-    block = rows.lambda_form_rows(np.zeros(N_JOINTS), np.zeros((N_JOINTS, N_JOINTS)),
-                                  J_tau @ K, -tau_max, tau_max)
-    for _ in range(100):
-        lam = rng.uniform(size=8) * 0.02
-        x = np.concatenate([rng.normal(size=N_JOINTS), lam])
-        assert satisfied(block, x) == bool(np.all(np.abs(J_tau @ K @ lam) <= tau_max))
+    J_dq = J.T @ np.linalg.inv(J @ J.T) @ W
+    v = rng.normal(size=N_JOINTS) * 0.3
+    v_max = np.full(N_JOINTS, 1.0)
+    block = rows.lambda_form_rows(v, DT * np.eye(N_JOINTS), impulse_to_joint_velocity(J, W) @ K,
+                                  -v_max, v_max)
+    verdicts = {True: 0, False: 0}
+    for _ in range(400):
+        qdd = rng.normal(size=N_JOINTS) * 150.0
+        lam = rng.uniform(size=8) * 0.05
+        post = v + DT * qdd + J_dq @ K @ lam
+        expected = bool(np.all(np.abs(post) <= v_max))
+        assert satisfied(block, np.concatenate([qdd, lam])) == expected
+        verdicts[expected] += 1
+    assert verdicts[True] > 20 and verdicts[False] > 20
 
 
 def test_vertex_extremes_are_the_polyhedron_torque_bounds():

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
 from impact_drake.impact.impulses import SeparatingVelocityError
-from impact_drake.impact.linalg import skew, tangent_basis
+from impact_drake.impact.linalg import tangent_basis
 from impact_drake.impact.polyhedron import (
     ImpulsePolyhedron, PolyhedronProjections, bounds, friction_cone_generators,
     impulse_to_joint_velocity, project_polyhedron)
@@ -115,50 +116,51 @@ def test_fields(poly):
         poly.vertices[0, 0] = 1.0  # read-only
 
 
-def test_vertices_lie_on_their_restitution_planes(poly):
-    c_lo, c_hi = poly.restitution
-    normal_jump = poly.vertices @ (poly.W.T @ poly.normal)  # n^T W vertex
-    v_n = poly.v_n
-    np.testing.assert_allclose(normal_jump[:N_GEN], -(1 + c_lo) * v_n, rtol=1e-12)
-    np.testing.assert_allclose(normal_jump[N_GEN:], -(1 + c_hi) * v_n, rtol=1e-12)
-    # Post-impact normal velocity: c_lo |v_n| and c_hi |v_n|.
-    np.testing.assert_allclose(v_n + normal_jump[N_GEN:], c_hi * abs(v_n), rtol=1e-12)
-    np.testing.assert_allclose(v_n + normal_jump[:N_GEN], c_lo * abs(v_n), atol=1e-15)
+def vertex_by_hand(i, c, speed, approximation):
+    """The QP paper's vertex written out (eqs. 7, 10-12), independent of the
+    module: ray i of eq. 7, k_i = n + mu_eff (cos th_i t1 + sin th_i t2), meets
+    the plane n.(v^- + W iota) = c |v_n^-| where iota = s k_i; s comes from a
+    3x3 solve of [w^T; two vectors normal to k_i] iota = [(1 + c) speed, 0, 0]."""
+    t1, t2 = tangent_basis(NORMAL_TILTED)
+    mu_eff = MU / np.cos(np.pi / N_GEN) if approximation == "outer" else MU
+    th = 2 * np.pi * i / N_GEN
+    k = NORMAL_TILTED + mu_eff * (np.cos(th) * t1 + np.sin(th) * t2)
+    across = np.linalg.svd(k[None, :])[2][1:]  # orthonormal complement of k
+    rows = np.vstack([NORMAL_TILTED @ W_COUPLED, across])
+    return np.linalg.solve(rows, [(1 + c) * speed, 0.0, 0.0])
 
 
-def test_vertices_lie_on_their_cone_edges(poly):
-    K = poly.generators
-    for ring in range(2):
+def test_vertices_are_the_rays_meeting_the_restitution_planes(poly):
+    speed = -(NORMAL_TILTED @ V_MINUS)
+    for ring, c in enumerate(RESTITUTION):
         for i in range(N_GEN):
-            vertex = poly.vertices[ring * N_GEN + i]
-            k = K[:, i]
-            s = (vertex @ k) / (k @ k)
-            assert s > 0
-            np.testing.assert_allclose(vertex, s * k, rtol=1e-13, atol=1e-15)
+            np.testing.assert_allclose(poly.vertices[ring * N_GEN + i],
+                                       vertex_by_hand(i, c, speed, poly.approximation),
+                                       rtol=1e-12, atol=1e-15)
+            # The impulse leaves the contact at v_n^+ = c |v_n^-| (eqs. 10-11).
+            v_plus = V_MINUS + W_COUPLED @ poly.vertices[ring * N_GEN + i]
+            assert NORMAL_TILTED @ v_plus == pytest.approx(c * speed, abs=1e-14)
+
+
+def test_vertex_coefficients_are_the_vertices_at_unit_approach_speed(poly):
+    for ring, c in enumerate(RESTITUTION):
+        for i in range(N_GEN):
+            np.testing.assert_allclose(poly.vertex_coefficients[ring * N_GEN + i],
+                                       vertex_by_hand(i, c, 1.0, poly.approximation),
+                                       rtol=1e-12, atol=1e-15)
 
 
 def test_vertices_scale_with_approach_speed(poly):
-    np.testing.assert_allclose(poly.vertices, -poly.v_n * poly.vertex_coefficients, rtol=1e-15)
     faster = make(poly.approximation, v_minus=2.5 * V_MINUS)
-    np.testing.assert_allclose(faster.vertices, 2.5 * poly.vertices, rtol=1e-13)
-    np.testing.assert_allclose(faster.vertex_coefficients, poly.vertex_coefficients, rtol=1e-13)
+    speed = -2.5 * (NORMAL_TILTED @ V_MINUS)
+    for ring, c in enumerate(RESTITUTION):
+        np.testing.assert_allclose(faster.vertices[ring * N_GEN],
+                                   vertex_by_hand(0, c, speed, poly.approximation),
+                                   rtol=1e-12)
     # Only the normal component of v_minus matters.
     t1 = poly.tangents[0]
     sliding = make(poly.approximation, v_minus=V_MINUS + 0.7 * t1)
     np.testing.assert_allclose(sliding.vertices, poly.vertices, rtol=1e-12)
-
-
-def test_vertex_coefficients_are_unit_approach_speed_vertices(poly):
-    c_lo, c_hi = poly.restitution
-    reach = (poly.W.T @ poly.normal) @ poly.generators
-    per_speed = poly.generators.T / reach[:, None]
-    np.testing.assert_allclose(poly.vertex_coefficients[:N_GEN], (1 + c_lo) * per_speed,
-                               rtol=1e-14)
-    np.testing.assert_allclose(poly.vertex_coefficients[N_GEN:], (1 + c_hi) * per_speed,
-                               rtol=1e-14)
-    unit = make(poly.approximation, v_minus=V_MINUS / -(NORMAL_TILTED @ V_MINUS))
-    assert unit.v_n == pytest.approx(-1.0, rel=1e-15)
-    np.testing.assert_allclose(unit.vertices, poly.vertex_coefficients, rtol=1e-13)
 
 
 def test_impulses_push_the_robot_out_of_the_wall(poly):
@@ -247,7 +249,7 @@ def test_outer_contains_coulomb_feasible_impulses():
     w = poly.W.T @ poly.normal
     c_lo, c_hi = poly.restitution
     lo, hi = -(1 + c_lo) * poly.v_n, -(1 + c_hi) * poly.v_n
-    count = 0
+    closest = -np.inf  # the largest signed distance A iota - b met, relative
     for _ in range(3000):
         # Direction inside the Coulomb cone, including its boundary.
         r = MU * np.sqrt(rng.uniform()) if rng.uniform() < 0.7 else MU
@@ -258,8 +260,11 @@ def test_outer_contains_coulomb_feasible_impulses():
         t_norm, n_part = coulomb_parts(poly, iota)
         assert t_norm[0] <= MU * n_part[0] * (1 + 1e-12)
         assert poly.contains(iota)
-        count += 1
-    assert count == 3000
+        closest = max(closest, np.max(poly.A @ iota - poly.b) / np.linalg.norm(iota))
+    # The samples reach the boundary (the cone's edge touches the outer
+    # polygon's faces, the restitution planes are sampled on), so the test
+    # would see a polyhedron that is too small.
+    assert -1e-3 < closest <= 1e-12
 
 
 def test_inner_may_miss_coulomb_feasible_impulses_outer_does_not():
@@ -346,37 +351,42 @@ def test_joint_velocity_jump_reproduces_the_contact_velocity_jump():
 
 
 def test_project_polyhedron_collects_all_six(poly):
-    proj = project_polyhedron(poly, J_PANDA_LIKE, MASS, COM_W, CONTACT_W,
-                              peak_factor=2.5, impact_duration=0.02)
+    """Each field against its equation written out (eqs. 13-18), with a peak
+    factor and duration other than the defaults so a swapped argument shows."""
+    V, J, a, dt = poly.vertices, J_PANDA_LIKE, 2.5, 0.02
+    proj = project_polyhedron(poly, J, MASS, COM_W, CONTACT_W,
+                              peak_factor=a, impact_duration=dt)
     assert isinstance(proj, PolyhedronProjections)
-    np.testing.assert_array_equal(proj.velocity_jump_vertices, poly.velocity_jump_vertices())
-    np.testing.assert_array_equal(proj.force_vertices, poly.force_vertices(2.5, 0.02))
-    np.testing.assert_array_equal(proj.dq_vertices,
-                                  poly.joint_velocity_jump_vertices(J_PANDA_LIKE))
-    np.testing.assert_array_equal(proj.torque_vertices,
-                                  poly.torque_vertices(J_PANDA_LIKE, 2.5, 0.02))
-    np.testing.assert_array_equal(proj.com_velocity_vertices, poly.com_velocity_vertices(MASS))
-    np.testing.assert_array_equal(proj.angular_momentum_vertices,
-                                  poly.angular_momentum_vertices(CONTACT_W, COM_W))
+    expected = {
+        "velocity_jump_vertices": V @ W_COUPLED.T,
+        "force_vertices": a / dt * V,
+        "dq_vertices": V @ (J.T @ np.linalg.inv(J @ J.T) @ W_COUPLED).T,
+        "torque_vertices": a / dt * V @ J,
+        "com_velocity_vertices": V / MASS,
+        "angular_momentum_vertices": np.cross(CONTACT_W - COM_W, V),
+    }
+    for name, value in expected.items():
+        np.testing.assert_allclose(getattr(proj, name), value, rtol=1e-10, atol=1e-13,
+                                   err_msg=name)
     d = proj.as_dict()
-    assert set(d) == {"velocity_jump_vertices", "force_vertices", "dq_vertices",
-                      "torque_vertices", "com_velocity_vertices",
-                      "angular_momentum_vertices"}
+    assert set(d) == set(expected)
     assert np.shape(d["dq_vertices"]) == (2 * N_GEN, 7)
     assert isinstance(d["torque_vertices"][0][0], float)
 
 
-def test_bounds_are_componentwise_extremes_and_tight():
+def test_bounds_are_the_linear_programs_over_the_polyhedron():
+    """A linear map's extremes over {A iota <= b} (solved here by an LP on
+    the H-representation) are the per-component bounds of its vertex images."""
     poly = make()
-    tau = poly.torque_vertices(J_PANDA_LIKE)
-    lo, hi = bounds(tau)
-    np.testing.assert_array_equal(lo, tau.min(axis=0))
-    np.testing.assert_array_equal(hi, tau.max(axis=0))
-    # Any impulse of the polyhedron maps inside the bounds.
-    rng = np.random.default_rng(4)
-    iotas = rng.dirichlet(np.ones(2 * N_GEN), size=500) @ poly.vertices
-    mapped = iotas @ (J_PANDA_LIKE.T * 3.0 / 0.018).T
-    assert np.all(mapped >= lo - 1e-9) and np.all(mapped <= hi + 1e-9)
+    J_tau = J_PANDA_LIKE.T * 3.0 / 0.018
+    lo, hi = bounds(poly.torque_vertices(J_PANDA_LIKE))
+    scale = np.abs(J_tau).sum(axis=1) * np.abs(poly.vertices).max()
+    for j, row in enumerate(J_tau):
+        for sign, bound in ((1.0, lo[j]), (-1.0, hi[j])):
+            lp = linprog(sign * row, A_ub=poly.A, b_ub=poly.b, bounds=[(None, None)] * 3,
+                         method="highs")
+            assert lp.status == 0
+            assert sign * lp.fun == pytest.approx(bound, abs=1e-9 * scale[j])
     with pytest.raises(ValueError, match="vertices"):
         bounds(np.zeros((0, 3)))
 
@@ -467,8 +477,13 @@ def test_projection_bad_inputs():
         poly.angular_momentum_vertices(CONTACT_W, [0.0, 0.0])
 
 
-def test_angular_momentum_map_is_the_skew_matrix():
+def test_angular_momentum_map_is_the_cross_product_written_out():
+    """Eq. 18: Delta L = (p - c) x iota, component by component."""
     poly = make()
-    p_cp = CONTACT_W - COM_W
-    np.testing.assert_allclose(poly.angular_momentum_vertices(CONTACT_W, COM_W),
-                               poly.vertices @ skew(p_cp).T, rtol=1e-15)
+    r = CONTACT_W - COM_W
+    V = poly.vertices
+    by_hand = np.column_stack([r[1] * V[:, 2] - r[2] * V[:, 1],
+                               r[2] * V[:, 0] - r[0] * V[:, 2],
+                               r[0] * V[:, 1] - r[1] * V[:, 0]])
+    np.testing.assert_allclose(poly.angular_momentum_vertices(CONTACT_W, COM_W), by_hand,
+                               rtol=1e-13, atol=1e-16)

@@ -5,8 +5,9 @@ pre-impact state, for the wall friction of the paper's two configurations
 
 What the simulation shows: the friction cone (eq. 7) and the upper plane of
 restitution (c_r = 0.3) hold, but every measured impulse lies below the lower
-plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here (the xfail
-below says why). The contact's friction is the wall's mu: the diagram gives
+plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here; measured with
+the free-joint W_gm the same impulses imply a c_r inside the bounds
+(test_h11_fails_on_the_crb_lower_plane_and_the_impulse_is_gm_sized). The contact's friction is the wall's mu: the diagram gives
 the tool the same mu, because Drake combines the two surfaces' friction
 (test_wall_friction_is_the_contact_friction).
 """
@@ -93,28 +94,45 @@ def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
     assert np.linalg.norm(impact.impulse_W - iota_n * poly.normal) <= case[0] * iota_n
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "The impulses lie below the c_r = 0 plane of the W_crb polyhedron: "
-    "n^T W_crb iota = 0.63-0.66 |v_n^-|. W_crb assumes the arm moves as one "
-    "locked composite rigid body (assumption A.3); the simulated PD joints "
-    "(kp 4000 N m/rad on joints 1-4) do not lock it during the 7.5-8 ms "
-    "compression of the compliant contact. The tool's momentum balance closes "
-    "with the free-joint W_gm instead: over the compression, n^T W_gm iota_comp "
-    "+ n^T J M^-1 int du = 0.139 + 0.008 = 0.147 m/s for |v_n^-| = 0.150 m/s "
-    "(mu = 0.279; 0.145 + 0.007 = 0.152 m/s for mu = 0.114), and M^-1 (J^T "
-    "iota_comp + int du) gives the joint-velocity change to within 10% (joint "
-    "6: -0.34 vs -0.37 rad/s measured; the CRB eq. 15 gives -0.01). So the impulse is "
-    "GM-sized: 0.70 N s at 0.15 m/s, against 1.11-1.44 N s for W_crb."))
+#: How far n^T W_gm iota / |v_n^-| may fall outside 1 + [c_lo, c_hi]: W_gm
+#: (eq. 22) leaves out the joint torques' impulse during the contact, which
+#: adds 5% of |v_n^-| over the compression (0.008 of 0.150 m/s, measured by
+#: integrating the logged actuation for mu = 0.279 at 0.15 m/s, when this
+#: test was a strict xfail; not re-measured since).
+GM_TORQUE_MARGIN = 0.1
+
+
 @pytest.mark.parametrize("case", CASES)
-def test_h11_impulse_inside_the_polyhedron(impacts, case):
+def test_h11_fails_on_the_crb_lower_plane_and_the_impulse_is_gm_sized(impacts, case):
+    """H-1.1 does not hold here, and this says where and why.
+
+    The measured impulse violates only row N of A, the c_r = c_lo plane of
+    the W_crb polyhedron: n^T W_crb iota < |v_n^-| (an implied c_r below 0).
+    W_crb assumes the arm moves as one locked composite rigid body
+    (assumption A.3); the simulated PD joints do not lock it during the
+    compliant contact. With the free-joint W_gm = J M^-1 J^T (jump paper
+    eq. 22) of the same pre-impact state, the same impulse implies a c_r
+    inside [c_lo, c_hi] up to GM_TORQUE_MARGIN (measured: 1 + c_r = 0.97-1.14
+    under W_gm, 0.69-0.77 under W_crb).
+    """
     impact = impacts[case]
     poly = impact.snapshot.polyhedron
+    kinematics = impact.snapshot.kinematics
+    N = poly.num_generators
     violated = rows_violated(poly, impact.impulse_W)
-    implied_restitution = (poly.normal_velocity_map @ impact.impulse_W) / -poly.v_n - 1.0
-    assert not violated.any(), (
-        f"impulse {impact.impulse_W.round(4).tolist()} N s violates rows "
-        f"{np.flatnonzero(violated).tolist()} (N = {poly.num_generators}: cone faces "
-        f"0..N-1, c_lo plane N, c_hi plane N+1); implied c_r = {implied_restitution:.3f}")
+    assert np.flatnonzero(violated).tolist() == [N]
+    speed = -poly.v_n
+    n = poly.normal
+    c_lo, c_hi = poly.restitution
+    # W_gm written out from the plant's M and J at the pre-impact state.
+    W_gm = kinematics.J @ np.linalg.solve(kinematics.M, kinematics.J.T)
+    W_crb = poly.W
+    implied_crb = n @ W_crb @ impact.impulse_W / speed - 1.0
+    implied_gm = n @ W_gm @ impact.impulse_W / speed - 1.0
+    assert implied_crb < c_lo
+    assert c_lo - GM_TORQUE_MARGIN <= implied_gm <= c_hi + GM_TORQUE_MARGIN
+    # The locked-body model is the worse explanation of the measured impulse.
+    assert c_lo - implied_crb > max(c_lo - implied_gm, 0.0)
 
 
 @pytest.mark.parametrize("mu", FRICTIONS)
