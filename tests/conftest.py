@@ -31,3 +31,11 @@ def short_experiment(experiment, **controller_changes):
     controller = dataclasses.replace(experiment.controller, **controller_changes)
     return dataclasses.replace(experiment, initial_q=NEAR_WALL_Q, controller=controller,
                                duration=0.9)
+
+
+def advance_one_tick(system, context, time=None):
+    """One tick of `system`'s periodic discrete update, as the Simulator does
+    it: at `time` (if given), x_d <- the update evaluated at the context."""
+    if time is not None:
+        context.SetTime(time)
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))

@@ -14,6 +14,8 @@ from impact_drake.scenario import ResolvePolyhedronParameters
 from impact_drake.scene import MakeScene
 from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
 
+from conftest import advance_one_tick
+
 N = 7
 
 
@@ -110,7 +112,7 @@ def test_the_leaf_system_gives_the_recorded_tick(scene, daqp_experiment, tick):
     controller.SetReferenceState(context, q_v[:N], q_v[N:])
     controller.GetInputPort("robot_state").FixValue(context, q_v)
     controller.GetInputPort("impact_detected").FixValue(context, [0.0])
-    context.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(context))
+    advance_one_tick(controller, context)
 
     def port(name):
         return controller.GetOutputPort(name).Eval(context)

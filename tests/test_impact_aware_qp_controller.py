@@ -19,7 +19,7 @@ from impact_drake.scenario import ResolvePolyhedronParameters
 from impact_drake.scene import MakeScene
 from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
 
-from conftest import short_experiment
+from conftest import advance_one_tick, short_experiment
 
 DT = 0.001
 
@@ -59,7 +59,7 @@ def fixed_context(controller, q, v, detected=0.0, measured=None):
 
 def step(controller, context, ticks=1):
     for _ in range(ticks):
-        context.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(context))
+        advance_one_tick(controller, context)
         context.SetTime(context.get_time() + DT)
 
 

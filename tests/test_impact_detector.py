@@ -10,19 +10,19 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from impact_drake.systems.impact_detector import ImpactDetector
 
+from conftest import advance_one_tick
+
 # A reference torque like a gravity compensation: the rule sees only tau - tau_ref.
 REFERENCE_TORQUE = np.array([0.0, -12.0, 0.5, 20.0, 0.8, 2.1, 0.0])
 
 
 def _step(detector, context, time, force=(0, 0, 0), tau=None, tau_ref=None):
-    context.SetTime(time)
     detector.GetInputPort("contact_force_W").FixValue(context, np.asarray(force, float))
     detector.GetInputPort("joint_torque").FixValue(
         context, np.zeros(7) if tau is None else np.asarray(tau, float))
     detector.GetInputPort("reference_torque").FixValue(
         context, np.zeros(7) if tau_ref is None else np.asarray(tau_ref, float))
-    update = detector.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(update.get_vector().get_value())
+    advance_one_tick(detector, context, time)
     return (detector.GetOutputPort("impact_detected").Eval(context)[0],
             detector.GetOutputPort("impact_time").Eval(context)[0])
 
@@ -68,9 +68,7 @@ def test_unconnected_torque_ports_leave_the_torque_rule_unevaluated():
     detector = ImpactDetector(7, rules=["force"])
     context = detector.CreateDefaultContext()
     detector.GetInputPort("contact_force_W").FixValue(context, [0.0, 0.0, 25.0])
-    context.SetTime(0.004)
-    context.SetDiscreteState(
-        detector.EvalUniquePeriodicDiscreteUpdate(context).get_vector().get_value())
+    advance_one_tick(detector, context, 0.004)
     assert detector.GetRuleTimes(context) == {
         "force": 0.004, "torque": None, "detection_rule": "force"}
 

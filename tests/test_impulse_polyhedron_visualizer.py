@@ -23,6 +23,8 @@ from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBui
 from impact_drake.systems.impulse_polyhedron_visualizer import (
     ImpulsePolyhedronVisualizer, polyhedron_triangles)
 
+from conftest import advance_one_tick
+
 SCALE = 0.1      # m per N s
 PERIOD = 1.0 / 64.0
 _prefixes = itertools.count()
@@ -182,14 +184,13 @@ def test_after_an_impact_the_last_polyhedron_stays_and_the_impulse_is_marked(
     impulse_port = visualizer.GetInputPort("measured_impulse_W")
     port.FixValue(context, snapshots[0])
     impulse_port.FixValue(context, np.zeros(3))
-    context.SetDiscreteState(visualizer.EvalUniquePeriodicDiscreteUpdate(context).value())
+    advance_one_tick(visualizer, context)
     iota = np.array([0.06, 0.02, 0.7])
 
     def impact():   # the tool now moves away (no polyhedron) and an impulse is measured
         port.FixValue(context, snapshots[2])
         impulse_port.FixValue(context, iota)
-        context.SetDiscreteState(
-            visualizer.EvalUniquePeriodicDiscreteUpdate(context).value())
+        advance_one_tick(visualizer, context)
 
     tracks = record(meshcat, visualizer, context, [(0.0, impact)])
     apex = snapshots[0].kinematics.contact_point_W

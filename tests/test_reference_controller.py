@@ -9,6 +9,8 @@ from impact_drake.systems.reference_controller import (
     ToolVelocityReferenceController)
 from impact_drake.impact.linalg import damped_pseudo_inverse
 
+from conftest import advance_one_tick
+
 
 @pytest.fixture(scope="module")
 def scene(reference_scenario):
@@ -23,10 +25,8 @@ def _controller(scene, scenario):
 
 
 def _tick(controller, context, time, detected):
-    context.SetTime(time)
     controller.GetInputPort("impact_detected").FixValue(context, [float(detected)])
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(update.get_vector().get_value())
+    advance_one_tick(controller, context, time)
     return controller.GetOutputPort("desired_state").Eval(context)
 
 

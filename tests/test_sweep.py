@@ -17,6 +17,8 @@ from impact_drake.sweep import (
 from impact_drake.sweep.base_scene import base_scene, scene_kinematics
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
+from conftest import advance_one_tick
+
 BENCHMARK = DIAGRAMS_DIR / "benchmark.yaml"
 DT = 0.0005
 
@@ -128,10 +130,8 @@ def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
     context = controller.CreateDefaultContext()
 
     def tick(time, detected):
-        context.SetTime(time)
         controller.GetInputPort("impact_detected").FixValue(context, [float(detected)])
-        update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-        context.SetDiscreteState(update.get_vector().get_value())
+        advance_one_tick(controller, context, time)
         desired = controller.GetOutputPort("desired_state").Eval(context)
         plant_context = scene.plant.CreateDefaultContext()
         scene.plant.SetPositions(plant_context, scene.robot, desired[:7])
