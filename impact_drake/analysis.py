@@ -24,11 +24,13 @@ class ImpactInterval:
     peak_force: float
 
     @property
-    def duration(self):
+    def duration(self) -> float:
         return self.end - self.start
 
 
-def first_impact_interval(times, forces, threshold=CONTACT_FORCE_THRESHOLD):
+def first_impact_interval(times: np.ndarray, forces: np.ndarray,
+                          threshold: float = CONTACT_FORCE_THRESHOLD
+                          ) -> ImpactInterval | None:
     """The first interval where ||f|| > threshold; None if there is none.
 
     `forces` is (3, N) as Drake's loggers give it. The interval ends at the
@@ -51,7 +53,9 @@ def first_impact_interval(times, forces, threshold=CONTACT_FORCE_THRESHOLD):
                           impulse_W=impulse, peak_force=float(magnitude[lo:last + 1].max()))
 
 
-def measured_velocity_jump(times, velocities, detection_time, before=0.005, after=0.020):
+def measured_velocity_jump(times: np.ndarray, velocities: np.ndarray, detection_time: float,
+                           before: float = 0.005, after: float = 0.020
+                           ) -> tuple[np.ndarray, np.ndarray]:
     """The measured joint-velocity jump dq° of the jump paper Sec. V-A.
 
     Searches the window [t_d - before, t_d + after] around the detection time

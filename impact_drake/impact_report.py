@@ -16,7 +16,10 @@ that is not part of the impact. `impulse_W` of the summary is the whole first
 contact, for comparison.
 """
 
+from __future__ import annotations
+
 import dataclasses
+import typing
 
 import numpy as np
 
@@ -24,6 +27,9 @@ from impact_drake.analysis import (
     CONTACT_FORCE_THRESHOLD, ImpactInterval, first_impact_interval, measured_velocity_jump)
 from impact_drake.impact.predictions import predict_jumps
 from impact_drake.impact_point import CalcInverseInertia, CalcPolyhedronSnapshot
+
+if typing.TYPE_CHECKING:
+    from impact_drake.simulation import SimulationResult
 
 JUMP_WINDOW_BEFORE = 0.005
 JUMP_WINDOW_AFTER = 0.020
@@ -54,7 +60,7 @@ class ImpactReport:
     measured_dq_compression: np.ndarray  # v(compression end) - v(pre-impact sample)
 
     @property
-    def actuated(self):
+    def actuated(self) -> np.ndarray:
         return self.kinematics.actuated_velocity_indices
 
 
@@ -82,7 +88,7 @@ class PreImpactState:
     in_contact_at_first_sample: bool
 
 
-def FindPreImpactState(result, threshold: float = CONTACT_FORCE_THRESHOLD
+def FindPreImpactState(result: SimulationResult, threshold: float = CONTACT_FORCE_THRESHOLD
                        ) -> PreImpactState | None:
     """The PreImpactState of the run's first contact (||f|| > `threshold`);
     None if there was no contact or no detection."""
@@ -101,7 +107,7 @@ def FindPreImpactState(result, threshold: float = CONTACT_FORCE_THRESHOLD
         impact_impulse_W=impulse, in_contact_at_first_sample=before < 0)
 
 
-def AnalyzeImpact(result):
+def AnalyzeImpact(result: SimulationResult) -> ImpactReport | None:
     """An ImpactReport of the run's first impact; None if there was no contact
     or no detection."""
     state = FindPreImpactState(result)

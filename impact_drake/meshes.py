@@ -20,7 +20,7 @@ from impact_drake.paths import MODELS_DIR
 PANDA_LINKS = [f"link{i}" for i in range(8)]
 
 
-def find_panda_description():
+def find_panda_description() -> Path:
     """The panda_description folder installed by the example-robot-data wheel."""
     for key in ("purelib", "platlib"):
         root = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share"
@@ -39,7 +39,7 @@ def _strip_namespace(root):
     return root
 
 
-def read_collada_triangles(path):
+def read_collada_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (N x 3) and triangles (M x 3) of every mesh in a COLLADA file,
     with each node's transform applied."""
     root = _strip_namespace(ET.parse(path).getroot())
@@ -71,14 +71,15 @@ def read_collada_triangles(path):
     return np.vstack(all_vertices), np.vstack(all_faces)
 
 
-def write_obj(path, vertices, faces):
+def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     lines = ["# converted from Franka's panda_description (Apache-2.0)\n"]
     lines += [f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in vertices]
     lines += [f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces]
     path.write_text("".join(lines))
 
 
-def convert_panda_meshes(out_dir=MODELS_DIR / "meshes", force=False):
+def convert_panda_meshes(out_dir: str | Path = MODELS_DIR / "meshes",
+                         force: bool = False) -> list[Path]:
     """Writes models/meshes/link*.obj; returns the list of files written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -93,7 +94,7 @@ def convert_panda_meshes(out_dir=MODELS_DIR / "meshes", force=False):
     return written
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--force", action="store_true", help="rewrite existing files")
     args = parser.parse_args(argv)

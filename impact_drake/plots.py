@@ -1,5 +1,8 @@
 """PNG plots of a simulation run (matplotlib, headless)."""
 
+from __future__ import annotations
+
+import typing
 from pathlib import Path
 
 import matplotlib
@@ -7,6 +10,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+if typing.TYPE_CHECKING:
+    from impact_drake.impact_report import ImpactReport
+    from impact_drake.simulation import SimulationResult
 
 
 def _save(fig, path):
@@ -21,7 +28,7 @@ def _mark_impact(ax, impact_time):
         ax.axvline(impact_time, color="k", ls="--", lw=1, label="impact detected")
 
 
-def plot_contact_force(result, path):
+def plot_contact_force(result: SimulationResult, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     f = result.contact_force_W
     for i, axis in enumerate("xyz"):
@@ -41,7 +48,7 @@ def _zoom_on_impact(ax, result, before=0.05, after=0.15):
                     min(result.times[-1], result.impact_time + after))
 
 
-def plot_tool_normal_velocity(result, path):
+def plot_tool_normal_velocity(result: SimulationResult, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.plot(result.times, result.tool_normal_velocity, label=r"$n^\top v_{tool}$")
     _mark_impact(ax, result.impact_time)
@@ -52,7 +59,7 @@ def plot_tool_normal_velocity(result, path):
     return _save(fig, path)
 
 
-def plot_joint_velocities(result, path):
+def plot_joint_velocities(result: SimulationResult, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
     for i in range(result.v.shape[0]):
         ax.plot(result.times, result.v[i], label=f"joint {i + 1}")
@@ -62,7 +69,7 @@ def plot_joint_velocities(result, path):
     return _save(fig, path)
 
 
-def plot_contact_velocity(result, path):
+def plot_contact_velocity(result: SimulationResult, path: str | Path) -> Path:
     """The QP paper's Fig. 5b: contact velocity -n . v over time, the aware
     phase shaded, with the reference and the QP's commanded velocity."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -84,7 +91,7 @@ def plot_contact_velocity(result, path):
     return _save(fig, path)
 
 
-def plot_impulse_polyhedron(report, path):
+def plot_impulse_polyhedron(report: ImpactReport, path: str | Path) -> Path:
     """The QP paper's Fig. 5c: the impulse polyhedron at the pre-impact state
     and the measured impulse."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -110,7 +117,7 @@ def plot_impulse_polyhedron(report, path):
     return _save(fig, path)
 
 
-def plot_joint_velocity_jumps(report, path):
+def plot_joint_velocity_jumps(report: ImpactReport, path: str | Path) -> Path:
     """The QP paper's Fig. 7: measured against predicted joint-velocity jumps,
     with the range over the polyhedron's dq vertices (eq. 15)."""
     joints = np.arange(1, len(report.measured_dq) + 1)
@@ -131,7 +138,7 @@ def plot_joint_velocity_jumps(report, path):
     return _save(fig, path)
 
 
-def plot_impulsive_torques(report, summary, path):
+def plot_impulsive_torques(report: ImpactReport, summary: dict, path: str | Path) -> Path:
     """The QP paper's Fig. 8: impulsive joint torques J^T a iota / dt (eq. 16)
     from the measured impulse and the QP's bound over the polyhedron, as
     fractions of the hardware bounds (absolute values when there are none)."""
@@ -157,7 +164,9 @@ def plot_impulsive_torques(report, summary, path):
     return _save(fig, path)
 
 
-def WriteSimulationPlots(result, out_dir, name, report=None, summary=None):
+def WriteSimulationPlots(result: SimulationResult, out_dir: str | Path, name: str,
+                         report: ImpactReport | None = None,
+                         summary: dict | None = None) -> list[Path]:
     """Writes the run's plots (the impact plots when `report` is given);
     returns their paths."""
     out_dir = Path(out_dir)

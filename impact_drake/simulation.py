@@ -1,17 +1,24 @@
 """Runs a scenario's Diagram and collects its logs and summary."""
 
+from __future__ import annotations
+
 import dataclasses
 import sys
 import time
+import typing
 
 import numpy as np
+from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.diagram import BASE_LOGGERS, MakeSimulationDiagram
 from impact_drake.impact.metrics import condition_number
-from impact_drake.scenario import ReferenceControllerConfig
+from impact_drake.scenario import ReferenceControllerConfig, Scenario
 from impact_drake.systems.impact_detector import ImpactDetector
+
+if typing.TYPE_CHECKING:
+    from impact_drake.impact_report import ImpactReport
 
 
 @dataclasses.dataclass
@@ -41,12 +48,12 @@ class SimulationResult:
         return bool(self.impact_state[0, -1] > 0.5)
 
     @property
-    def impact_time(self):
+    def impact_time(self) -> float | None:
         """The detection time (s), None if nothing was detected."""
         return float(self.impact_state[1, -1]) if self.impact_detected else None
 
     @property
-    def tool_normal_velocity(self):
+    def tool_normal_velocity(self) -> np.ndarray:
         """n . v_tool over time (m/s); negative while approaching the wall."""
         return self.built.scene.wall_normal_W @ self.tool_velocity_W
 
@@ -61,8 +68,9 @@ def _tool_kinematics(built, q, v):
     return positions, velocities
 
 
-def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=False,
-                  initial_v=None):
+def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
+                  duration: float | None = None, progress: bool = True, record: bool = False,
+                  initial_v: np.ndarray | None = None) -> SimulationResult:
     """Builds and runs `scenario` for `duration` (default: the scenario's),
     from the robot's `initial_v` (default: at rest)."""
     built = MakeSimulationDiagram(scenario, meshcat=meshcat)
@@ -145,7 +153,7 @@ def _list(array):
     return None if array is None else np.asarray(array, float).tolist()
 
 
-def Summarize(result, report=None):
+def Summarize(result: SimulationResult, report: ImpactReport | None = None) -> dict:
     """The summary dictionary written to `<scenario>.summary.json` (SI units).
 
     `report` is the run's ImpactReport (computed when None). Impact keys are

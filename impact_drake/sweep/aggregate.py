@@ -1,6 +1,8 @@
 """The benchmark's per-cell comparison (the jump paper Sec. V) and the sweep's
 overall figures, from the per-impact records."""
 
+import typing
+
 import numpy as np
 
 from impact_drake.impact.metrics import average_prediction_error
@@ -21,7 +23,7 @@ TABLE_MODELS = MODELS + ("classical_full",)
 """The models with a calculated impulse: Table I's and the whole-iota_c classical."""
 
 
-def mean_std(values) -> MeanStd:
+def mean_std(values: typing.Iterable[float]) -> MeanStd:
     """MeanStd of a sample."""
     values = np.asarray(values, float)
     return MeanStd(mean=float(values.mean()), std=float(values.std()))

@@ -1,8 +1,11 @@
 """ContactForceSensor: the tool's 3-D contact force from ContactResults."""
 
+import typing
+
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import ContactResults
+from pydrake.multibody.plant import ContactResults, MultibodyPlant
+from pydrake.multibody.tree import RigidBody
 from pydrake.systems.framework import LeafSystem
 
 
@@ -19,7 +22,7 @@ class ContactForceSensor(LeafSystem):
     geometry M. The sign is flipped when the tool is the other one.
     """
 
-    def __init__(self, plant, tool_bodies):
+    def __init__(self, plant: MultibodyPlant, tool_bodies: typing.Iterable[RigidBody]):
         super().__init__()
         self._tool_bodies = {int(body.index()) for body in tool_bodies}
         self._tool_geometries = {
@@ -32,7 +35,7 @@ class ContactForceSensor(LeafSystem):
     def _calc_force(self, context, output):
         output.SetFromVector(self.CalcToolForce(self.get_input_port().Eval(context)))
 
-    def CalcToolForce(self, results):
+    def CalcToolForce(self, results: ContactResults) -> np.ndarray:
         """Sum of the contact forces on the tool, world coordinates, newtons."""
         force = np.zeros(3)
         for i in range(results.num_point_pair_contacts()):

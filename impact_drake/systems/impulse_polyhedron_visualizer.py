@@ -3,7 +3,7 @@ tool tip in Meshcat, and the measured impulse after an impact."""
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Cylinder, Rgba, Sphere
+from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
@@ -14,7 +14,7 @@ _UNIT_TRIANGLE = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
 _TRIANGLE_FACE = np.array([[0], [1], [2]], dtype=np.int32)
 
 
-def polyhedron_triangles(num_generators):
+def polyhedron_triangles(num_generators: int) -> np.ndarray:
     """(4N - 4, 3) vertex indices of a triangulated surface of the polyhedron:
     two triangles per side quad (k_i, k_i+1 between the planes), then a fan on
     each restitution plane. Vertex rows as in ImpulsePolyhedron.vertices."""
@@ -28,7 +28,7 @@ def polyhedron_triangles(num_generators):
     return np.array(triangles, dtype=int)
 
 
-def affine_factors(A):
+def affine_factors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(U, s, Vt) with A = U diag(s) Vt, U and Vt proper rotations (s may
     have a negative last entry): the pose-scale-pose chain Meshcat records."""
     U, s, Vt = np.linalg.svd(A)
@@ -41,7 +41,7 @@ def affine_factors(A):
     return U, s, Vt
 
 
-def triangle_affine_maps(points):
+def triangle_affine_maps(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A (3x3) and t (3,) per triangle, mapping _UNIT_TRIANGLE onto the rows of
     `points` (k, 3, 3): A = [p1 - p0, p2 - p0, unit normal], t = p0."""
     e1 = points[:, 1] - points[:, 0]
@@ -70,10 +70,11 @@ class ImpulsePolyhedronVisualizer(LeafSystem):
       from the contact force; unconnected means no impulse is marked.
     """
 
-    def __init__(self, meshcat, num_generators=8, publish_period=1.0 / 64.0,
-                 meters_per_newton_second=0.1, impulse_threshold=0.01,
-                 prefix="impulse_polyhedron", rgba=Rgba(0.15, 0.75, 0.3, 0.35),
-                 impulse_rgba=Rgba(0.85, 0.1, 0.1, 1.0), impulse_radius=0.002):
+    def __init__(self, meshcat: Meshcat, num_generators: int = 8,
+                 publish_period: float = 1.0 / 64.0, meters_per_newton_second: float = 0.1,
+                 impulse_threshold: float = 0.01, prefix: str = "impulse_polyhedron",
+                 rgba: Rgba = Rgba(0.15, 0.75, 0.3, 0.35),
+                 impulse_rgba: Rgba = Rgba(0.85, 0.1, 0.1, 1.0), impulse_radius: float = 0.002):
         super().__init__()
         if not meters_per_newton_second > 0 or not publish_period > 0:
             raise ValueError(f"meters_per_newton_second={meters_per_newton_second!r} and "

@@ -1,10 +1,15 @@
 """ToolVelocityReferenceController: drive the tool into the wall, pull back."""
 
+import typing
+
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from impact_drake.impact.linalg import damped_pseudo_inverse, unit_vector
 from impact_drake.robot import CalcFrameKinematics, orientation_error_W
+from impact_drake.scenario import ReferenceControllerConfig
 
 
 class ToolVelocityReferenceController(LeafSystem):
@@ -24,8 +29,10 @@ class ToolVelocityReferenceController(LeafSystem):
     Output port `desired_state` (2 n,): [q_d; v_d] for the plant's PD actuators.
     """
 
-    def __init__(self, plant, model_instance, tool_frame, approach_direction_W,
-                 initial_q, config, retract_direction_W=None):
+    def __init__(self, plant: MultibodyPlant, model_instance: ModelInstanceIndex,
+                 tool_frame: Frame, approach_direction_W: typing.Sequence[float],
+                 initial_q: typing.Sequence[float], config: ReferenceControllerConfig,
+                 retract_direction_W: typing.Sequence[float] | None = None):
         super().__init__()
         self._plant = plant
         self._instance = model_instance
@@ -50,7 +57,7 @@ class ToolVelocityReferenceController(LeafSystem):
         self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired,
                                      {self.discrete_state_ticket(self._state)})
 
-    def tool_speed_command(self, time, retract_start):
+    def tool_speed_command(self, time: float, retract_start: float) -> float:
         """The commanded tool-tip speed (m/s): along the approach direction
         while approaching; negative while retracting, i.e. along the retract
         direction."""
