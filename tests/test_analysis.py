@@ -29,7 +29,9 @@ def test_triangle_pulse_interval_impulse_and_peak():
     # (the trapezoidal rule is exact on a piecewise-linear signal).
     np.testing.assert_allclose(interval.impulse_W, 0.5 * 0.016 * 80.0 * direction, rtol=1e-9)
     assert interval.peak_force == pytest.approx(80.0 * np.linalg.norm(direction))
-    assert interval.duration == pytest.approx(interval.end - interval.start)
+    # The 16 ms pulse starts on a sample at 0 N (not in contact) and ends on
+    # one at 0 N (the interval's end): 16 ms less one sample period.
+    assert interval.duration == pytest.approx(0.016 - DT)
 
 
 def test_no_contact_and_contact_until_the_end():

@@ -5,10 +5,13 @@ pre-impact state, for the wall friction of the paper's two configurations
 
 What the simulation shows: the friction cone (eq. 7) and the upper plane of
 restitution (c_r = 0.3) hold, but every measured impulse lies below the lower
-plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here; measured with
-the free-joint W_gm the same impulses imply a c_r inside the bounds
-(test_h11_fails_on_the_crb_lower_plane_and_the_impulse_is_gm_sized). The contact's friction is the wall's mu: the diagram gives
-the tool the same mu, because Drake combines the two surfaces' friction
+plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here
+(test_h11_fails_only_on_the_crb_lower_plane). The compression's momentum
+balance shows what the locked-body W_crb leaves out: the joints move freely
+under the contact impulse, and their stiff PD does a quarter to a third of
+the stopping (test_compression_momentum_balance_closes_with_free_joints_and_actuation).
+The contact's friction is the wall's mu: the diagram gives the tool the same
+mu, because Drake combines the two surfaces' friction
 (test_wall_friction_is_the_contact_friction).
 """
 
@@ -18,6 +21,7 @@ import numpy as np
 import pytest
 
 from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.scene import MakeScene
@@ -34,6 +38,8 @@ class Impact:
     impulse_W: np.ndarray     # integrated contact force over the first contact, N s
     snapshot: object          # the builder's output at the pre-impact state
     speed: float
+    result: object            # the SimulationResult
+    pre_impact: int           # index of the last sample before contact
 
 
 def run_impact(reference_scenario, mu, speed):
@@ -52,7 +58,7 @@ def run_impact(reference_scenario, mu, speed):
     builder.GetInputPort("robot_state").FixValue(
         context, np.concatenate([result.q[:, k], result.v[:, k]]))
     snapshot = builder.GetOutputPort("impulse_polyhedron").Eval(context)
-    return Impact(interval.impulse_W, snapshot, speed)
+    return Impact(interval.impulse_W, snapshot, speed, result, int(k))
 
 
 @pytest.fixture(scope="module")
@@ -94,45 +100,62 @@ def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
     assert np.linalg.norm(impact.impulse_W - iota_n * poly.normal) <= case[0] * iota_n
 
 
-#: How far n^T W_gm iota / |v_n^-| may fall outside 1 + [c_lo, c_hi]: W_gm
-#: (eq. 22) leaves out the joint torques' impulse during the contact, which
-#: adds 5% of |v_n^-| over the compression (0.008 of 0.150 m/s, measured by
-#: integrating the logged actuation for mu = 0.279 at 0.15 m/s, when this
-#: test was a strict xfail; not re-measured since).
-GM_TORQUE_MARGIN = 0.1
+@pytest.mark.parametrize("case", CASES)
+def test_h11_fails_only_on_the_crb_lower_plane(impacts, case):
+    """H-1.1 does not hold here, and this says where: the measured impulse
+    violates only row N of A, the c_r = c_lo plane of the W_crb polyhedron,
+    i.e. n^T W_crb iota < (1 + c_lo) |v_n^-| (measured: 0.69-0.77 |v_n^-|).
+    W_crb assumes the arm moves as one locked composite rigid body (assumption
+    A.3); the next test shows what moves instead."""
+    impact = impacts[case]
+    poly = impact.snapshot.polyhedron
+    assert np.flatnonzero(rows_violated(poly, impact.impulse_W)).tolist() == [poly.num_generators]
+    c_lo = poly.restitution[0]
+    assert poly.normal_velocity_map @ impact.impulse_W < (1 + c_lo) * -poly.v_n
+
+
+#: Relative residual allowed in the compression's momentum balance: M and J
+#: are taken at the pre-impact sample only, and the integrals are trapezoids
+#: on the 0.5 ms log of a 8.5-9.5 ms pulse (measured residual: 2.5-3.5%).
+MOMENTUM_BALANCE_RTOL = 0.06
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_h11_fails_on_the_crb_lower_plane_and_the_impulse_is_gm_sized(impacts, case):
-    """H-1.1 does not hold here, and this says where and why.
-
-    The measured impulse violates only row N of A, the c_r = c_lo plane of
-    the W_crb polyhedron: n^T W_crb iota < |v_n^-| (an implied c_r below 0).
-    W_crb assumes the arm moves as one locked composite rigid body
-    (assumption A.3); the simulated PD joints do not lock it during the
-    compliant contact. With the free-joint W_gm = J M^-1 J^T (jump paper
-    eq. 22) of the same pre-impact state, the same impulse implies a c_r
-    inside [c_lo, c_hi] up to GM_TORQUE_MARGIN (measured: 1 + c_r = 0.97-1.14
-    under W_gm, 0.69-0.77 under W_crb).
-    """
+def test_compression_momentum_balance_closes_with_free_joints_and_actuation(impacts, case):
+    """Over the compression (pre-impact sample to the first sample with
+    n . v_tool >= 0), the joint-velocity change is the free-joint response
+    M^-1 (J^T iota_comp + int (u + tau_g - C v) dt) of the simulated plant's own
+    M (drive inertia included), J and logged actuation u. The contact impulse
+    alone (n^T W_gm iota_comp, W_gm = J M^-1 J^T, jump paper eq. 22) stops
+    only 64-75% of the approach; the stiff joint PD does the rest."""
     impact = impacts[case]
-    poly = impact.snapshot.polyhedron
-    kinematics = impact.snapshot.kinematics
-    N = poly.num_generators
-    violated = rows_violated(poly, impact.impulse_W)
-    assert np.flatnonzero(violated).tolist() == [N]
-    speed = -poly.v_n
-    n = poly.normal
-    c_lo, c_hi = poly.restitution
-    # W_gm written out from the plant's M and J at the pre-impact state.
-    W_gm = kinematics.J @ np.linalg.solve(kinematics.M, kinematics.J.T)
-    W_crb = poly.W
-    implied_crb = n @ W_crb @ impact.impulse_W / speed - 1.0
-    implied_gm = n @ W_gm @ impact.impulse_W / speed - 1.0
-    assert implied_crb < c_lo
-    assert c_lo - GM_TORQUE_MARGIN <= implied_gm <= c_hi + GM_TORQUE_MARGIN
-    # The locked-body model is the worse explanation of the measured impulse.
-    assert c_lo - implied_crb > max(c_lo - implied_gm, 0.0)
+    result, k = impact.result, impact.pre_impact
+    scene = result.built.scene
+    plant, n = scene.plant, scene.wall_normal_W
+    c = k + 1 + np.flatnonzero(n @ result.tool_velocity_W[:, k + 1:] >= 0.0)[0]
+    context = plant.CreateDefaultContext()
+    generalized_force = []
+    for j in range(k, c + 1):
+        plant.SetPositions(context, result.q[:, j])
+        plant.SetVelocities(context, result.v[:, j])
+        generalized_force.append(result.net_actuation[:, j]
+                                 + plant.CalcGravityGeneralizedForces(context)
+                                 - plant.CalcBiasTerm(context))
+    times = result.times[k:c + 1]
+    iota_comp = np.trapezoid(result.contact_force_W[:, k:c + 1], times, axis=1)
+    actuation_impulse = np.trapezoid(np.array(generalized_force).T, times, axis=1)
+    plant.SetPositions(context, result.q[:, k])
+    M = plant.CalcMassMatrix(context)
+    J = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, scene.tool_frame, np.zeros(3),
+        plant.world_frame(), plant.world_frame())
+    predicted = np.linalg.solve(M, J.T @ iota_comp + actuation_impulse)
+    measured = result.v[:, c] - result.v[:, k]
+    assert np.linalg.norm(predicted - measured) <= MOMENTUM_BALANCE_RTOL * np.linalg.norm(measured)
+    speed = -n @ result.tool_velocity_W[:, k]
+    assert n @ J @ predicted == pytest.approx(speed, rel=MOMENTUM_BALANCE_RTOL)
+    contact_share = n @ J @ np.linalg.solve(M, J.T @ iota_comp) / speed
+    assert 0.5 < contact_share < 0.9
 
 
 @pytest.mark.parametrize("mu", FRICTIONS)
