@@ -1,4 +1,5 @@
-"""Scenario loading: every shipped scenario loads; bad ones name the problem."""
+"""Scenario loading: fields, overlays, overrides; bad ones name the problem.
+(Every shipped scenario is loaded, built and run in test_shipped_scenarios.py.)"""
 
 import pytest
 
@@ -6,17 +7,6 @@ from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
 from impact_drake.scenario import (
     ApplyOverrides, ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
-
-
-# benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
-SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if p.name != "benchmark.yaml")
-
-
-@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
-def test_shipped_scenarios_load(path):
-    scenario = LoadScenario(path)
-    assert len(scenario.initial_q) == 7
-    assert scenario.duration > 0
 
 
 def test_inline_yaml_sets_fields_and_controller_tag():
