@@ -116,47 +116,46 @@ def test_fields(poly):
         poly.vertices[0, 0] = 1.0  # read-only
 
 
-def vertex_by_hand(i, c, speed, approximation):
-    """The QP paper's vertex written out (eqs. 7, 10-12), independent of the
-    module: ray i of eq. 7, k_i = n + mu_eff (cos th_i t1 + sin th_i t2), meets
-    the plane n.(v^- + W iota) = c |v_n^-| where iota = s k_i; s comes from a
-    3x3 solve of [w^T; two vectors normal to k_i] iota = [(1 + c) speed, 0, 0]."""
+def vertices_by_hand(speed, approximation):
+    """The QP paper's 2N vertices written out (eqs. 7, 10-12), independent of
+    the module: ray i of eq. 7, k_i = n + mu_eff (cos th_i t1 + sin th_i t2),
+    meets the plane n.(v^- + W iota) = c |v_n^-| (c = c_lo for rows 0..N-1,
+    c_hi for N..2N-1) at the iota of the 3x3 solve
+    [n^T W; two vectors normal to k_i] iota = [(1 + c) |v_n^-|, 0, 0]."""
     t1, t2 = tangent_basis(NORMAL_TILTED)
     mu_eff = MU / np.cos(np.pi / N_GEN) if approximation == "outer" else MU
-    th = 2 * np.pi * i / N_GEN
-    k = NORMAL_TILTED + mu_eff * (np.cos(th) * t1 + np.sin(th) * t2)
-    across = np.linalg.svd(k[None, :])[2][1:]  # orthonormal complement of k
-    rows = np.vstack([NORMAL_TILTED @ W_COUPLED, across])
-    return np.linalg.solve(rows, [(1 + c) * speed, 0.0, 0.0])
+    vertices = []
+    for c in RESTITUTION:
+        for i in range(N_GEN):
+            th = 2 * np.pi * i / N_GEN
+            k = NORMAL_TILTED + mu_eff * (np.cos(th) * t1 + np.sin(th) * t2)
+            across = np.linalg.svd(k[None, :])[2][1:]  # orthonormal complement of k
+            rows = np.vstack([NORMAL_TILTED @ W_COUPLED, across])
+            vertices.append(np.linalg.solve(rows, [(1 + c) * speed, 0.0, 0.0]))
+    return np.array(vertices)
 
 
 def test_vertices_are_the_rays_meeting_the_restitution_planes(poly):
     speed = -(NORMAL_TILTED @ V_MINUS)
-    for ring, c in enumerate(RESTITUTION):
-        for i in range(N_GEN):
-            np.testing.assert_allclose(poly.vertices[ring * N_GEN + i],
-                                       vertex_by_hand(i, c, speed, poly.approximation),
-                                       rtol=1e-12, atol=1e-15)
-            # The impulse leaves the contact at v_n^+ = c |v_n^-| (eqs. 10-11).
-            v_plus = V_MINUS + W_COUPLED @ poly.vertices[ring * N_GEN + i]
-            assert NORMAL_TILTED @ v_plus == pytest.approx(c * speed, abs=1e-14)
+    np.testing.assert_allclose(poly.vertices, vertices_by_hand(speed, poly.approximation),
+                               rtol=1e-12, atol=1e-15)
+    # Each impulse leaves the contact at v_n^+ = c |v_n^-| (eqs. 10-11).
+    v_n_plus = (V_MINUS + poly.vertices @ W_COUPLED.T) @ NORMAL_TILTED
+    np.testing.assert_allclose(v_n_plus, np.repeat(RESTITUTION, N_GEN) * speed, atol=1e-14)
 
 
 def test_vertex_coefficients_are_the_vertices_at_unit_approach_speed(poly):
-    for ring, c in enumerate(RESTITUTION):
-        for i in range(N_GEN):
-            np.testing.assert_allclose(poly.vertex_coefficients[ring * N_GEN + i],
-                                       vertex_by_hand(i, c, 1.0, poly.approximation),
-                                       rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(poly.vertex_coefficients,
+                               vertices_by_hand(1.0, poly.approximation),
+                               rtol=1e-12, atol=1e-15)
 
 
 def test_vertices_scale_with_approach_speed(poly):
     faster = make(poly.approximation, v_minus=2.5 * V_MINUS)
-    speed = -2.5 * (NORMAL_TILTED @ V_MINUS)
-    for ring, c in enumerate(RESTITUTION):
-        np.testing.assert_allclose(faster.vertices[ring * N_GEN],
-                                   vertex_by_hand(0, c, speed, poly.approximation),
-                                   rtol=1e-12)
+    np.testing.assert_allclose(faster.vertices,
+                               vertices_by_hand(-2.5 * (NORMAL_TILTED @ V_MINUS),
+                                                poly.approximation),
+                               rtol=1e-12, atol=1e-15)
     # Only the normal component of v_minus matters.
     t1 = poly.tangents[0]
     sliding = make(poly.approximation, v_minus=V_MINUS + 0.7 * t1)
