@@ -136,15 +136,15 @@ def test_compression_momentum_balance_closes_with_free_joints_and_actuation(impa
     context = plant.CreateDefaultContext()
     generalized_force = []
     for j in range(k, c + 1):
-        plant.SetPositions(context, result.q[:, j])
-        plant.SetVelocities(context, result.v[:, j])
+        plant.SetPositions(context, scene.robot, result.q[:, j])
+        plant.SetVelocities(context, scene.robot, result.v[:, j])
         generalized_force.append(result.net_actuation[:, j]
                                  + plant.CalcGravityGeneralizedForces(context)
                                  - plant.CalcBiasTerm(context))
     times = result.times[k:c + 1]
     iota_comp = np.trapezoid(result.contact_force_W[:, k:c + 1], times, axis=1)
     actuation_impulse = np.trapezoid(np.array(generalized_force).T, times, axis=1)
-    plant.SetPositions(context, result.q[:, k])
+    plant.SetPositions(context, scene.robot, result.q[:, k])
     M = plant.CalcMassMatrix(context)
     J = plant.CalcJacobianTranslationalVelocity(
         context, JacobianWrtVariable.kV, scene.tool_frame, np.zeros(3),
