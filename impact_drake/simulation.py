@@ -153,7 +153,7 @@ def _list(array):
     return None if array is None else np.asarray(array, float).tolist()
 
 
-def Summarize(result: SimulationResult, report: ImpactReport | None = None) -> dict:
+def Summarize(result, report=None):
     """The summary dictionary written to `<scenario>.summary.json` (SI units).
 
     `report` is the run's ImpactReport (computed when None). Impact keys are

@@ -3,18 +3,11 @@
 The only places in the sweep that build a scenario plant (`base_scene`) and
 ask its impact model for kinematics (`scene_kinematics`)."""
 
-from __future__ import annotations
-
 import functools
-import typing
 
 import numpy as np
 
 from impact_drake.scenario import LoadScenario, Scenario
-
-if typing.TYPE_CHECKING:
-    from impact_drake.robot import ImpactPointKinematics
-    from impact_drake.scene import Scene
 
 
 @functools.lru_cache(maxsize=4)
@@ -24,12 +17,12 @@ def base_scenario(path: str) -> Scenario:
 
 
 @functools.lru_cache(maxsize=4)
-def base_scene(path: str) -> Scene:
-    """The finalized Scene of the scenario at `path`, built once."""
+def base_scene(path: str):
+    """The finalized ScenarioPlant of the scenario at `path`, built once."""
     from impact_drake.scene import MakeScene
     return MakeScene(base_scenario(path))
 
 
-def scene_kinematics(path: str, q: np.ndarray, v: np.ndarray) -> ImpactPointKinematics:
+def scene_kinematics(path: str, q: np.ndarray, v: np.ndarray):
     """ImpactPointKinematics of the base scene's impact model at (q, v)."""
     return base_scene(path).controller_model.impact_model.Calc(q, v)
