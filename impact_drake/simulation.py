@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
-import typing
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -16,9 +15,6 @@ from impact_drake.diagram import BASE_LOGGERS, MakeSimulationDiagram
 from impact_drake.impact.metrics import condition_number
 from impact_drake.scenario import ReferenceControllerConfig, Scenario
 from impact_drake.systems.impact_detector import ImpactDetector
-
-if typing.TYPE_CHECKING:
-    from impact_drake.impact_report import ImpactReport
 
 
 @dataclasses.dataclass
