@@ -1,15 +1,19 @@
 """Tests of ImpactAwareQp (impact_drake/impact_aware_qp.py), the program of
-ImpactAwareQpController (QP paper eqs. 5, 29-36) on plain arrays: at inputs
-recorded from the controller before it was split (experiment 1, DAQP), both
-ImpactAwareQp and the LeafSystem give the recorded tick; DAQP and OSQP agree
-along an experiment 1 approach."""
+ImpactAwareQpController (QP paper eqs. 5, 29-36) on plain arrays: at reference
+states of an experiment 1 approach (DAQP) its tick follows the equations,
+written out here on the controller model, and the LeafSystem outputs that
+tick; DAQP and OSQP agree along an experiment 1 approach."""
 
 import dataclasses
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import MultibodyForces
 
+from impact_drake.impact.inverse_inertia import inverse_inertia_crb
+from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.impact_aware_qp import ImpactAwareQp
+from impact_drake.robot import joint_effort_limits, joint_velocity_limits
 from impact_drake.scenario import ResolvePolyhedronParameters
 from impact_drake.scene import MakeScene
 from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
@@ -20,48 +24,30 @@ N = 7
 
 
 def flat(p):
-    """AwarePredictions in the recorded layout (RecordedTick.predictions)."""
+    """AwarePredictions as one array, to compare two of them."""
     return np.concatenate([[p.approach_speed], p.impulsive_torque_bound,
                            p.post_impact_velocity_bound, p.joint_velocity_jump,
                            p.chosen_impulse, [p.normal_velocity_slack]])
 
 
 @dataclasses.dataclass(frozen=True)
-class RecordedTick:
-    """One update of the controller at commit 7635ad2 in diagrams/experiment1.yaml
-    with `solver: daqp`: its reference state and warm start, and what it wrote."""
+class ReferenceState:
+    """A reference state of the controller in diagrams/experiment1.yaml with
+    `solver: daqp` (recorded at commit 7635ad2), and the warm start it had."""
     time: float
     q_v: list
     warm_start: list
-    next_q_v: list
-    x: list
-    normal_velocity: float
-    expected_torque: list
-    aware: bool
-    predictions: list  # [speed, eq. 30 bound (7), eq. 29 bound (7), jump (7), impulse (3), sigma]
 
 
 #: Before the aware constraints switch on (t = 0.2 s), just after, with the
 #: normal-velocity slack active (0.36 s), and later with the slack at zero (0.6 s).
-RECORDED = [
-    RecordedTick(time=0.2, q_v=[1.171391587963086e-17, -0.26279535981923013, -2.6203246680727345e-17, -2.2168642399872014, 3.1690251256279094e-17, 3.5240511168762865, 0.785, -2.6449653352904508e-17, 1.4936382865343467, -9.409269747740895e-17, 1.4703268668369442, 1.6177933949500764e-16, 0.026196299475327985, -1.1700800591527095e-16],
-                 warm_start=[2.7270252540645038e-15, -0.46468764619039776, -1.2575898389143858e-15, 1.4883857171775632, 4.698601291455982e-15, -2.0807666846534656, 8.83503586189258e-15, 0.0],
-                 next_q_v=[1.1692046331520492e-17, -0.2613021842794539, -2.6298940053500072e-17, -2.215392427978451, 3.186186572661824e-17, 3.5240752428373123, 0.785, -2.1869548110367647e-17, 1.4931755397762472, -9.569337277272544e-17, 1.4718120087504245, 1.7161447033914568e-16, 0.02412596102571142, -1.0157204611754936e-16],
-                 x=[4.580105242536862e-15, -0.4627467580995991, -1.6006752953164986e-15, 1.4851419134803163, 9.835130844138044e-15, -2.070338449616563, 1.5435959797721596e-14, 0.0],
-                 normal_velocity=-0.48597502070857174, expected_torque=[-0.031065219800055326, -18.88959636084244, -0.23375030006260822, 19.99398243027054, 0.5849756965509282, 1.2508760768396057, -0.031820984357786596],
-                 aware=False, predictions=None),
-    RecordedTick(time=0.36, q_v=[1.8163704432705074e-18, -0.030203304517414542, -4.143363398914824e-17, -1.965044194379922, 4.137417238161224e-17, 3.5070660269253615, 0.785, -7.024524545963218e-16, 1.1902237326402936, 5.504355186399884e-16, 1.4193594396629818, 2.017022851219341e-16, -0.04634436521759584, -6.310008010737693e-17],
-                 warm_start=[-3.2932003543872935e-14, -15.000000000000032, 3.623086441249277e-14, -15.000000000000028, 9.80927806887849e-15, 2.7516091632091815, 5.131050035300962e-15, 345.8728703150637],
-                 next_q_v=[1.0723564707382099e-18, -0.029028080784774247, -4.085347757251079e-17, -1.963639834940259, 4.152569200336956e-17, 3.5070217819042178, 0.785, -7.440139725322975e-16, 1.1752237326402937, 5.801564166374502e-16, 1.404359439662982, 1.5151962175732208e-16, -0.044245021143900325, -1.3180732306902263e-16],
-                 x=[-4.1561517935975626e-14, -15.000000000000002, 2.972089799746183e-14, -15.000000000000004, -5.0182663364612016e-14, 2.0993440736955153, -6.87072429616457e-14, 340.786784858337],
-                 normal_velocity=-0.3713286186054178, expected_torque=[0.5092574411601019, -44.11744417511052, 0.488734451490517, 21.812311273805868, 0.514826662937092, 2.4208839174940193, -0.037387158230117463],
-                 aware=True, predictions=[0.3713286186054178, 231.09062218560697, 509.07784413832155, 234.4550694451571, 211.06424845607373, 55.252895011863146, 145.89639442325532, 1.4178577222085332e-14, 0.6007827951391908, 0.3377858990166669, 0.6095295889708638, 0.8699132217196629, 0.14364489736021346, 0.22271360944191954, 1.6866838291652959e-16, -0.013593231991046657, -1.1035891939899267, -0.013791135790379293, -0.9399988759269722, 0.0032500904319257263, 0.17328756635870393, -8.340134604336232e-19, 0.0, 0.0, 0.0, 0.340786784858337]),
-    RecordedTick(time=0.6, q_v=[-3.2443218804618913e-16, 0.028676550001132697, 2.7975146122348564e-16, -1.8783547349562495, 4.6185873381821e-17, 3.4770019131317498, 0.785, -5.122137707366413e-16, 0.09593491271347916, 5.212782023432528e-16, 0.11288924640878666, 3.354628186234419e-17, -0.016916733232093667, -8.28754039754456e-17],
-                 warm_start=[3.8851515750319395e-15, 0.008349872210464116, -1.1043202883638998e-14, -0.004715929690260554, -2.932914739101211e-14, 0.026029861179194643, -3.644806236266463e-14, 0.0],
-                 next_q_v=[-3.2493713506450327e-16, 0.028772492800384516, 2.8026666234580094e-16, -1.878241849848467, 4.6224722474259305e-17, 3.4769850203167283, 0.785, -5.049470183141509e-16, 0.09594279925182006, 5.152011223153208e-16, 0.11288510778262155, 3.8849092438304257e-17, -0.01689281502149944, -7.863866360416398e-17],
-                 x=[7.266752422490383e-15, 0.007886538340898119, -6.0770800279320324e-15, -0.004138626165107099, 5.302810575960071e-15, 0.023918210594228082, 4.236740371281628e-15, 0.0],
-                 normal_velocity=-0.030900243499737422, expected_torque=[-0.0002082627633475867, -28.008681896698224, 0.0259912835178806, 20.14143941700182, 0.59790077607535, 1.249587306291909, -0.03192641521042284],
-                 aware=True, predictions=[0.030900243499737422, 19.656677016401098, 42.867737413467545, 19.372019879056925, 17.185145177969254, 4.408659267712499, 12.0, 3.6270501373043097e-16, 0.04902498779134081, 0.03393348931214915, 0.04831503500169116, 0.0656804570343221, 0.010995473273302888, 0.007246944043552096, 7.954327270239333e-17, -0.0011068642278980279, -0.09337256144998914, -0.001090835231629764, -0.08193592072205871, 0.0002482508733470324, 0.013457303663800694, -2.0423859263826017e-20, 0.0, 0.0, 0.0, 0.0]),
+STATES = [
+    ReferenceState(time=0.2, q_v=[1.171391587963086e-17, -0.26279535981923013, -2.6203246680727345e-17, -2.2168642399872014, 3.1690251256279094e-17, 3.5240511168762865, 0.785, -2.6449653352904508e-17, 1.4936382865343467, -9.409269747740895e-17, 1.4703268668369442, 1.6177933949500764e-16, 0.026196299475327985, -1.1700800591527095e-16],
+                   warm_start=[2.7270252540645038e-15, -0.46468764619039776, -1.2575898389143858e-15, 1.4883857171775632, 4.698601291455982e-15, -2.0807666846534656, 8.83503586189258e-15, 0.0]),
+    ReferenceState(time=0.36, q_v=[1.8163704432705074e-18, -0.030203304517414542, -4.143363398914824e-17, -1.965044194379922, 4.137417238161224e-17, 3.5070660269253615, 0.785, -7.024524545963218e-16, 1.1902237326402936, 5.504355186399884e-16, 1.4193594396629818, 2.017022851219341e-16, -0.04634436521759584, -6.310008010737693e-17],
+                   warm_start=[-3.2932003543872935e-14, -15.000000000000032, 3.623086441249277e-14, -15.000000000000028, 9.80927806887849e-15, 2.7516091632091815, 5.131050035300962e-15, 345.8728703150637]),
+    ReferenceState(time=0.6, q_v=[-3.2443218804618913e-16, 0.028676550001132697, 2.7975146122348564e-16, -1.8783547349562495, 4.6185873381821e-17, 3.4770019131317498, 0.785, -5.122137707366413e-16, 0.09593491271347916, 5.212782023432528e-16, 0.11288924640878666, 3.354628186234419e-17, -0.016916733232093667, -8.28754039754456e-17],
+                   warm_start=[3.8851515750319395e-15, 0.008349872210464116, -1.1043202883638998e-14, -0.004715929690260554, -2.932914739101211e-14, 0.026029861179194643, -3.644806236266463e-14, 0.0]),
 ]
 
 
@@ -84,31 +70,92 @@ def arguments(scene, scenario, solver):
             ResolvePolyhedronParameters(dataclasses.replace(scenario, controller=config)))
 
 
-@pytest.mark.parametrize("tick", RECORDED, ids=lambda tick: f"t={tick.time}")
-def test_the_program_gives_the_recorded_tick(scene, daqp_experiment, tick):
-    qp = ImpactAwareQp(*arguments(scene, daqp_experiment, "daqp"))
-    q_v = np.asarray(tick.q_v)
-    result = qp.Step(q_v[:N], q_v[N:], tick.time, -1.0, np.asarray(tick.warm_start))
-    assert result.solved and result.aware == tick.aware
-    np.testing.assert_allclose(result.x, tick.x, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(np.concatenate([result.q_next, result.v_next]), tick.next_q_v,
-                               rtol=0, atol=1e-9)
-    assert result.normal_velocity == pytest.approx(tick.normal_velocity, abs=1e-9)
-    np.testing.assert_allclose(result.expected_torque, tick.expected_torque, rtol=0, atol=1e-9)
-    if tick.aware:
-        np.testing.assert_allclose(flat(result.predictions), tick.predictions, rtol=0,
-                                   atol=1e-9)
-    else:
-        assert result.predictions is None
+def solve_at(qp, state):
+    q_v = np.asarray(state.q_v)
+    return q_v[:N], q_v[N:], qp.Step(q_v[:N], q_v[N:], state.time, -1.0,
+                                     np.asarray(state.warm_start))
 
 
-@pytest.mark.parametrize("tick", RECORDED[1:], ids=lambda tick: f"t={tick.time}")
-def test_the_leaf_system_gives_the_recorded_tick(scene, daqp_experiment, tick):
-    """Through the ports and discrete state (DAQP ignores the warm start)."""
+def polyhedron_extremes(k, n, speed, v_next, params):
+    """max over the impulse polyhedron (eq. 12, W_crb of eq. 20 from the
+    kinematics) at approach speed `speed` of |J^T a iota / dt| (eq. 30) and
+    of |v_next + J^T (J J^T)^-1 W iota| (eq. 29), per joint."""
+    if speed <= 0.0:
+        return np.zeros(N), np.abs(v_next)
+    W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
+    poly = ImpulsePolyhedron.build(W, n, -speed * n, params.friction, params.restitution,
+                                   params.num_generators, params.approximation)
+    torque = poly.torque_vertices(k.J, params.peak_factor, params.impact_duration)
+    return (np.abs(torque).max(axis=0),
+            np.abs(v_next + poly.joint_velocity_jump_vertices(k.J)).max(axis=0))
+
+
+@pytest.mark.parametrize("state", STATES, ids=lambda state: f"t={state.time}")
+def test_the_programs_tick_follows_the_equations(scene, daqp_experiment, state):
+    """One tick at a recorded reference state, against the equations written
+    out on the controller model: the integration, the expected torque by
+    Drake's inverse dynamics (eq. 2's M q_ddot + C v - tau_g, within the effort
+    limits), the predicted v_n^-, when the aware block is on, and the aware
+    predictions and limits (eqs. 12, 21, 29, 30) at the commanded speed; with
+    the normal-velocity slack sigma the limits hold at speed - sigma, and sigma
+    is only used where the limits fail at the full speed."""
+    arguments_ = arguments(scene, daqp_experiment, "daqp")
+    qp, config, params = ImpactAwareQp(*arguments_), arguments_[4], arguments_[5]
+    n, wall_point = arguments_[1], arguments_[2]
+    q, v, tick = solve_at(qp, state)
+    assert tick.solved
+    qdd, dt = tick.x[:N], qp.dt
+    np.testing.assert_allclose(tick.v_next, v + dt * qdd, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(tick.q_next, q + dt * tick.v_next, rtol=0, atol=1e-15)
+    model = scene.controller_model
+    plant = model.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, model.robot, q)
+    plant.SetVelocities(context, model.robot, v)
+    forces = MultibodyForces(plant)
+    plant.CalcForceElementsContribution(context, forces)  # gravity
+    torque = plant.CalcInverseDynamics(context, qdd, forces)
+    np.testing.assert_allclose(tick.expected_torque, torque, rtol=0, atol=1e-9)
+    assert np.all(np.abs(torque) <= joint_effort_limits(plant, model.robot) + 1e-9)
+    k = model.impact_model.CalcFromContext(context)
+    # v_n^- at t_k+1: the tool tip's normal velocity after one step of J qdd + Jdot v.
+    assert tick.normal_velocity == pytest.approx(n @ (k.J @ tick.v_next + dt * k.Jdot_v),
+                                                 abs=1e-12)
+    assert tick.aware == bool(n @ (k.contact_point_W - wall_point) <= config.aware_distance)
+    if not tick.aware:
+        assert tick.predictions is None
+        return
+    p, speed = tick.predictions, -tick.normal_velocity
+    assert p.approach_speed == pytest.approx(speed, abs=1e-15)
+    torque_bound, velocity_bound = polyhedron_extremes(k, n, speed, tick.v_next, params)
+    np.testing.assert_allclose(p.impulsive_torque_bound, torque_bound, rtol=1e-9)
+    np.testing.assert_allclose(p.post_impact_velocity_bound, velocity_bound, rtol=1e-9)
+    torque_limits = np.asarray(config.impulsive_torque_bounds)
+    velocity_limits = joint_velocity_limits(plant, model.robot)[1]
+    if p.normal_velocity_slack > 1e-9:  # the slack (cost 1e4) only where a limit needs it
+        assert np.any(torque_bound > torque_limits) or np.any(velocity_bound > velocity_limits)
+    W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
+    iota = (1 + params.restitution[0]) * speed / (n @ W @ n) * n       # eq. 12, c_lo
+    np.testing.assert_allclose(p.joint_velocity_jump,
+                               k.J.T @ np.linalg.solve(k.J @ k.J.T, W @ iota),  # eq. 21
+                               rtol=1e-9, atol=1e-15)
+    assert 0.0 <= p.normal_velocity_slack <= speed
+    torque_bound, velocity_bound = polyhedron_extremes(
+        k, n, speed - p.normal_velocity_slack, tick.v_next, params)
+    assert np.all(torque_bound <= torque_limits * (1 + 1e-6))
+    assert np.all(velocity_bound <= velocity_limits * (1 + 1e-6))
+
+
+@pytest.mark.parametrize("state", STATES[1:], ids=lambda state: f"t={state.time}")
+def test_the_leaf_system_outputs_the_programs_tick(scene, daqp_experiment, state):
+    """Through the ports and discrete state: one update of the LeafSystem at a
+    reference state outputs what ImpactAwareQp.Step gives there (DAQP
+    ignores the warm start)."""
     controller = ImpactAwareQpController(*arguments(scene, daqp_experiment, "daqp"))
+    _, _, tick = solve_at(ImpactAwareQp(*arguments(scene, daqp_experiment, "daqp")), state)
     context = controller.CreateDefaultContext()
-    context.SetTime(tick.time)
-    q_v = np.asarray(tick.q_v)
+    context.SetTime(state.time)
+    q_v = np.asarray(state.q_v)
     controller.SetReferenceState(context, q_v[:N], q_v[N:])
     controller.GetInputPort("robot_state").FixValue(context, q_v)
     controller.GetInputPort("impact_detected").FixValue(context, [0.0])
@@ -117,21 +164,22 @@ def test_the_leaf_system_gives_the_recorded_tick(scene, daqp_experiment, tick):
     def port(name):
         return controller.GetOutputPort(name).Eval(context)
 
-    np.testing.assert_allclose(port("desired_state"), tick.next_q_v, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(port("desired_state"),
+                               np.concatenate([tick.q_next, tick.v_next]), rtol=0, atol=1e-12)
     np.testing.assert_allclose(port("expected_torque"), tick.expected_torque, rtol=0,
-                               atol=1e-9)
+                               atol=1e-12)
     assert port("commanded_normal_velocity")[0] == pytest.approx(tick.normal_velocity,
-                                                                 abs=1e-9)
+                                                                 abs=1e-12)
     assert port("qp_status")[:3].tolist() == [1.0, 0.0, 1.0]
-    p = np.asarray(tick.predictions)
-    for name, values in (("predicted_impulsive_torque", p[1:8]),
-                         ("predicted_post_impact_velocity", p[8:15]),
-                         ("predicted_joint_velocity_jump", p[15:22]),
-                         ("chosen_impulse", p[22:25])):
-        np.testing.assert_allclose(port(name), values, rtol=0, atol=1e-9, err_msg=name)
+    p = tick.predictions
+    for name, values in (("predicted_impulsive_torque", p.impulsive_torque_bound),
+                         ("predicted_post_impact_velocity", p.post_impact_velocity_bound),
+                         ("predicted_joint_velocity_jump", p.joint_velocity_jump),
+                         ("chosen_impulse", p.chosen_impulse)):
+        np.testing.assert_allclose(port(name), values, rtol=0, atol=1e-12, err_msg=name)
     statistics = controller.GetStatistics(context)
-    assert statistics.steps == 1 and statistics.last_aware_time == tick.time
-    np.testing.assert_allclose(flat(statistics.last_aware), p, rtol=0, atol=1e-9)
+    assert statistics.steps == 1 and statistics.last_aware_time == state.time
+    np.testing.assert_allclose(flat(statistics.last_aware), flat(p), rtol=0, atol=1e-12)
 
 
 def test_daqp_and_osqp_agree_along_the_approach(scene, experiment):
