@@ -5,9 +5,13 @@ pre-impact state, for the wall friction of the paper's two configurations
 
 What the simulation shows: the friction cone (eq. 7) and the upper plane of
 restitution (c_r = 0.3) hold, but every measured impulse lies below the lower
-plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here (the xfail
-below says why). The contact's friction is the wall's mu: the diagram gives
-the tool the same mu, because Drake combines the two surfaces' friction
+plane (c_r = 0) of the W_crb polyhedron, so H-1.1 fails here
+(test_h11_fails_only_on_the_crb_lower_plane). The compression's momentum
+balance shows what the locked-body W_crb leaves out: the joints move freely
+under the contact impulse, and their stiff PD does a quarter to a third of
+the stopping (test_compression_momentum_balance_closes_with_free_joints_and_actuation).
+The contact's friction is the wall's mu: the diagram gives the tool the same
+mu, because Drake combines the two surfaces' friction
 (test_wall_friction_is_the_contact_friction).
 """
 
@@ -17,6 +21,7 @@ import numpy as np
 import pytest
 
 from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.scene import MakeScene
@@ -33,6 +38,8 @@ class Impact:
     impulse_W: np.ndarray     # integrated contact force over the first contact, N s
     snapshot: object          # the builder's output at the pre-impact state
     speed: float
+    result: object            # the SimulationResult
+    pre_impact: int           # index of the last sample before contact
 
 
 def run_impact(reference_scenario, mu, speed):
@@ -51,7 +58,7 @@ def run_impact(reference_scenario, mu, speed):
     builder.GetInputPort("robot_state").FixValue(
         context, np.concatenate([result.q[:, k], result.v[:, k]]))
     snapshot = builder.GetOutputPort("impulse_polyhedron").Eval(context)
-    return Impact(interval.impulse_W, snapshot, speed)
+    return Impact(interval.impulse_W, snapshot, speed, result, int(k))
 
 
 @pytest.fixture(scope="module")
@@ -93,28 +100,62 @@ def test_impulse_satisfies_the_friction_cone_and_the_upper_plane(impacts, case):
     assert np.linalg.norm(impact.impulse_W - iota_n * poly.normal) <= case[0] * iota_n
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "The impulses lie below the c_r = 0 plane of the W_crb polyhedron: "
-    "n^T W_crb iota = 0.63-0.66 |v_n^-|. W_crb assumes the arm moves as one "
-    "locked composite rigid body (assumption A.3); the simulated PD joints "
-    "(kp 4000 N m/rad on joints 1-4) do not lock it during the 7.5-8 ms "
-    "compression of the compliant contact. The tool's momentum balance closes "
-    "with the free-joint W_gm instead: over the compression, n^T W_gm iota_comp "
-    "+ n^T J M^-1 int du = 0.139 + 0.008 = 0.147 m/s for |v_n^-| = 0.150 m/s "
-    "(mu = 0.279; 0.145 + 0.007 = 0.152 m/s for mu = 0.114), and M^-1 (J^T "
-    "iota_comp + int du) gives the joint-velocity change to within 10% (joint "
-    "6: -0.34 vs -0.37 rad/s measured; the CRB eq. 15 gives -0.01). So the impulse is "
-    "GM-sized: 0.70 N s at 0.15 m/s, against 1.11-1.44 N s for W_crb."))
 @pytest.mark.parametrize("case", CASES)
-def test_h11_impulse_inside_the_polyhedron(impacts, case):
+def test_h11_fails_only_on_the_crb_lower_plane(impacts, case):
+    """H-1.1 does not hold here, and this says where: the measured impulse
+    violates only row N of A, the c_r = c_lo plane of the W_crb polyhedron,
+    i.e. n^T W_crb iota < (1 + c_lo) |v_n^-| (measured: 0.69-0.77 |v_n^-|).
+    W_crb assumes the arm moves as one locked composite rigid body (assumption
+    A.3); the next test shows what moves instead."""
     impact = impacts[case]
     poly = impact.snapshot.polyhedron
-    violated = rows_violated(poly, impact.impulse_W)
-    implied_restitution = (poly.normal_velocity_map @ impact.impulse_W) / -poly.v_n - 1.0
-    assert not violated.any(), (
-        f"impulse {impact.impulse_W.round(4).tolist()} N s violates rows "
-        f"{np.flatnonzero(violated).tolist()} (N = {poly.num_generators}: cone faces "
-        f"0..N-1, c_lo plane N, c_hi plane N+1); implied c_r = {implied_restitution:.3f}")
+    assert np.flatnonzero(rows_violated(poly, impact.impulse_W)).tolist() == [poly.num_generators]
+    c_lo = poly.restitution[0]
+    assert poly.normal_velocity_map @ impact.impulse_W < (1 + c_lo) * -poly.v_n
+
+
+#: Relative residual allowed in the compression's momentum balance: M and J
+#: are taken at the pre-impact sample only, and the integrals are trapezoids
+#: on the 0.5 ms log of a 8.5-9.5 ms pulse (measured residual: 2.5-3.5%).
+MOMENTUM_BALANCE_RTOL = 0.06
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_compression_momentum_balance_closes_with_free_joints_and_actuation(impacts, case):
+    """Over the compression (pre-impact sample to the first sample with
+    n . v_tool >= 0), the joint-velocity change is the free-joint response
+    M^-1 (J^T iota_comp + int (u + tau_g - C v) dt) of the simulated plant's own
+    M (drive inertia included), J and logged actuation u. The contact impulse
+    alone (n^T W_gm iota_comp, W_gm = J M^-1 J^T, jump paper eq. 22) stops
+    only 64-75% of the approach; the stiff joint PD does the rest."""
+    impact = impacts[case]
+    result, k = impact.result, impact.pre_impact
+    scene = result.built.scene
+    plant, n = scene.plant, scene.wall_normal_W
+    c = k + 1 + np.flatnonzero(n @ result.tool_velocity_W[:, k + 1:] >= 0.0)[0]
+    context = plant.CreateDefaultContext()
+    generalized_force = []
+    for j in range(k, c + 1):
+        plant.SetPositions(context, scene.robot, result.q[:, j])
+        plant.SetVelocities(context, scene.robot, result.v[:, j])
+        generalized_force.append(result.net_actuation[:, j]
+                                 + plant.CalcGravityGeneralizedForces(context)
+                                 - plant.CalcBiasTerm(context))
+    times = result.times[k:c + 1]
+    iota_comp = np.trapezoid(result.contact_force_W[:, k:c + 1], times, axis=1)
+    actuation_impulse = np.trapezoid(np.array(generalized_force).T, times, axis=1)
+    plant.SetPositions(context, scene.robot, result.q[:, k])
+    M = plant.CalcMassMatrix(context)
+    J = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, scene.tool_frame, np.zeros(3),
+        plant.world_frame(), plant.world_frame())
+    predicted = np.linalg.solve(M, J.T @ iota_comp + actuation_impulse)
+    measured = result.v[:, c] - result.v[:, k]
+    assert np.linalg.norm(predicted - measured) <= MOMENTUM_BALANCE_RTOL * np.linalg.norm(measured)
+    speed = -n @ result.tool_velocity_W[:, k]
+    assert n @ J @ predicted == pytest.approx(speed, rel=MOMENTUM_BALANCE_RTOL)
+    contact_share = n @ J @ np.linalg.solve(M, J.T @ iota_comp) / speed
+    assert 0.5 < contact_share < 0.9
 
 
 @pytest.mark.parametrize("mu", FRICTIONS)
