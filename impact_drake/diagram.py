@@ -13,7 +13,8 @@ from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import DiscreteTimeIntegrator, LogVectorOutput
+from pydrake.systems.primitives import (
+    DiscreteTimeDelay, DiscreteTimeIntegrator, LogVectorOutput)
 
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.robot import describe_limit_violations, joint_limit_violations
@@ -28,6 +29,7 @@ from impact_drake.systems.impact_detector import ImpactDetector
 from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 from impact_drake.systems.impulse_polyhedron_visualizer import ImpulsePolyhedronVisualizer
 from impact_drake.systems.joint_torque_sensor import JointTorqueSensor
+from impact_drake.systems.measurement_noise import MeasurementNoise
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
 #: Loggers every diagram has (the controller may add its QP_DEBUG_PORTS).
@@ -90,9 +92,45 @@ def _add_polyhedron_visualizer(builder, polyhedron, sensor, meshcat, scenario, p
     builder.Connect(impulse.get_output_port(), visualizer.GetInputPort("measured_impulse_W"))
 
 
+#: MeasurementNoise streams of the fault injection (independent noises).
+JOINT_VELOCITY_NOISE_STREAM, FORCE_NOISE_STREAM = 0, 1
+
+
+def _measured(builder, port, std, period, seed, stream, name):
+    """`port`, or `port` through a MeasurementNoise of `std` per entry when
+    any std is > 0 (the fault injection's sensor noise)."""
+    if not np.any(np.asarray(std) > 0):
+        return port
+    noise = builder.AddSystem(MeasurementNoise(std, period, seed, stream))
+    noise.set_name(name)
+    builder.Connect(port, noise.get_input_port())
+    return noise.get_output_port()
+
+
+def _detection_signal(builder, detector, scenario):
+    """The detector's `impact_detected`, delayed by `faults.detection_delay`
+    (a DiscreteTimeDelay at the plant's time step) when that is > 0."""
+    port = detector.GetOutputPort("impact_detected")
+    delay = scenario.faults.detection_delay
+    if delay <= 0:
+        return port
+    period = scenario.plant_config.time_step
+    steps = int(round(delay / period))
+    if steps < 1 or abs(steps * period - delay) > 1e-9:
+        raise ScenarioError(f"'faults.detection_delay' ({delay} s) must be a whole number of "
+                            f"plant time steps ({period} s)")
+    delayed = builder.AddSystem(DiscreteTimeDelay(period, steps, 1))
+    delayed.set_name("detection_delay")
+    builder.Connect(port, delayed.get_input_port())
+    return delayed.get_output_port()
+
+
 def _add_controller(builder, scene, scenario, parameters):
     """The scenario's controller, on the controller model, reading the
-    simulated plant's measured state."""
+    simulated plant's measured state (with `faults.joint_velocity_noise_std`
+    on the joint velocities). It believes the wall where the nominal scene
+    has it, shifted by `expected_wall_offset`: `faults.wall_shift` moves the
+    simulated wall only."""
     config, model, normal_W = scenario.controller, scene.controller_model, scene.wall_normal_W
     if isinstance(config, ReferenceControllerConfig):
         direction = (config.approach_direction_W
@@ -101,14 +139,19 @@ def _add_controller(builder, scene, scenario, parameters):
             model.plant, model.robot, model.tool_frame, direction, scenario.initial_q, config,
             retract_direction_W=normal_W))
     else:
+        believed_offset = config.expected_wall_offset - scenario.faults.wall_shift
         try:  # the controller checks its weights and gains
             controller = builder.AddSystem(ImpactAwareQpController(
-                model, normal_W, scene.wall_point_W + config.expected_wall_offset * normal_W,
+                model, normal_W, scene.wall_point_W + believed_offset * normal_W,
                 scenario.initial_q, config, parameters))
         except ValueError as error:
             raise ScenarioError(f"'controller': {error}") from None
-        builder.Connect(scene.plant.get_state_output_port(scene.robot),
-                        controller.GetInputPort("robot_state"))
+        faults, n = scenario.faults, len(scenario.initial_q)
+        state = _measured(builder, scene.plant.get_state_output_port(scene.robot),
+                          [0.0] * n + [faults.joint_velocity_noise_std] * n,
+                          config.control_period, faults.noise_seed,
+                          JOINT_VELOCITY_NOISE_STREAM, "joint_velocity_noise")
+        builder.Connect(state, controller.GetInputPort("robot_state"))
     controller.set_name("controller")
     builder.Connect(controller.GetOutputPort("desired_state"),
                     scene.plant.get_desired_state_input_port(scene.robot))
@@ -153,7 +196,11 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
         torque_threshold=detector_config.torque_threshold,
         torque_joints=detector_config.torque_joints))
     detector.set_name("impact_detector")
-    builder.Connect(sensor.get_output_port(), detector.GetInputPort("contact_force_W"))
+    faults = scenario.faults
+    measured_force = _measured(builder, sensor.get_output_port(), [faults.force_noise_std] * 3,
+                               scenario.plant_config.time_step, faults.noise_seed,
+                               FORCE_NOISE_STREAM, "force_noise")
+    builder.Connect(measured_force, detector.GetInputPort("contact_force_W"))
     builder.Connect(torque_sensor.GetOutputPort("joint_torque"),
                     detector.GetInputPort("joint_torque"))
     # tau_ref: the QP's expected torque M q_ddot + h, else the gravity feed-forward.
@@ -161,7 +208,7 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
                         if isinstance(scenario.controller, ImpactAwareQpConfig)
                         else gravity.get_output_port_generalized_force())
     builder.Connect(reference_torque, detector.GetInputPort("reference_torque"))
-    builder.Connect(detector.GetOutputPort("impact_detected"),
+    builder.Connect(_detection_signal(builder, detector, scenario),
                     controller.GetInputPort("impact_detected"))
 
     polyhedron = builder.AddSystem(

@@ -119,6 +119,18 @@ class MeshcatConfig:
 
 
 @dataclasses.dataclass
+class FaultInjectionConfig:
+    """Faults injected into the simulation (the `impact-drake faults`
+    campaign); every default is off and leaves the diagram as without it."""
+    wall_shift: float = 0.0                # simulated wall moved along its normal (m, + toward the robot); the controller keeps its belief
+    detection_delay: float = 0.0           # pure delay of the detection signal to the controller (s)
+    joint_velocity_noise_std: float = 0.0  # white Gaussian noise on the measured joint velocities (rad/s)
+    force_noise_std: float = 0.0           # white Gaussian noise on each measured contact-force component (N)
+    controller_mass_scale: float = 1.0     # factor on every link mass and inertia of the controller's model
+    noise_seed: int = 0                    # seed of the noise sources (deterministic runs)
+
+
+@dataclasses.dataclass
 class Scenario:
     """One runnable simulation."""
     plant_config: MultibodyPlantConfig = dataclasses.field(
@@ -145,6 +157,7 @@ class Scenario:
         default_factory=ImpactDetectorConfig)
     duration: float = 1.0
     visualization: MeshcatConfig = dataclasses.field(default_factory=MeshcatConfig)
+    faults: FaultInjectionConfig = dataclasses.field(default_factory=FaultInjectionConfig)
 
 
 def resolve_model_path(path):
@@ -243,8 +256,23 @@ def ValidateScenario(scenario):
         if controller.solver not in ("osqp", "daqp", "clarabel"):
             raise ScenarioError(f"'controller.solver' must be osqp, daqp or clarabel, "
                                 f"got '{controller.solver}'")
+    _validate_faults(scenario)
     ResolvePolyhedronParameters(scenario)
     return scenario
+
+
+def _validate_faults(scenario: Scenario) -> None:
+    """Checks the fault knobs; ScenarioError naming the field."""
+    faults = scenario.faults
+    _require_numbers("faults", faults, positive=("controller_mass_scale",),
+                     nonnegative=("detection_delay", "joint_velocity_noise_std",
+                                  "force_noise_std"), finite=("wall_shift",))
+    if faults.noise_seed < 0:
+        raise ScenarioError(f"'faults.noise_seed' must be >= 0, got {faults.noise_seed}")
+    if faults.joint_velocity_noise_std > 0 and not isinstance(scenario.controller,
+                                                              ImpactAwareQpConfig):
+        raise ScenarioError("'faults.joint_velocity_noise_std' needs the impact-aware QP "
+                            "controller: the reference controller reads no joint state")
 
 
 def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:

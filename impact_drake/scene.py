@@ -17,9 +17,14 @@ tool, so a state of one is a state of the other.
 """
 
 import dataclasses
+import re
+import tempfile
+from pathlib import Path
 
 import numpy as np
+from pydrake.common.schema import Transform
 from pydrake.geometry import ProximityProperties, RoleAssign
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import Frame, JointActuatorIndex, ModelInstanceIndex, RigidBody
@@ -80,8 +85,11 @@ def _remove_drive_inertia(plant, model_instance):
             actuator.set_default_rotor_inertia(0.0)
 
 
-def _process_directives(plant, directives_url):
-    """Loads `directives_url` into `plant`; ScenarioError naming the file."""
+def _process_directives(plant, directives_url, edit=None):
+    """Loads `directives_url` into `plant`, after `edit(directives, parser,
+    directory)` (when given) has changed the loaded ModelDirectives in place;
+    `directory` is a temporary directory for edited model files, removed
+    afterwards. ScenarioError naming the file."""
     path = resolve_model_path(directives_url)
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
@@ -90,11 +98,71 @@ def _process_directives(plant, directives_url):
     except RuntimeError as error:
         raise ScenarioError(f"directives '{directives_url}' is not a Drake model "
                             f"directives (*.dmd.yaml) file: {error}") from None
-    try:
-        ProcessModelDirectives(directives, plant, parser)
-    except RuntimeError as error:
-        message = str(error).removeprefix("error: ")
-        raise ScenarioError(f"directives '{directives_url}': {message}") from None
+    with tempfile.TemporaryDirectory(prefix="impact_drake_models_") as directory:
+        if edit is not None:
+            edit(directives, parser, Path(directory))
+        try:
+            ProcessModelDirectives(directives, plant, parser)
+        except RuntimeError as error:
+            message = str(error).removeprefix("error: ")
+            raise ScenarioError(f"directives '{directives_url}': {message}") from None
+
+
+def _shift_wall_weld(wall_model: str, shift: float):
+    """A directives edit (see _process_directives) that moves the weld of
+    `wall_model` by `shift` metres along the wall frame's +z (its normal,
+    toward the robot): the `faults.wall_shift` of a scenario."""
+    def edit(directives, parser, directory):
+        welds = [d.add_weld for d in directives.directives
+                 if d.add_weld is not None and d.add_weld.child.startswith(f"{wall_model}::")]
+        if len(welds) != 1:
+            raise ScenarioError(f"'faults.wall_shift' needs exactly one weld of model "
+                                f"'{wall_model}' in the directives, found {len(welds)}")
+        weld = welds[0]
+        X_PC = (RigidTransform() if weld.X_PC is None
+                else weld.X_PC.GetDeterministicValue())
+        weld.X_PC = Transform(RigidTransform(
+            X_PC.rotation(), X_PC.translation() + shift * X_PC.rotation().matrix()[:, 2]))
+    return edit
+
+
+#: Inertial values in model files: URDF attributes (<mass value=...>,
+#: <inertia ixx=... .../>) and SDF elements (<mass>, <ixx>, ...).
+_URDF_MASS = re.compile(r'(<mass\s+value=")([^"]+)(")')
+_URDF_INERTIA = re.compile(r"<inertia\b[^>]*>")
+_URDF_INERTIA_ENTRY = re.compile(r'(\bi(?:xx|xy|xz|yy|yz|zz)=")([^"]+)(")')
+_SDF_INERTIAL = re.compile(r"(<(mass|ixx|ixy|ixz|iyy|iyz|izz)>)([^<]+)(</\2>)")
+
+
+def scale_inertials(text: str, scale: float) -> str:
+    """`text` (a URDF or SDF model) with every link's mass and rotational
+    inertia multiplied by `scale` (the centres of mass unchanged): the
+    spatial inertia scale * M_BBo_B."""
+    def times(value: str) -> str:
+        return repr(float(value) * scale)
+
+    def attribute(match):  # prefix, value, suffix
+        return match.group(1) + times(match.group(2)) + match.group(3)
+
+    text = _URDF_MASS.sub(attribute, text)
+    text = _URDF_INERTIA.sub(lambda tag: _URDF_INERTIA_ENTRY.sub(attribute, tag.group(0)), text)
+    return _SDF_INERTIAL.sub(
+        lambda m: m.group(1) + times(m.group(3)) + m.group(4), text)
+
+
+def _scale_model_inertials(scale: float):
+    """A directives edit (see _process_directives) that loads every model of
+    the directives with its link masses and inertias times `scale`: the
+    `faults.controller_mass_scale` of the controller model."""
+    def edit(directives, parser, directory):
+        for index, directive in enumerate(directives.directives):
+            if directive.add_model is None:
+                continue
+            source = Path(parser.package_map().ResolveUrl(directive.add_model.file))
+            scaled = directory / f"{index}_{source.name}"
+            scaled.write_text(scale_inertials(source.read_text(), scale))
+            directive.add_model.file = f"file://{scaled}"
+    return edit
 
 
 def _require_names(plant, scenario, directives_url, models):
@@ -158,7 +226,9 @@ def MakeControllerModel(scenario: Scenario, name: str = None) -> ControllerModel
                             f"got '{name}'")
     spec = CONTROLLER_MODELS[name]
     plant = MultibodyPlant(time_step=0.0)
-    _process_directives(plant, spec.directives)
+    mass_scale = scenario.faults.controller_mass_scale
+    _process_directives(plant, spec.directives,
+                        _scale_model_inertials(mass_scale) if mass_scale != 1.0 else None)
     _require_names(plant, scenario, spec.directives, [scenario.robot_model])
     robot = plant.GetModelInstanceByName(scenario.robot_model)
     if not spec.drive_inertia:
@@ -184,7 +254,7 @@ class Scene:
     tool_body: RigidBody             # the contact body
     tool_frame: Frame                # the tool-tip frame (contact point)
     wall_normal_W: np.ndarray        # out of the wall, toward the robot
-    wall_point_W: np.ndarray         # a point on the wall's contact face
+    wall_point_W: np.ndarray         # a point on the simulated wall's contact face
     drive_model: str
     reflected_inertia: np.ndarray    # of the simulated plant, kg m^2 per joint
     controller_model: ControllerModel
@@ -197,7 +267,9 @@ def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
     `scenario` is a validated one (ValidateScenario checks the model names)."""
     builder = DiagramBuilder() if builder is None else builder
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    _process_directives(plant, scenario.directives)
+    shift = scenario.faults.wall_shift
+    _process_directives(plant, scenario.directives,
+                        _shift_wall_weld(scenario.wall_model, shift) if shift != 0.0 else None)
     _require_names(plant, scenario, scenario.directives,
                    [scenario.robot_model, scenario.wall_model])
     robot = plant.GetModelInstanceByName(scenario.robot_model)
