@@ -6,6 +6,7 @@
   impact-drake polyhedron ...          the impulse polyhedron and its projections
   impact-drake bench ...               timing figures
   impact-drake sweep ...               the 250-impact benchmark
+  impact-drake faults ...              the fault-injection campaign
 
 Bad input (an ImpactDrakeError) prints `error: ...` and exits with code 2,
 without a traceback; any other exception is a bug and keeps its traceback.
@@ -18,7 +19,7 @@ import sys
 from impact_drake.errors import ImpactDrakeError
 
 EXIT_BAD_INPUT = 2
-COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep")
+COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep", "faults")
 # Flags whose value is a comma-separated number list, which may start with "-".
 VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 

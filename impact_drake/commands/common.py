@@ -3,6 +3,7 @@
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -48,6 +49,26 @@ def check_output_file(path, flag):
         raise UsageError(f"{flag} '{path}' is a directory; give a file name")
     make_output_directory(path.parent, flag)
     return path
+
+
+def add_batch_arguments(parser, repetitions_help):
+    """The flags of a batch of impacts on Dask (`sweep`, `faults`): --jobs,
+    --repetitions, --scheduler."""
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="local worker processes (default: all cores)")
+    parser.add_argument("--repetitions", type=int, default=None, help=repetitions_help)
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="a running Dask scheduler (tcp://host:8786) to send the impacts "
+                             "to (default: a local cluster of --jobs processes)")
+
+
+def check_batch_arguments(args):
+    """UsageError for a --jobs or --repetitions below 1; returns the worker
+    processes to use (--jobs, default: all cores)."""
+    for flag, value in (("--jobs", args.jobs), ("--repetitions", args.repetitions)):
+        if value is not None and value < 1:
+            raise UsageError(f"{flag} must be >= 1, got {value}")
+    return args.jobs or os.cpu_count() or 1
 
 
 def MakeMeshcat():

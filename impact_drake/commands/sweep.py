@@ -1,10 +1,10 @@
 """`impact-drake sweep`: the jump paper's 250-impact benchmark in simulation."""
 
 import dataclasses
-import os
 import sys
 
-from impact_drake.commands.common import UsageError, make_output_directory, write_json
+from impact_drake.commands.common import (
+    add_batch_arguments, check_batch_arguments, make_output_directory, write_json)
 
 
 def add_parser(sub):
@@ -17,10 +17,7 @@ def add_parser(sub):
     sweep.add_argument("--out", default="out/sweep",
                        help="output directory for results.json, table.md and the PNGs "
                             "(default: out/sweep)")
-    sweep.add_argument("--jobs", type=int, default=None,
-                       help="worker processes (default: all cores)")
-    sweep.add_argument("--repetitions", type=int, default=None,
-                       help="repetitions per cell (default: the benchmark's)")
+    add_batch_arguments(sweep, "repetitions per cell (default: the benchmark's)")
     sweep.set_defaults(func=run)
 
 
@@ -28,17 +25,14 @@ def run(args):
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
     from impact_drake.sweep.plots import WriteSweepPlots
 
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.repetitions is not None and args.repetitions < 1:
-        raise UsageError(f"--repetitions must be >= 1, got {args.repetitions}")
+    jobs = check_batch_arguments(args)
     benchmark = LoadBenchmark(args.benchmark)
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
-    jobs = args.jobs or os.cpu_count() or 1
     out = make_output_directory(args.out, "--out")
-    print(f"Sweep {args.benchmark}: up to {jobs} processes ...", file=sys.stderr)
-    results = RunSweep(benchmark, num_jobs=jobs)
+    where = args.scheduler or f"up to {jobs} processes"
+    print(f"Sweep {args.benchmark}: {where} ...", file=sys.stderr)
+    results = RunSweep(benchmark, num_jobs=jobs, scheduler=args.scheduler)
     results_path = write_json(out / "results.json", results)
     table_path = out / "table.md"
     table_path.write_text(FormatTable(results))

@@ -1,14 +1,11 @@
-"""Runs the benchmark: every impact over a process pool, then the cells, the
-summary and results.json's form. Deterministic for a seed, whatever the
-number of processes (each job carries its own perturbation)."""
+"""Runs the benchmark: every impact on Dask distributed (impact_drake.distributed),
+then the cells, the summary and results.json's form. Deterministic for a
+seed, whatever the number of workers (each job carries its own perturbation)."""
 
-import concurrent.futures
-import multiprocessing
-import os
-import sys
 import time
 from typing import Any
 
+from impact_drake.distributed import RunJobs, worker_count
 from impact_drake.sweep.aggregate import Aggregate, InsidePolyhedronFraction, SummarizeSweep
 from impact_drake.sweep.config import Benchmark
 from impact_drake.sweep.jobs import ImpactJob, MakeImpactJobs
@@ -16,51 +13,13 @@ from impact_drake.sweep.measure import EXTREMUM_RULE, RunImpact
 from impact_drake.sweep.records import ImpactRecord, RunInfo, SweepResults, to_json
 
 
-def _progress(done: int, total: int, start: float) -> None:
-    width = 30
-    filled = int(width * done / total)
-    print(f"\r  sweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total} impacts, "
-          f"{time.perf_counter() - start:6.1f} s", end="", file=sys.stderr, flush=True)
-
-
-def process_count(num_jobs: int | None, num_impacts: int) -> int:
-    """The worker processes for `num_impacts` impacts: `num_jobs` (None: all
-    cores), never more than the impacts."""
-    requested = (os.cpu_count() or 1) if num_jobs is None else int(num_jobs)
-    return max(1, min(requested, num_impacts))
-
-
 def RunImpacts(jobs: list[ImpactJob], num_jobs: int | None = None,
-               progress: bool = True) -> list[ImpactRecord]:
-    """Runs every job, in this process (num_jobs 1) or over a 'spawn' process
-    pool of at most one process per job; returns the records sorted by impact
-    index."""
-    num_jobs = process_count(num_jobs, len(jobs))
-    start = time.perf_counter()
-    records = []
-    if progress:
-        _progress(0, len(jobs), start)
-    if num_jobs == 1:
-        for job in jobs:
-            records.append(RunImpact(job))
-            if progress:
-                _progress(len(records), len(jobs), start)
-    else:
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=num_jobs,
-                                                    mp_context=context) as pool:
-            futures = [pool.submit(RunImpact, job) for job in jobs]
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    records.append(future.result())
-                    if progress:
-                        _progress(len(records), len(jobs), start)
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
-    if progress:
-        print(file=sys.stderr)
+               progress: bool = True, scheduler: str | None = None) -> list[ImpactRecord]:
+    """Runs every job: in this process (num_jobs 1), on a LocalCluster of at
+    most one worker process per job, or on the Dask cluster at `scheduler`;
+    returns the records sorted by impact index."""
+    records = RunJobs(RunImpact, jobs, num_workers=worker_count(num_jobs, len(jobs)),
+                      scheduler=scheduler, progress="sweep" if progress else None)
     return sorted(records, key=lambda r: r.index)
 
 
@@ -76,12 +35,13 @@ def CollectSweepResults(benchmark: Benchmark, records: list[ImpactRecord],
 
 
 def RunSweep(benchmark: Benchmark, num_jobs: int | None = None,
-             progress: bool = True) -> dict[str, Any]:
-    """Runs the benchmark; returns the results dictionary (results.json)."""
+             progress: bool = True, scheduler: str | None = None) -> dict[str, Any]:
+    """Runs the benchmark (on the Dask cluster at `scheduler` when given);
+    returns the results dictionary (results.json)."""
     jobs = MakeImpactJobs(benchmark)
     start = time.perf_counter()
-    records = RunImpacts(jobs, num_jobs=num_jobs, progress=progress)
+    records = RunImpacts(jobs, num_jobs=num_jobs, progress=progress, scheduler=scheduler)
     wall_time = time.perf_counter() - start
-    run = RunInfo(jobs=process_count(num_jobs, len(jobs)), num_impacts=len(records),
+    run = RunInfo(jobs=worker_count(num_jobs, len(jobs)), num_impacts=len(records),
                   wall_time=wall_time)
     return to_json(CollectSweepResults(benchmark, records, run))

@@ -1,0 +1,96 @@
+"""Runs independent jobs on Dask distributed: the executor of `sweep` and
+`faults`.
+
+By default a LocalCluster of `num_workers` worker processes (one thread
+each) on this machine; with `scheduler` ("tcp://host:8786") the jobs go to
+an existing cluster (`dask scheduler`, `dask worker tcp://host:8786`, each
+worker with impact_drake installed). A job is a plain picklable value and
+`function` a module-level function: each task builds its Diagram inside the
+worker, as pydrake objects do not pickle. Results come back in job order, so
+a run is deterministic for its jobs whatever the number of workers.
+"""
+
+import os
+import sys
+import time
+import typing
+
+from impact_drake.errors import ImpactDrakeError
+
+Job = typing.TypeVar("Job")
+Result = typing.TypeVar("Result")
+
+
+class SchedulerError(ImpactDrakeError):
+    """A Dask scheduler address that cannot be reached; the message names it."""
+
+
+def worker_count(num_jobs: int | None, num_tasks: int) -> int:
+    """The worker processes for `num_tasks` tasks: `num_jobs` (None: all
+    cores), never more than the tasks."""
+    requested = (os.cpu_count() or 1) if num_jobs is None else int(num_jobs)
+    return max(1, min(requested, num_tasks))
+
+
+def PrintProgress(label: str, done: int, total: int, start: float) -> None:
+    """A one-line progress bar on stderr: `label [###...] done/total, seconds`."""
+    width = 30
+    filled = int(width * done / total) if total else width
+    print(f"\r  {label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}, "
+          f"{time.perf_counter() - start:6.1f} s", end="", file=sys.stderr, flush=True)
+
+
+def _client(num_workers: int, scheduler: str | None):
+    """A dask.distributed Client of `scheduler`, or of a new LocalCluster of
+    `num_workers` processes on localhost (no dashboard)."""
+    from distributed import Client, LocalCluster
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as error:
+            raise SchedulerError(f"--scheduler '{scheduler}': cannot connect "
+                                 f"({error})") from None
+    cluster = LocalCluster(n_workers=num_workers, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None)
+    return Client(cluster)
+
+
+def RunJobs(function: typing.Callable[[Job], Result], jobs: typing.Sequence[Job],
+            num_workers: int = 1, scheduler: str | None = None,
+            progress: str | None = None) -> list[Result]:
+    """function(job) for every job, in job order. In this process when
+    `num_workers` is 1 and there is no `scheduler`; otherwise as Dask tasks
+    (see the module docstring). `progress` labels a progress bar on stderr
+    (None: none). The first exception a job raises is raised here, and the
+    other tasks are cancelled."""
+    start = time.perf_counter()
+    results: list = [None] * len(jobs)
+    if progress:
+        PrintProgress(progress, 0, len(jobs), start)
+    if num_workers <= 1 and scheduler is None:
+        for index, job in enumerate(jobs):
+            results[index] = function(job)
+            if progress:
+                PrintProgress(progress, index + 1, len(jobs), start)
+    else:
+        from distributed import as_completed
+        client = _client(num_workers, scheduler)
+        futures = []
+        try:
+            futures = client.map(function, list(jobs), pure=False)
+            index_of = {future.key: index for index, future in enumerate(futures)}
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[index_of[future.key]] = future.result()
+                if progress:
+                    PrintProgress(progress, done, len(jobs), start)
+        except BaseException:
+            client.cancel(futures)
+            raise
+        finally:
+            cluster = client.cluster  # None on an existing cluster: left running
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if progress:
+        print(file=sys.stderr)
+    return results

@@ -1,0 +1,131 @@
+"""The fault campaign's YAML schema (diagrams/faults.yaml), loaded with
+`yaml_load_typed`, and the checks the schema cannot make."""
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from impact_drake.errors import ImpactDrakeError
+from impact_drake.scenario import ImpactAwareQpConfig, yaml_error_message
+
+#: The controller forms a campaign compares: the robust vertex form, the QP
+#: paper's lambda form (one chosen impulse) and the impact-unaware QP.
+FORMS = ("robust", "lambda", "unaware")
+
+
+class CampaignError(ImpactDrakeError):
+    """A campaign file or value that cannot be used; the message names it."""
+
+
+@dataclasses.dataclass
+class FormConfig:
+    """One controller form: its scenario (relative to the campaign file) and
+    the simulated duration (s) of a run, which must contain the impact and
+    the post-impact window."""
+    name: str = ""
+    scenario: str = ""
+    duration: float = 1.0
+
+
+@dataclasses.dataclass
+class FaultSweepConfig:
+    """One fault swept over `values`: each value v runs the scenario with
+    `key=v` (a dotted scenario key, as `simulate --set`) after the fixed
+    overrides `set`. `durations` replaces a form's duration for this fault
+    (e.g. a farther wall is reached later)."""
+    name: str = ""
+    key: str = ""
+    values: typing.List[float] = dataclasses.field(default_factory=list)
+    unit: str = ""
+    set: typing.List[str] = dataclasses.field(default_factory=list)
+    durations: typing.Dict[str, float] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class Campaign:
+    """The campaign: every fault value x every form x `repetitions`, plus
+    one fault-free run per form and repetition (`nominal`). Run k's noise
+    seed (faults.noise_seed) is seed + k."""
+    forms: typing.List[FormConfig] = dataclasses.field(default_factory=list)
+    faults: typing.List[FaultSweepConfig] = dataclasses.field(default_factory=list)
+    nominal: bool = True
+    repetitions: int = 1
+    seed: int = 0
+
+
+def _positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0):
+        raise CampaignError(f"'{name}' must be finite and > 0, got {value}")
+
+
+def ValidateCampaign(campaign: Campaign, directory: Path) -> Campaign:
+    """Checks the campaign and resolves each form's scenario against
+    `directory`; the scenario overrides themselves are checked when the jobs
+    are made. CampaignError naming the key."""
+    names = [form.name for form in campaign.forms]
+    if not campaign.forms:
+        raise CampaignError(f"'forms' must list at least one of {list(FORMS)}")
+    if len(set(names)) != len(names) or not set(names) <= set(FORMS):
+        raise CampaignError(f"'forms' names must be distinct, from {list(FORMS)}, got {names}")
+    for i, form in enumerate(campaign.forms):
+        _positive(f"forms[{i}].duration", form.duration)
+        path = Path(form.scenario)
+        path = path if path.is_absolute() else directory / path
+        if not path.is_file():
+            raise CampaignError(f"'forms[{i}].scenario': file '{form.scenario}' not found "
+                                f"(looked at {path})")
+        form.scenario = str(path.resolve())
+    if not campaign.faults:
+        raise CampaignError("'faults' must list at least one fault")
+    fault_names = [fault.name for fault in campaign.faults]
+    if len(set(fault_names)) != len(fault_names) or not all(fault_names):
+        raise CampaignError(f"'faults' names must be distinct and non-empty, got {fault_names}")
+    for fault in campaign.faults:
+        where = f"faults '{fault.name}'"
+        if not fault.key or not fault.values:
+            raise CampaignError(f"{where}: 'key' and 'values' are required")
+        for value in fault.values:
+            if not math.isfinite(value):
+                raise CampaignError(f"{where}: 'values' must be finite, got {value}")
+        for form, duration in fault.durations.items():
+            if form not in names:
+                raise CampaignError(f"{where}: 'durations' names form '{form}', not one of "
+                                    f"{names}")
+            _positive(f"{where}.durations.{form}", duration)
+    if campaign.repetitions < 1:
+        raise CampaignError(f"'repetitions' must be >= 1, got {campaign.repetitions}")
+    if campaign.seed < 0:
+        raise CampaignError(f"'seed' must be >= 0, got {campaign.seed}")
+    return campaign
+
+
+def LoadCampaign(filename: str | Path) -> Campaign:
+    """Loads and validates a campaign YAML file; CampaignError names the problem."""
+    path = Path(filename)
+    if not path.is_file():
+        raise CampaignError(f"campaign file '{filename}' not found"
+                            + (" (it is a directory)" if path.is_dir() else ""))
+    try:
+        campaign = yaml_load_typed(schema=Campaign, filename=str(path), defaults=Campaign())
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
+        raise CampaignError(f"'{filename}': {yaml_error_message(error)}") from None
+    return ValidateCampaign(campaign, path.resolve().parent)
+
+
+def CheckFormScenario(form: str, scenario) -> None:
+    """The scenario of form `form` must be the QP controller in that form;
+    CampaignError otherwise (a campaign that compares mislabelled forms)."""
+    config = scenario.controller
+    if not isinstance(config, ImpactAwareQpConfig):
+        raise CampaignError(f"form '{form}': the scenario must use the impact-aware QP "
+                            "(!ImpactAwareQpConfig)")
+    actual = ("unaware" if not config.impact_aware
+              else "robust" if config.robust else "lambda")
+    if actual != form:
+        raise CampaignError(f"form '{form}': the scenario's controller is the {actual} form "
+                            f"(impact_aware {config.impact_aware}, robust {config.robust})")
+

@@ -1,0 +1,60 @@
+"""table.md: violations per fault and form, then every impact."""
+
+from impact_drake.faults.records import VIOLATIONS, CampaignResults
+
+#: table.md's short column names of the violation kinds.
+KIND_COLUMNS = {"impulsive_torque": "torque", "joint_velocity": "q_dot",
+                "impulse_outside_polyhedron": "polyhedron", "nan": "NaN",
+                "qp_failure": "QP failure", "no_impact": "no impact"}
+SAFETY_KINDS = ("impulsive_torque", "joint_velocity", "nan", "qp_failure")
+
+
+def _margin(value) -> str:
+    return "-" if value is None else f"{value:+.2f}"
+
+
+def _number(value, digits=3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def FormatTable(results: CampaignResults) -> str:
+    """The campaign's table.md."""
+    run = results.run
+    where = run.scheduler or f"{run.workers} local worker processes"
+    lines = [
+        "# Fault campaign", "",
+        f"{run.num_impacts} impacts, {run.wall_time:.1f} s wall time on {where}.", "",
+        "A violation is: an impulsive joint torque J^T a iota / dt over its bound (torque), a "
+        "post-impact |q_dot| over its limit (q_dot), the impact-window impulse outside the "
+        "impulse polyhedron (polyhedron), a non-finite value (NaN), a QP tick on the safe "
+        "fallback (QP failure), or no impact detected in the run (no impact). "
+        "*precondition*: the aware zone starts before the simulated wall and the aware "
+        "constraints were met without slack at the last aware tick (see README). Margins: "
+        "max over joints of |figure| / bound, minus 1 (> 0: over the bound).", ""]
+    safety = [c for c in results.counts if c.form == "robust"]
+    held = sum(c.precondition_runs for c in safety)
+    unsafe = [r for r in results.impacts if r.form == "robust" and r.precondition_holds
+              and set(r.violations) & set(SAFETY_KINDS)]
+    lines += [f"Robust form: {held} runs with the precondition holding, {len(unsafe)} of them "
+              "with a torque, q_dot, NaN or QP-failure violation.", ""]
+    kinds = [KIND_COLUMNS[k] for k in VIOLATIONS]
+    lines += ["| fault | form | runs | violating | " + " | ".join(kinds)
+              + " | precondition | violating with precondition | max torque margin "
+              "| max q_dot margin |",
+              "|---" * (8 + len(kinds)) + "|"]
+    for c in results.counts:
+        lines.append(f"| {c.fault} | {c.form} | {c.runs} | {c.violating_runs} | "
+                     + " | ".join(str(c.by_kind[k]) for k in VIOLATIONS)
+                     + f" | {c.precondition_runs} | {c.violating_precondition_runs} | "
+                       f"{_margin(c.max_torque_margin)} | {_margin(c.max_velocity_margin)} |")
+    lines += ["", "## Every impact", "",
+              "| # | fault | value | form | precondition | contact velocity (m/s) "
+              "| torque margin | q_dot margin | violations |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in results.impacts:
+        value = f"{r.value:g} {r.unit}".strip() if r.fault != "none" else "-"
+        lines.append(f"| {r.index} | {r.fault} | {value} | {r.form} | "
+                     f"{'yes' if r.precondition_holds else 'no'} | "
+                     f"{_number(r.contact_velocity)} | {_margin(r.torque_margin)} | "
+                     f"{_margin(r.velocity_margin)} | {', '.join(r.violations) or '-'} |")
+    return "\n".join(lines) + "\n"
