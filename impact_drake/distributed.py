@@ -42,7 +42,8 @@ def PrintProgress(label: str, done: int, total: int, start: float) -> None:
 
 def _client(num_workers: int, scheduler: str | None):
     """A dask.distributed Client of `scheduler`, or of a new LocalCluster of
-    `num_workers` processes on localhost (no dashboard)."""
+    `num_workers` processes listening on localhost only (scheduler, workers and
+    the HTTP server, on free ports)."""
     from distributed import Client, LocalCluster
     if scheduler is not None:
         try:
@@ -51,7 +52,7 @@ def _client(num_workers: int, scheduler: str | None):
             raise SchedulerError(f"--scheduler '{scheduler}': cannot connect "
                                  f"({error})") from None
     cluster = LocalCluster(n_workers=num_workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None)
+                           host="127.0.0.1", dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 

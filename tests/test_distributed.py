@@ -1,0 +1,36 @@
+"""impact_drake.distributed: the same jobs on a two-worker Dask LocalCluster
+give the same records, in the same order, as in this process."""
+
+import pytest
+
+from impact_drake.faults import RunFaultJobs
+from impact_drake.faults.jobs import FaultJob
+from impact_drake.paths import DIAGRAMS_DIR
+
+
+def _jobs():
+    """Three short unaware impacts (contact at about 0.45 s), two with seeded
+    force noise of different seeds, so each worker must draw its job's noise."""
+    scenario = str((DIAGRAMS_DIR / "experiment1_unaware.yaml").resolve())
+    faults = [(0.0, 0), (4.0, 1), (4.0, 2)]
+    return [FaultJob(index=i, fault="force_noise", value=std, unit="N", form="unaware",
+                     repetition=0, scenario=scenario,
+                     overrides=(f"faults.force_noise_std={std}", f"faults.noise_seed={seed}"),
+                     duration=0.5)
+            for i, (std, seed) in enumerate(faults)]
+
+
+@pytest.fixture(scope="module")
+def in_process():
+    return RunFaultJobs(_jobs(), num_jobs=1, progress=False)
+
+
+def test_two_worker_local_cluster_equals_one_process(in_process):
+    on_cluster = RunFaultJobs(_jobs(), num_jobs=2, progress=False)
+    assert on_cluster == in_process
+    assert [r.index for r in on_cluster] == [0, 1, 2]
+
+
+def test_the_jobs_differ_so_the_comparison_can_fail(in_process):
+    assert all(r.contact_velocity is not None for r in in_process)
+    assert in_process[1] != in_process[2]   # different noise seeds
