@@ -64,18 +64,19 @@ def RunJobs(function: typing.Callable[[Job], Result], jobs: typing.Sequence[Job]
     (see the module docstring). `progress` labels a progress bar on stderr
     (None: none). The first exception a job raises is raised here, and the
     other tasks are cancelled."""
+    local = num_workers <= 1 and scheduler is None
+    client = None if local else _client(num_workers, scheduler)
     start = time.perf_counter()
     results: list = [None] * len(jobs)
     if progress:
         PrintProgress(progress, 0, len(jobs), start)
-    if num_workers <= 1 and scheduler is None:
+    if client is None:
         for index, job in enumerate(jobs):
             results[index] = function(job)
             if progress:
                 PrintProgress(progress, index + 1, len(jobs), start)
     else:
         from distributed import as_completed
-        client = _client(num_workers, scheduler)
         futures = []
         try:
             futures = client.map(function, list(jobs), pure=False)

@@ -159,8 +159,11 @@ def test_counts_and_table_break_violations_down_by_kind_and_precondition(campaig
     (["faults", str(CAMPAIGN), "--jobs", "0"], "--jobs must be >= 1"),
     (["faults", str(CAMPAIGN), "--repetitions", "0"], "--repetitions must be >= 1"),
     (["faults", "missing.yaml"], "missing.yaml"),
+    (["faults", str(CAMPAIGN), "--scheduler", "no-port"], "--scheduler 'no-port'"),
 ])
 def test_faults_command_bad_input_exits_2(capsys, argv, message, tmp_path):
     assert main([*argv, "--out", str(tmp_path / "out")]) == 2
-    error = capsys.readouterr().err
-    assert error.startswith("error: ") and message in error
+    stderr = capsys.readouterr().err
+    errors = [line for line in stderr.splitlines() if "error" in line]
+    assert len(errors) == 1 and errors[0].startswith("error: ") and message in errors[0]
+    assert "Traceback" not in stderr

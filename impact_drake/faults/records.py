@@ -71,8 +71,9 @@ class FormCount:
 
 @dataclasses.dataclass(frozen=True)
 class CampaignRun:
-    """How the campaign ran: workers (or the scheduler), impacts, wall time (s)."""
-    workers: int
+    """How the campaign ran: local workers (None on an existing cluster, the
+    `scheduler`), impacts, wall time (s)."""
+    workers: Optional[int]
     scheduler: Optional[str]
     num_impacts: int
     wall_time: float

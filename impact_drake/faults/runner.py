@@ -27,7 +27,8 @@ def RunCampaign(campaign: Campaign, num_jobs: int | None = None,
     jobs = MakeFaultJobs(campaign)
     start = time.perf_counter()
     records = RunFaultJobs(jobs, num_jobs=num_jobs, scheduler=scheduler, progress=progress)
-    run = CampaignRun(workers=worker_count(num_jobs, len(jobs)), scheduler=scheduler,
+    workers = None if scheduler else worker_count(num_jobs, len(jobs))
+    run = CampaignRun(workers=workers, scheduler=scheduler,
                       num_impacts=len(records), wall_time=time.perf_counter() - start)
     return CampaignResults(campaign=campaign, violation_kinds=VIOLATIONS,
                            counts=tuple(CountViolations(records)), impacts=tuple(records),
