@@ -7,7 +7,7 @@ by stage:
   base_scene  the base scenario and its plant, once per process
   measure     `RunImpact`: simulate one impact, measure it, evaluate the models
   records     the frozen records (`ImpactRecord`, `CellRecord`, ...) and `to_json`
-  runner      `RunImpacts` over processes, `RunSweep` (results.json)
+  runner      `RunImpacts` on Dask (impact_drake.distributed), `RunSweep` (results.json)
   aggregate   the per-cell comparison (Sec. V) and the summary
   report      table.md
   plots       the figures (imported on its own: it loads matplotlib)
