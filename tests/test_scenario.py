@@ -8,8 +8,10 @@ from impact_drake.scenario import (
     ApplyOverrides, ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
 
 
-# benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
-SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if p.name != "benchmark.yaml")
+# benchmark.yaml is the sweep's protocol and faults.yaml the fault campaign, not
+# scenarios: tests/test_sweep.py and tests/test_faults.py load them.
+SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml")
+                        if p.name not in ("benchmark.yaml", "faults.yaml"))
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
