@@ -122,12 +122,12 @@ class MeshcatConfig:
 class FaultInjectionConfig:
     """Faults injected into the simulation (the `impact-drake faults`
     campaign); every default is off and leaves the diagram as without it."""
-    wall_shift: float = 0.0                # simulated wall moved along its normal (m, + toward the robot); the controller keeps its belief
-    detection_delay: float = 0.0           # pure delay of the detection signal to the controller (s)
-    joint_velocity_noise_std: float = 0.0  # white Gaussian noise on the measured joint velocities (rad/s)
-    force_noise_std: float = 0.0           # white Gaussian noise on each measured contact-force component (N)
-    controller_mass_scale: float = 1.0     # factor on every link mass and inertia of the controller's model
-    noise_seed: int = 0                    # seed of the noise sources (deterministic runs)
+    wall_shift: float = 0.0                # m, simulated wall moved along its normal (+ nearer)
+    detection_delay: float = 0.0           # s, pure delay of the detection signal to the controller
+    joint_velocity_noise_std: float = 0.0  # rad/s, noise on the controller's joint velocities
+    force_noise_std: float = 0.0           # N, Gaussian noise per component of the detector's force
+    controller_mass_scale: float = 1.0     # factor on the controller model's link masses, inertias
+    noise_seed: int = 0                    # seed of the noise sources (reproducible runs)
 
 
 @dataclasses.dataclass
