@@ -9,15 +9,22 @@
 
 Bad input (an ImpactDrakeError) prints `error: ...` and exits with code 2,
 without a traceback; any other exception is a bug and keeps its traceback.
+Ctrl-C (SIGINT) prints `interrupted` and exits with 130, SIGTERM prints
+`terminated` and exits with 143 (128 + the signal number, as a shell reports
+it); the commands' OutputSet leaves no partial output either way.
 """
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
 
 from impact_drake.errors import ImpactDrakeError
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 128 + signal.SIGINT
+EXIT_TERMINATED = 128 + signal.SIGTERM
 COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep")
 # Flags whose value is a comma-separated number list, which may start with "-".
 VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
@@ -55,15 +62,50 @@ def join_vector_values(argv: list[str]) -> list[str]:
     return joined
 
 
+class Terminated(BaseException):
+    """Raised in the main thread on SIGTERM, so that cleanup code runs."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """SIGTERM raises Terminated inside the block (unless it is ignored, or this
+    is not the main thread, where no handler can be set)."""
+    try:
+        previous = signal.getsignal(signal.SIGTERM)
+        if previous == signal.SIG_IGN:
+            previous = None
+        else:
+            signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Runs one command; returns its exit code (2 for bad input)."""
+    """Runs one command; returns its exit code (2 for bad input, 130 on Ctrl-C,
+    143 on SIGTERM)."""
     parser = build_parser()
     args = parser.parse_args(join_vector_values(sys.argv[1:] if argv is None else argv))
     try:
-        return args.func(args)
+        with _sigterm_raises():
+            return args.func(args)
     except ImpactDrakeError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Terminated:
+        print("\nterminated", file=sys.stderr)
+        return EXIT_TERMINATED
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import math
 import typing
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
@@ -22,6 +23,11 @@ from impact_drake.impact.polyhedron_parameters import (
 from impact_drake.paths import PACKAGE_NAME, REPO_ROOT
 
 NUM_JOINTS = 7
+
+#: The largest scenario or benchmark file (and --set value) read, in bytes. The
+#: biggest shipped one is 3.8 kB; PyYAML composes about 50 kB/s, so this bounds
+#: the parse at about a second instead of minutes for a runaway file.
+MAX_YAML_BYTES = 64 * 1024
 
 
 class ScenarioError(ImpactDrakeError):
@@ -162,18 +168,35 @@ def resolve_model_path(path):
     return resolved
 
 
+def describe_value(value, limit: int = 8) -> str:
+    """`value` for an error message: plain numbers (never `np.float64(...)`), a
+    list longer than `limit` as its first entries and "... (N entries)", any
+    text cut to 80 characters."""
+    if hasattr(value, "tolist"):  # a numpy array or scalar
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        entries = list(value)
+        shown = ", ".join(describe_value(x) for x in entries[:limit])
+        more = f", ... ({len(entries)} entries)" if len(entries) > limit else ""
+        return f"[{shown}{more}]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return _shorten(str(value), 80)
+
+
 def _require_vector(name, value, length):
     if len(value) != length:
-        raise ScenarioError(f"'{name}' must have {length} entries, got {len(value)}: {value}")
+        raise ScenarioError(f"'{name}' must have {length} entries, got {len(value)}: "
+                            f"{describe_value(value)}")
     if not all(math.isfinite(float(x)) for x in value):
-        raise ScenarioError(f"'{name}' must be finite, got {value}")
+        raise ScenarioError(f"'{name}' must be finite, got {describe_value(value)}")
 
 
 def _require_number(name, value, minimum, inclusive=False):
     """`value` finite and > minimum (>= with `inclusive`); ScenarioError naming it."""
     if not (math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
         raise ScenarioError(f"'{name}' must be finite and {'>=' if inclusive else '>'} "
-                            f"{minimum:g}, got {value}")
+                            f"{minimum:g}, got {describe_value(value)}")
 
 
 def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
@@ -183,6 +206,17 @@ def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
         _require_number(f"{prefix}.{name}", getattr(config, name), 0.0, inclusive=True)
     for name in finite:
         _require_number(f"{prefix}.{name}", getattr(config, name), -math.inf)
+
+
+def check_impact_duration(name: str, impact_duration: float, control_period: float) -> None:
+    """ScenarioError naming `name` when the impact duration dt of eq. 14 (the
+    peak force a iota / dt) is shorter than one control period: no controller
+    tick sees such a contact (the papers' dt is 18 ms, the measured contacts
+    here 4-12 ms), and the force bound grows as 1 / dt until the QP overflows
+    (dt = 1e-300 fails every tick)."""
+    if not impact_duration >= control_period:  # also NaN
+        raise ScenarioError(f"{name} must be >= one control period ({control_period:g} s), "
+                            f"got {describe_value(impact_duration)}")
 
 
 def ValidateScenario(scenario):
@@ -218,7 +252,11 @@ def ValidateScenario(scenario):
                      positive=("force_threshold", "torque_threshold"))
     if not all(1 <= joint <= NUM_JOINTS for joint in detector.torque_joints):
         raise ScenarioError(f"'impact_detector.torque_joints' must be joint numbers "
-                            f"1..{NUM_JOINTS}, got {detector.torque_joints}")
+                            f"1..{NUM_JOINTS}, got {describe_value(detector.torque_joints)}")
+    if "torque" in detector.rules and not detector.torque_joints:
+        raise ScenarioError("'impact_detector.torque_joints' is empty while "
+                            "'impact_detector.rules' has torque: the torque rule would "
+                            "sum no joint and never fire")
     visualization = scenario.visualization
     _require_numbers("visualization", visualization,
                      positive=("publish_period", "polyhedron_scale"))
@@ -239,11 +277,15 @@ def ValidateScenario(scenario):
     if isinstance(controller, ImpactAwareQpConfig):
         _require_vector("controller.impulsive_torque_bounds",
                         controller.impulsive_torque_bounds, NUM_JOINTS)
-        _require_numbers("controller", controller, finite=("expected_wall_offset",))
+        _require_numbers("controller", controller, positive=("aware_distance",),
+                         finite=("expected_wall_offset",))
         if controller.solver not in ("osqp", "daqp", "clarabel"):
             raise ScenarioError(f"'controller.solver' must be osqp, daqp or clarabel, "
                                 f"got '{controller.solver}'")
     ResolvePolyhedronParameters(scenario)
+    if isinstance(controller, ImpactAwareQpConfig):
+        check_impact_duration("'controller.impact_duration'", controller.impact_duration,
+                              controller.control_period)
     return scenario
 
 
@@ -263,7 +305,9 @@ def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
             inverse_inertia=config.inverse_inertia, peak_factor=config.peak_factor,
             impact_duration=config.impact_duration)
     except PolyhedronParameterError as error:
-        raise ScenarioError(f"controller.{error.field}: {error}") from None
+        message = str(error)  # "field=value must ..." or a sentence about the field
+        raise ScenarioError(f"controller.{message}" if message.startswith(error.field)
+                            else f"controller.{error.field}: {message}") from None
 
 
 def yaml_error_message(error):
@@ -290,7 +334,21 @@ def _shorten(text, limit=60):
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-def _compose(text, where):
+def read_yaml_text(path: Path, where: str) -> str:
+    """The text of YAML file `path`; ScenarioError naming `where` when it is
+    larger than MAX_YAML_BYTES or not text."""
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise ScenarioError(f"{where} is {size} bytes, more than the {MAX_YAML_BYTES} a "
+                            "scenario or benchmark file may have")
+    try:
+        return path.read_text()
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"{where} is not UTF-8 text ({error.reason} at byte "
+                            f"{error.start})") from None
+
+
+def compose_yaml(text, where):
     """The YAML node tree of `text` (None when empty); ScenarioError naming
     `where` on a syntax error or on a key written twice in one mapping."""
     try:
@@ -365,7 +423,7 @@ def _load_file(path, chain=()):
         cycle = " -> ".join(p.name for p in (*chain[chain.index(resolved):], resolved))
         raise ScenarioError(f"'{path}': the bases form a cycle: {cycle}")
     where = f"'{path}'"
-    root = _compose(path.read_text(), where)
+    root = compose_yaml(read_yaml_text(path, where), where)
     return _overlay(root, _load_base(root, resolved.parent, (*chain, resolved), where), where)
 
 
@@ -387,12 +445,15 @@ def ApplyOverrides(scenario: Scenario, overrides: typing.Iterable[str]) -> Scena
     ScenarioError "dotted.key=VALUE: why" for an unknown key or a bad value."""
     for override in overrides:
         where = _shorten(override)
+        if len(override) > MAX_YAML_BYTES:
+            raise ScenarioError(f"{where}: {len(override)} characters, more than "
+                                f"{MAX_YAML_BYTES}")
         key, equals, value = override.partition("=")
         names = key.strip().split(".")
         if not equals or not all(names):
             raise ScenarioError(f"{where}: expected dotted.key=VALUE, "
                                 "e.g. controller.robust=false")
-        node = _compose(value, where) or yaml.ScalarNode(NULL_TAG, "")
+        node = compose_yaml(value, where) or yaml.ScalarNode(NULL_TAG, "")
         for name in reversed(names):
             node = yaml.MappingNode(MAP_TAG, [(yaml.ScalarNode(STR_TAG, name), node)])
         scenario = _overlay(node, scenario, where)
@@ -409,7 +470,7 @@ def LoadScenario(filename: str | Path | None = None, data: str | None = None) ->
     current directory for `data`). Overlays are loaded recursively."""
     if filename is not None:
         return ValidateScenario(_load_file(filename))
-    root = _compose(data, "the scenario")
+    root = compose_yaml(data, "the scenario")
     return ValidateScenario(_overlay(root, _load_base(root, Path.cwd(), (), "the scenario"),
                                      "the scenario"))
 
@@ -417,3 +478,92 @@ def LoadScenario(filename: str | Path | None = None, data: str | None = None) ->
 def scenario_name(path):
     """The scenario's name for output files: the YAML file's stem."""
     return Path(path).stem
+
+
+def ScenarioFiles(filename: str | Path) -> list[Path]:
+    """The files scenario `filename` is read from: itself, then each `base:`
+    in turn (resolved). For a file LoadScenario accepted."""
+    files, path = [], Path(filename)
+    while path is not None and path.is_file() and path.resolve() not in files:
+        files.append(path.resolve())
+        base = _pop_base(compose_yaml(path.read_text(), f"'{path}'"), f"'{path}'")
+        path = None if base is None else path.resolve().parent / base
+    return files
+
+
+def _wall_distance(scenario, scene, context, point_W) -> float:
+    """The distance from `point_W` to the nearest wall collision box (to the
+    wall plane when the wall has no box)."""
+    from pydrake.geometry import Box
+    plant = scene.plant
+    wall = plant.GetBodyByName(scenario.wall_model,
+                               plant.GetModelInstanceByName(scenario.wall_model))
+    inspector = scene.scene_graph.model_inspector()
+    X_WB = wall.EvalPoseInWorld(context)
+    distances = []
+    for geometry in plant.GetCollisionGeometriesForBody(wall):
+        shape = inspector.GetShape(geometry)
+        if isinstance(shape, Box):
+            p_G = (X_WB @ inspector.GetPoseInFrame(geometry)).inverse() @ point_W
+            half = np.array([shape.width(), shape.depth(), shape.height()]) / 2
+            distances.append(float(np.linalg.norm(p_G - np.clip(p_G, -half, half))))
+    if not distances:
+        return abs(float(scene.wall_normal_W @ (point_W - scene.wall_point_W)))
+    return min(distances)
+
+
+def ScenarioWarnings(scenario: Scenario, scene) -> list[str]:
+    """Legal but suspicious settings of `scenario` on its built `scene`
+    (scene.ScenarioPlant), one sentence each; empty when there are none.
+
+    - The tool tip at `initial_q` is behind the wall's contact face
+      (n . (p_tip - p_wall) < 0, n the face's outward normal): the normal points
+      away from the tool, which cannot hit the face.
+    - The wall (its nearest collision box, else its plane) is farther from the
+      shoulder (the first link's origin, fixed in the world) than the robot's
+      reach, the sum of the (configuration-independent) distances between
+      consecutive link origins and the tool tip.
+    - The reference controller's approach_direction_W does not point into the
+      wall (n . d >= 0).
+    - Impact-aware QP: the controller believes the wall is at p_wall +
+      expected_wall_offset n and switches the aware constraints on at a believed
+      distance <= aware_distance, i.e. at a true distance <= aware_distance +
+      expected_wall_offset. When that margin is <= 0 (the real wall is nearer than
+      believed by at least aware_distance) they are still off at contact: the
+      impact is unconstrained, whatever the summary's `controller` says.
+    """
+    plant, robot, n = scene.plant, scene.robot, scene.wall_normal_W
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, robot, scenario.initial_q)
+    warnings = []
+    tip = scene.tool_frame.CalcPoseInWorld(context).translation()
+    gap = float(n @ (tip - scene.wall_point_W))
+    if gap < 0:
+        warnings.append(
+            f"the tool tip starts {-gap:.3f} m behind the wall's contact face (its normal "
+            f"{describe_value(n.round(3))} points away from the tool): no impact can happen")
+    bodies = [plant.get_body(index) for index in plant.GetBodyIndices(robot)]
+    origins = [body.EvalPoseInWorld(context).translation() for body in bodies[1:]] + [tip]
+    reach = sum(float(np.linalg.norm(b - a)) for a, b in zip(origins, origins[1:]))
+    wall_distance = _wall_distance(scenario, scene, context, origins[0])
+    if wall_distance > reach:
+        warnings.append(f"the wall is {wall_distance:.3f} m from the shoulder, beyond "
+                        f"the robot's reach ({reach:.3f} m): no impact can happen")
+    controller = scenario.controller
+    if (isinstance(controller, ReferenceControllerConfig)
+            and controller.approach_direction_W is not None
+            and float(n @ np.asarray(controller.approach_direction_W, float)) >= 0):
+        warnings.append(f"controller.approach_direction_W "
+                        f"{describe_value(controller.approach_direction_W)} does not point "
+                        f"into the wall (normal {describe_value(n.round(3))}): the tool moves "
+                        "away from it or along it")
+    if isinstance(controller, ImpactAwareQpConfig) and controller.impact_aware:
+        margin = controller.aware_distance + controller.expected_wall_offset
+        if margin <= 0:
+            warnings.append(
+                f"controller.aware_distance {controller.aware_distance:g} m with "
+                f"expected_wall_offset {controller.expected_wall_offset:g} m: the real wall "
+                f"is nearer than believed by at least aware_distance, so the impact-aware "
+                f"constraints are still off at contact ({-margin:g} m short); the impact is "
+                "unconstrained")
+    return warnings

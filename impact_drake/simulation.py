@@ -9,9 +9,15 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.diagram import BASE_LOGGERS, MakeSimulationDiagram
+from impact_drake.errors import ImpactDrakeError
 from impact_drake.impact.metrics import condition_number
 from impact_drake.scenario import ReferenceControllerConfig
 from impact_drake.systems.impact_detector import ImpactDetector
+
+
+class ControllerFailedError(ImpactDrakeError):
+    """The QP failed on every tick of a run: the robot only ever got the safe
+    fallback, so the run measured nothing about the scenario's controller."""
 
 
 @dataclasses.dataclass
@@ -92,6 +98,8 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
         built.visualizer.StopRecording()
         built.visualizer.PublishRecording()
 
+    _check_controller_ran(scenario, built, context)
+
     def log(name):
         return built.loggers[name].FindLog(context)
 
@@ -112,6 +120,19 @@ def RunSimulation(scenario, meshcat=None, duration=None, progress=True, record=F
         tool_position_W=tool_p, tool_velocity_W=tool_v, impact_state=impact_state,
         wall_time=wall_time, sim_duration=duration, root_context=context,
         controller_logs=controller_logs, controller_log_times=controller_log_times)
+
+
+def _check_controller_ran(scenario, built, context):
+    """ControllerFailedError when the QP controller failed on every tick."""
+    if not hasattr(built.controller, "GetStatistics"):
+        return
+    stats = built.controller.GetStatistics(built.controller.GetMyContextFromRoot(context))
+    if stats.steps > 0 and stats.failures == stats.steps:
+        raise ControllerFailedError(
+            f"the QP failed on every one of its {stats.steps} ticks: the robot only got the "
+            "safe fallback (decelerate to rest); check the controller settings "
+            f"(e.g. controller.impact_duration {scenario.controller.impact_duration:g} s, "
+            f"controller.solver {scenario.controller.solver})")
 
 
 def _controller_fields(result):
@@ -145,11 +166,13 @@ def _list(array):
     return None if array is None else np.asarray(array, float).tolist()
 
 
-def Summarize(result, report=None):
+def Summarize(result, report=None, warnings=()):
     """The summary dictionary written to `<scenario>.summary.json` (SI units).
 
     `report` is the run's ImpactReport (computed when None). Impact keys are
-    None when there was no impact.
+    None when there was no impact. `warnings` lists the scenario's warnings
+    (scenario.ScenarioWarnings), to which a run with some failed QP ticks adds
+    one; the key is always present, empty when there are none.
     """
     from impact_drake.impact_report import AnalyzeImpact
     report = AnalyzeImpact(result) if report is None else report
@@ -179,6 +202,10 @@ def Summarize(result, report=None):
                     "torque_rule_time": rule_times["torque"],
                     "detection_rule": rule_times["detection_rule"]})
     summary.update(_controller_fields(result))
+    summary["warnings"] = list(warnings)
+    if summary["qp_failures"]:
+        summary["warnings"].append(
+            f"{summary['qp_failures']} QP ticks failed and got the safe fallback")
     summary.update({
         "contact_velocity_at_impact": report.contact_velocity if report else None,
         "impact_window_impulse_W": _list(report.impact_impulse_W) if report else None,

@@ -73,7 +73,7 @@ def test_diagram_other_extension_exits_2(capsys, tmp_path, name):
 def test_diagram_never_overwrites_the_scenario(capsys, tmp_path):
     scenario = tmp_path / "scenario.dot"
     scenario.write_text("duration: 0.5\n")
-    assert_bad_input(*run(capsys, scenario, "--out", scenario)[::2], "scenario file itself")
+    assert_bad_input(*run(capsys, scenario, "--out", scenario)[::2], "is an input")
     assert scenario.read_text() == "duration: 0.5\n"
 
 

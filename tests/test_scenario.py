@@ -5,7 +5,8 @@ import pytest
 from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
 from impact_drake.scenario import (
-    ApplyOverrides, ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
+    MAX_YAML_BYTES, ApplyOverrides, ImpactAwareQpConfig, LoadScenario,
+    ReferenceControllerConfig, ScenarioError, ScenarioFiles, ScenarioWarnings, describe_value)
 
 
 # benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
@@ -77,6 +78,20 @@ def test_defaults_are_the_reference_controller():
     ("visualization: {publish_period: 0}", ["visualization.publish_period"]),
     ("visualization: {polyhedron_scale: -0.1}", ["visualization.polyhedron_scale"]),
     ("visualization: {camera_position: [1, 2]}", ["visualization.camera_position"]),
+    # Issue 12's inputs that were accepted silently.
+    ("controller: !ImpactAwareQpConfig {aware_distance: -0.15}",
+     ["'controller.aware_distance' must be finite and > 0, got -0.15"]),
+    ("controller: !ImpactAwareQpConfig {aware_distance: 0}", ["controller.aware_distance"]),
+    ("controller: !ImpactAwareQpConfig {impact_duration: 1.0e-300}",
+     ["'controller.impact_duration' must be >= one control period (0.001 s), got 1e-300"]),
+    ("controller: !ImpactAwareQpConfig {num_generators: 1}",
+     ["controller.num_generators=1 must be >= 3"]),
+    ("controller: !ImpactAwareQpConfig {num_generators: 1000}",
+     ["controller.num_generators=1000 must be <= 64"]),
+    ("impact_detector: {rules: [torque], torque_joints: []}",
+     ["'impact_detector.torque_joints' is empty"]),
+    ("initial_q: [" + ", ".join(["0.5"] * 100) + "]",
+     ["got 100: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, ... (100 entries)]"]),
 ])
 def test_bad_scenarios_name_the_problem(text, words):
     with pytest.raises(ScenarioError) as error:
@@ -304,3 +319,54 @@ def test_set_long_override_is_cut_short_in_the_message():
         ApplyOverrides(LoadScenario(data=QP_BASE), [override])
     assert str(error.value).startswith("wall.friction=999") and "...: " in str(error.value)
     assert override not in str(error.value).split(": ")[0]
+
+
+def test_describe_value_prints_plain_numbers_and_cuts_long_lists():
+    np = pytest.importorskip("numpy")
+    assert describe_value(np.float64(0.25)) == "0.25"
+    assert describe_value([np.float64(1.5), 2]) == "[1.5, 2]"
+    assert describe_value(np.arange(2_000_000.0)) == \
+        "[0, 1, 2, 3, 4, 5, 6, 7, ... (2000000 entries)]"
+    assert len(describe_value("x" * 10_000)) == 80
+
+
+def test_scenario_file_over_the_size_cap_is_refused(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("# " + "x" * MAX_YAML_BYTES + "\nduration: 1\n")
+    with pytest.raises(ScenarioError, match="big.yaml' is .* bytes, more than the 65536"):
+        LoadScenario(path)
+
+
+def test_set_value_over_the_size_cap_is_refused():
+    with pytest.raises(ScenarioError, match="characters, more than 65536"):
+        ApplyOverrides(LoadScenario(data=""), ["initial_q=[" + "0," * MAX_YAML_BYTES + "0]"])
+
+
+def test_scenario_files_lists_the_file_and_its_bases(tmp_path):
+    (tmp_path / "a.yaml").write_text("duration: 1\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.yaml").write_text("base: ../a.yaml\n")
+    (tmp_path / "c.yaml").write_text("base: sub/b.yaml\n")
+    assert ScenarioFiles(tmp_path / "c.yaml") == [
+        (tmp_path / "c.yaml").resolve(), (tmp_path / "sub" / "b.yaml").resolve(),
+        (tmp_path / "a.yaml").resolve()]
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
+def test_shipped_scenarios_have_no_warnings(path):
+    from impact_drake.scene import MakeScene
+    scenario = LoadScenario(path)
+    assert ScenarioWarnings(scenario, MakeScene(scenario)) == []
+
+
+@pytest.mark.parametrize("aware_distance, offset, warned", [
+    (0.10, -0.05, False), (0.05, -0.05, True), (0.03, -0.05, True), (0.03, 0.05, False)])
+def test_aware_constraints_off_at_contact_warns(experiment, aware_distance, offset, warned):
+    import dataclasses
+    from impact_drake.scene import MakeScene
+    scenario = dataclasses.replace(experiment, controller=dataclasses.replace(
+        experiment.controller, aware_distance=aware_distance, expected_wall_offset=offset))
+    warnings = ScenarioWarnings(scenario, MakeScene(scenario))
+    assert bool(warnings) == warned, warnings
+    if warned:
+        assert "impact-aware constraints are still off at contact" in warnings[0]

@@ -2,14 +2,15 @@
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.scenario import ApplyOverrides, LoadScenario, Scenario, ScenarioError
+from impact_drake.output import OutputSet
+from impact_drake.scenario import (
+    ApplyOverrides, LoadScenario, Scenario, ScenarioError, ScenarioFiles, resolve_model_path)
 from impact_drake.scene import CONTROLLER_MODELS
 
 
@@ -18,42 +19,37 @@ class UsageError(ImpactDrakeError):
     """Bad command-line input; the message says which."""
 
 
-def write_json(path, data):
-    """Writes `data` as indented JSON, creating the parent directory."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
-    return path
+#: Where Meshcat listens unless --meshcat-host says otherwise: this machine only.
+MESHCAT_HOST = "localhost"
 
 
-def make_output_directory(path, flag):
-    """Creates directory `path` (and its parents) before a command runs, so
-    that a bad output path fails at once; UsageError naming `flag` otherwise."""
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"{flag} '{path}' is a file, not a directory")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UsageError(f"{flag} '{path}': cannot create the directory "
-                         f"({error.strerror})") from None
-    return path
+def add_meshcat_host_argument(parser: argparse.ArgumentParser) -> None:
+    """The `--meshcat-host HOST` flag (args.meshcat_host)."""
+    parser.add_argument("--meshcat-host", default=MESHCAT_HOST, metavar="HOST",
+                        help="interface Meshcat listens on (default: %(default)s, this "
+                             "machine only; '*' opens the unauthenticated server to the "
+                             "network)")
 
 
-def check_output_file(path, flag):
-    """`path` as a Path whose directory exists (created); UsageError naming
-    `flag` when it is a directory or its directory cannot be created."""
-    path = Path(path)
-    if path.is_dir():
-        raise UsageError(f"{flag} '{path}' is a directory; give a file name")
-    make_output_directory(path.parent, flag)
-    return path
-
-
-def MakeMeshcat():
-    """A Meshcat server on a free local port (offline: no CDN, no network)."""
+def MakeMeshcat(host: str = MESHCAT_HOST):
+    """A Meshcat server on a free port of `host` (offline: no CDN, no network).
+    Warns on stderr when `host` is not localhost: Meshcat has no authentication."""
     from pydrake.geometry import Meshcat, MeshcatParams
-    return Meshcat(MeshcatParams(port=0))
+    if not host.strip():
+        raise UsageError("--meshcat-host is empty; give a host name, e.g. localhost")
+    if host not in ("localhost", "127.0.0.1", "::1"):
+        print(f"warning: --meshcat-host {host}: Meshcat listens beyond this machine, "
+              "without authentication", file=sys.stderr)
+    try:
+        return Meshcat(MeshcatParams(host=host, port=0))
+    except RuntimeError as error:
+        raise UsageError(f"--meshcat-host {host}: {error}") from None
+
+
+def scenario_outputs(path: str | Path, scenario: Scenario) -> OutputSet:
+    """An OutputSet whose inputs are scenario file `path`, its `base:` files
+    and its directives: no output may overwrite them."""
+    return OutputSet(inputs=[*ScenarioFiles(path), resolve_model_path(scenario.directives)])
 
 
 def parse_vector(text, length, flag):

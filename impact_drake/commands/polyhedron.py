@@ -16,6 +16,7 @@ from impact_drake.paths import IMPACT_STATE_SCENARIO
 from impact_drake.impact.polyhedron_parameters import (
     INVERSE_INERTIAS, PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.impact_point import CalcPolyhedronSnapshot
+from impact_drake.scenario import ScenarioError, check_impact_duration
 
 # The projections of PolyhedronProjections: JSON key, label, unit, equation.
 PROJECTIONS = (
@@ -73,14 +74,20 @@ def _parameters(args, scenario):
     --friction); UsageError naming the bad flag and value."""
     values = dict(
         friction=scenario.wall.friction if args.friction is None else args.friction,
-        restitution=tuple(parse_vector(args.restitution, 2, "--restitution")),
+        restitution=tuple(parse_vector(args.restitution, 2, "--restitution").tolist()),
         num_generators=args.generators, approximation=args.approximation,
         inverse_inertia=args.inverse_inertia, peak_factor=args.peak_factor,
         impact_duration=args.impact_duration)
     try:
-        return PolyhedronParameters(**values)
+        parameters = PolyhedronParameters(**values)
     except PolyhedronParameterError as error:
         raise UsageError(f"{_FLAGS[error.field]}: {error}") from None
+    try:
+        check_impact_duration("--impact-duration", args.impact_duration,
+                              scenario.controller.control_period)
+    except ScenarioError as error:
+        raise UsageError(f"{error} (the --scenario controller's)") from None
+    return parameters
 
 
 def run(args):

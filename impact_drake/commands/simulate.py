@@ -3,11 +3,11 @@
 import math
 import sys
 import time
-from pathlib import Path
 
 from impact_drake.commands.common import (
-    MakeMeshcat, UsageError, add_set_argument, check_output_file, load_scenario,
-    make_output_directory, write_json)
+    MakeMeshcat, UsageError, add_meshcat_host_argument, add_set_argument, load_scenario,
+    scenario_outputs)
+from impact_drake.output import OutputPath
 from impact_drake.scenario import scenario_name
 
 
@@ -16,12 +16,16 @@ def add_parser(sub):
         "simulate", help="run a scenario's simulation diagram",
         description="Runs the scenario's Diagram (headless unless --meshcat) and writes "
                     "the Meshcat replay OUT/<scenario>.html, the summary "
-                    "OUT/<scenario>.summary.json (SI units) and PNG plots.")
+                    "OUT/<scenario>.summary.json (SI units) and PNG plots, all or none: "
+                    "they are staged and renamed into place when every one is written.")
     simulate.add_argument("scenario", help="scenario YAML, e.g. diagrams/experiment1.yaml")
     simulate.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
     simulate.add_argument("--meshcat", action="store_true",
                           help="serve live Meshcat, print its URL, keep serving after the run")
+    add_meshcat_host_argument(simulate)
     simulate.add_argument("--record", help="Meshcat replay HTML (default: OUT/<scenario>.html)")
+    simulate.add_argument("--no-record", action="store_true",
+                          help="write no replay; without --meshcat no Meshcat server starts")
     simulate.add_argument("--summary", help="summary JSON (default: OUT/<scenario>.summary.json)")
     simulate.add_argument("--plots", help="directory for PNG plots (default: OUT)")
     simulate.add_argument("--out", default="out", help="output directory (default: out)")
@@ -30,38 +34,55 @@ def add_parser(sub):
 
 
 def run(args):
+    from impact_drake.diagram import MakeSimulationDiagram
     from impact_drake.impact_report import AnalyzeImpact
     from impact_drake.plots import WriteSimulationPlots
+    from impact_drake.scenario import ScenarioWarnings
     from impact_drake.simulation import RunSimulation, Summarize
 
     scenario = load_scenario(args)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {args.duration}")
+    if args.record and args.no_record:
+        raise UsageError(f"--record '{args.record}' and --no-record contradict each other")
     name = scenario_name(args.scenario)
-    out = Path(args.out)
-    # Outputs are checked before simulating; each error names the flag that set the path.
-    record = (check_output_file(args.record, "--record") if args.record
-              else check_output_file(out / f"{name}.html", "--out"))
-    summary_path = (check_output_file(args.summary, "--summary") if args.summary
-                    else check_output_file(out / f"{name}.summary.json", "--out"))
-    plots_dir = (make_output_directory(args.plots, "--plots") if args.plots
-                 else make_output_directory(out, "--out"))
-    meshcat = MakeMeshcat()
+    out = OutputPath("--out", args.out)
+    # Every output is checked before anything is built; each error names its flag.
+    outputs = scenario_outputs(args.scenario, scenario)
+    record = None if args.no_record else (
+        outputs.File("--record", args.record) if args.record
+        else outputs.File("--out", out / f"{name}.html"))
+    summary_path = (outputs.File("--summary", args.summary) if args.summary
+                    else outputs.File("--out", out / f"{name}.summary.json"))
+    plots_dir = (outputs.Directory("--plots", args.plots) if args.plots
+                 else outputs.Directory("--out", out))
+    # Built once headless first, so that an error of the diagram (initial_q outside
+    # the joint limits, a bad controller setting) comes before Meshcat and folders.
+    warnings = ScenarioWarnings(scenario, MakeSimulationDiagram(scenario).scene)
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    meshcat = MakeMeshcat(args.meshcat_host) if (args.meshcat or record) else None
     if args.meshcat:
         print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
-    print(f"Simulating {args.scenario} ...", file=sys.stderr)
-    result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration, record=True)
-    report = AnalyzeImpact(result)
-    summary = Summarize(result, report)
-    record.write_text(meshcat.StaticHtml())
-    write_json(summary_path, summary)
-    plots = WriteSimulationPlots(result, plots_dir, name, report, summary)
+    with outputs.Writing() as staged:
+        print(f"Simulating {args.scenario} ...", file=sys.stderr)
+        result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration,
+                               record=record is not None)
+        report = AnalyzeImpact(result)
+        summary = Summarize(result, report, warnings)
+        if record is not None:
+            staged.WriteText(record, meshcat.StaticHtml())
+        staged.WriteJson(summary_path, summary)
+        with staged.Directory(plots_dir) as staging:
+            plots = [plots_dir / path.name for path in
+                     WriteSimulationPlots(result, staging, name, report, summary)]
     print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
           f"{summary['impact_detected']}; impulse_W "
           f"{[round(x, 4) for x in summary['impulse_W']]} N s; "
           f"impact duration {summary['impact_duration'] * 1e3:.1f} ms; "
           f"peak force {summary['peak_contact_force']:.1f} N")
-    print(f"Meshcat replay: {record}")
+    if record is not None:
+        print(f"Meshcat replay: {record}")
     print(f"Summary:        {summary_path}")
     for plot in plots:
         print(f"Plot:           {plot}")

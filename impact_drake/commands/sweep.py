@@ -4,7 +4,8 @@ import dataclasses
 import os
 import sys
 
-from impact_drake.commands.common import UsageError, make_output_directory, write_json
+from impact_drake.commands.common import UsageError, scenario_outputs
+from impact_drake.output import OutputPath
 
 
 def add_parser(sub):
@@ -25,6 +26,7 @@ def add_parser(sub):
 
 
 def run(args):
+    from impact_drake.sweep.base_scene import base_scenario
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
     from impact_drake.sweep.plots import WriteSweepPlots
 
@@ -36,13 +38,19 @@ def run(args):
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
     jobs = args.jobs or os.cpu_count() or 1
-    out = make_output_directory(args.out, "--out")
-    print(f"Sweep {args.benchmark}: up to {jobs} processes ...", file=sys.stderr)
-    results = RunSweep(benchmark, num_jobs=jobs)
-    results_path = write_json(out / "results.json", results)
-    table_path = out / "table.md"
-    table_path.write_text(FormatTable(results))
-    plots = WriteSweepPlots(results, out)
+    out = OutputPath("--out", args.out)
+    outputs = scenario_outputs(benchmark.scenario, base_scenario(benchmark.scenario))
+    outputs.AddInput(args.benchmark)
+    results_path = outputs.File("--out", out / "results.json")
+    table_path = outputs.File("--out", out / "table.md")
+    plots_dir = outputs.Directory("--out", out)
+    with outputs.Writing() as staged:
+        print(f"Sweep {args.benchmark}: up to {jobs} processes ...", file=sys.stderr)
+        results = RunSweep(benchmark, num_jobs=jobs)
+        staged.WriteJson(results_path, results)
+        staged.WriteText(table_path, FormatTable(results))
+        with staged.Directory(plots_dir) as staging:
+            plots = [plots_dir / path.name for path in WriteSweepPlots(results, staging)]
     summary = results["summary"]["all"]
     print(f"{results['run']['num_impacts']} impacts in {results['run']['wall_time']:.1f} s; "
           "mean average error " + ", ".join(

@@ -14,7 +14,8 @@ from pydrake.common.yaml import yaml_load_typed
 
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
-from impact_drake.scenario import NUM_JOINTS, yaml_error_message
+from impact_drake.scenario import (
+    NUM_JOINTS, ScenarioError, compose_yaml, read_yaml_text, yaml_error_message)
 from impact_drake.sweep.paper import PAPER_VELOCITIES
 
 
@@ -156,6 +157,60 @@ def ValidateBenchmark(benchmark: Benchmark) -> Benchmark:
     return benchmark
 
 
+#: The longest simulated approach of one impact, gap / v_n (s). At the paper's
+#: 0.08-0.18 m/s the 3 cm gaps take 0.2-0.4 s; 10 s already costs minutes of
+#: wall time per impact, and v_n = 1e-6 m/s would take 8 hours of simulated time.
+MAX_APPROACH_TIME = 10.0
+
+
+def CheckBenchmarkVelocities(benchmark: Benchmark) -> Benchmark:
+    """Checks each impact's reference velocity v = -v_n n + v_t t against the
+    base scene at its configuration's initial_q; BenchmarkError naming the
+    entry when
+      - the approach gap / v_n is longer than MAX_APPROACH_TIME, or
+      - |v| exceeds sum_i |u . J_i| v_max_i (u = v / |v|, J the tool tip's
+        translational Jacobian, v_max the joint velocity limits): no joint
+        velocity within the limits moves the tip that fast along u.
+    The second bound is necessary, not sufficient (it ignores the tool's
+    orientation task), so a velocity that passes may still saturate a joint.
+    """
+    from impact_drake.robot import joint_velocity_limits
+    from impact_drake.sweep.base_scene import base_scene, scene_kinematics
+
+    scene = base_scene(benchmark.scenario)
+    n = scene.wall_normal_W
+    tangent = np.asarray(benchmark.tangential.tangential_direction_W, float)
+    _, v_max = joint_velocity_limits(scene.controller_model.plant,
+                                     scene.controller_model.robot)
+    q_of = {c.name: np.asarray(c.initial_q, float) for c in benchmark.configurations}
+    t = benchmark.tangential
+    entries = [(f"normal_velocities[{i}]", c.name, v_n, 0.0)
+               for c in benchmark.configurations
+               for i, v_n in enumerate(benchmark.normal_velocities)]
+    entries += [(f"tangential.tangential_velocities[{i}]", t.configuration,
+                 t.normal_velocity, v_t) for i, v_t in enumerate(t.tangential_velocities)]
+    for entry, name, v_n, v_t in entries:
+        q = q_of[name]
+        kinematics = scene_kinematics(benchmark.scenario, q, np.zeros(len(q)))
+        gap = float(n @ (kinematics.contact_point_W - scene.wall_point_W))
+        if gap > 0 and gap / v_n > MAX_APPROACH_TIME:
+            raise BenchmarkError(
+                f"'{entry if entry.startswith('normal') else 'tangential.normal_velocity'}' "
+                f"= {v_n:g} m/s: the {gap:.3f} m approach of configuration "
+                f"'{name}' would take {gap / v_n:.3g} s of simulated time, more than "
+                f"{MAX_APPROACH_TIME:g} s; use at least {gap / MAX_APPROACH_TIME:.3g} m/s")
+        velocity = -v_n * n + v_t * tangent
+        speed = float(np.linalg.norm(velocity))
+        J = kinematics.J[:, kinematics.actuated_velocity_indices]
+        reach = float(np.abs((velocity / speed) @ J) @ v_max)
+        if speed > reach:
+            raise BenchmarkError(
+                f"'{entry}': {speed:g} m/s is beyond the joints' reach at configuration "
+                f"'{name}': no joint velocity within the limits moves the tool tip faster "
+                f"than {reach:.3f} m/s in that direction")
+    return benchmark
+
+
 def LoadBenchmark(filename: str | Path) -> Benchmark:
     """Loads and validates a benchmark YAML file; BenchmarkError names the problem."""
     path = Path(filename)
@@ -163,8 +218,13 @@ def LoadBenchmark(filename: str | Path) -> Benchmark:
         raise BenchmarkError(f"benchmark '{filename}' is a directory, not a YAML file")
     if not path.is_file():
         raise BenchmarkError(f"benchmark file '{filename}' not found")
+    try:  # the size cap and duplicate keys, which yaml_load_typed lets pass
+        text = read_yaml_text(path, f"'{filename}'")
+        compose_yaml(text, f"'{filename}'")
+    except ScenarioError as error:
+        raise BenchmarkError(str(error)) from None
     try:
-        benchmark = yaml_load_typed(schema=Benchmark, filename=str(path), defaults=Benchmark())
+        benchmark = yaml_load_typed(schema=Benchmark, data=text, defaults=Benchmark())
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         hint = ("; it looks like a scenario (impact-drake simulate), not a benchmark such "
                 "as diagrams/benchmark.yaml" if "'directives'" in str(error) else "")
@@ -176,4 +236,4 @@ def LoadBenchmark(filename: str | Path) -> Benchmark:
         raise BenchmarkError(f"'scenario': file '{benchmark.scenario}' not found "
                              f"(looked at {scenario_path})")
     benchmark.scenario = str(scenario_path)
-    return ValidateBenchmark(benchmark)
+    return CheckBenchmarkVelocities(ValidateBenchmark(benchmark))
