@@ -392,3 +392,23 @@ def test_headless_runs_start_no_meshcat(capsys, tmp_path, no_meshcat):
 def test_record_and_no_record_contradict(capsys, tmp_path, no_meshcat):
     assert_bad_input(*run(capsys, "simulate", scenario_file(tmp_path, ""), "--record",
                           tmp_path / "r.html", "--no-record")[::2], "--record", "--no-record")
+
+
+def test_qp_failing_every_tick_is_an_error(capsys, tmp_path, monkeypatch, no_meshcat):
+    """The all-ticks-failed check on a real run, the failures counted as the
+    controller would if every solve failed."""
+    import dataclasses
+
+    from impact_drake.systems.impact_aware_qp_controller import ImpactAwareQpController
+
+    real = ImpactAwareQpController.GetStatistics
+
+    def every_tick_failed(self, context):
+        stats = real(self, context)
+        return dataclasses.replace(stats, failures=stats.steps)
+
+    monkeypatch.setattr(ImpactAwareQpController, "GetStatistics", every_tick_failed)
+    scenario = scenario_file(tmp_path, "", base=EXPERIMENT)
+    assert_bad_input(*run(capsys, "simulate", scenario, "--no-record", "--out", tmp_path / "o")
+                     [::2], "the QP failed on every one of its 20 ticks")
+    assert not (tmp_path / "o").exists()
