@@ -70,8 +70,8 @@ def _check_directory(flag: str, directory: Path) -> None:
     for parent in (directory, *directory.parents):
         if parent.exists():
             if not parent.is_dir():
-                raise OutputError(f"{flag} '{directory}': '{parent}' is a file, "
-                                  "not a directory")
+                where = "" if parent == directory else f": '{parent}'"
+                raise OutputError(f"{flag} '{directory}'{where} is a file, not a directory")
             if not os.access(parent, os.W_OK | os.X_OK):
                 raise OutputError(f"{flag} '{directory}': '{parent}' is not writable")
             return
