@@ -208,15 +208,16 @@ def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
         _require_number(f"{prefix}.{name}", getattr(config, name), -math.inf)
 
 
-def check_impact_duration(name: str, impact_duration: float, control_period: float) -> None:
+def check_impact_duration(name: str, impact_duration: float, control_period: float,
+                          whose: str = "") -> None:
     """ScenarioError naming `name` when the impact duration dt of eq. 14 (the
     peak force a iota / dt) is shorter than one control period: no controller
     tick sees such a contact (the papers' dt is 18 ms, the measured contacts
     here 4-12 ms), and the force bound grows as 1 / dt until the QP overflows
-    (dt = 1e-300 fails every tick)."""
+    (dt = 1e-300 fails every tick). `whose` names the control period's owner."""
     if not impact_duration >= control_period:  # also NaN
-        raise ScenarioError(f"{name} must be >= one control period ({control_period:g} s), "
-                            f"got {describe_value(impact_duration)}")
+        raise ScenarioError(f"{name} must be >= one control period{whose} "
+                            f"({control_period:g} s), got {describe_value(impact_duration)}")
 
 
 def ValidateScenario(scenario):

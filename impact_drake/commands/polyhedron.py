@@ -84,9 +84,10 @@ def _parameters(args, scenario):
         raise UsageError(f"{_FLAGS[error.field]}: {error}") from None
     try:
         check_impact_duration("--impact-duration", args.impact_duration,
-                              scenario.controller.control_period)
+                              scenario.controller.control_period,
+                              whose=" of the --scenario controller")
     except ScenarioError as error:
-        raise UsageError(f"{error} (the --scenario controller's)") from None
+        raise UsageError(str(error)) from None
     return parameters
 
 
