@@ -180,7 +180,7 @@ def describe_value(value, limit: int = 8) -> str:
         more = f", ... ({len(entries)} entries)" if len(entries) > limit else ""
         return f"[{shown}{more}]"
     if isinstance(value, float):
-        return f"{value:g}"
+        return f"{value + 0.0:g}"  # + 0.0: no "-0"
     return _shorten(str(value), 80)
 
 
