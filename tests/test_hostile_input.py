@@ -60,13 +60,20 @@ def no_meshcat(monkeypatch):
 
 # --- 1. An output path can never destroy an input -------------------------------------
 
-@pytest.mark.parametrize("flag", ["--summary", "--record"])
-def test_output_path_equal_to_scenario_is_refused(capsys, tmp_path, no_meshcat, flag):
+def _assert_output_on_scenario_is_refused(capsys, tmp_path, flag):
     scenario = scenario_file(tmp_path, "")
     text = scenario.read_text()
     code, _, err = run(capsys, "simulate", scenario, flag, scenario, "--out", tmp_path / "o")
     assert_bad_input(code, err, flag, str(scenario), "is an input")
     assert scenario.read_text() == text and not (tmp_path / "o").exists()
+
+
+def test_summary_path_equal_to_scenario_is_refused(capsys, tmp_path, no_meshcat):
+    _assert_output_on_scenario_is_refused(capsys, tmp_path, "--summary")
+
+
+def test_record_path_equal_to_scenario_is_refused(capsys, tmp_path, no_meshcat):
+    _assert_output_on_scenario_is_refused(capsys, tmp_path, "--record")
 
 
 def test_summary_path_equal_to_base_scenario_is_refused(capsys, tmp_path, no_meshcat):
