@@ -3,8 +3,9 @@
 import dataclasses
 import sys
 
-from impact_drake.commands.common import (
-    add_batch_arguments, check_batch_arguments, make_output_directory, write_json)
+from impact_drake.commands.common import add_batch_arguments, check_batch_arguments
+from impact_drake.output import OutputPath, OutputSet
+from impact_drake.scenario import ScenarioFiles
 
 
 def add_parser(sub):
@@ -31,14 +32,20 @@ def run(args):
     campaign = LoadCampaign(args.campaign)
     if args.repetitions is not None:
         campaign = dataclasses.replace(campaign, repetitions=args.repetitions)
-    out = make_output_directory(args.out, "--out")
-    print(f"Faults {args.campaign}: {args.scheduler or f'up to {jobs} processes'} ...",
-          file=sys.stderr)
-    results = RunCampaign(campaign, num_jobs=jobs, scheduler=args.scheduler)
-    results_path = write_json(out / "results.json", to_json(results))
-    table_path = out / "table.md"
-    table_path.write_text(FormatTable(results))
-    plot_path = WriteMarginPlot(results, out / "violation_margin.png")
+    out = OutputPath("--out", args.out)
+    outputs = OutputSet(inputs=[args.campaign, *(path for form in campaign.forms
+                                                 for path in ScenarioFiles(form.scenario))])
+    results_path = outputs.File("--out", out / "results.json")
+    table_path = outputs.File("--out", out / "table.md")
+    plots_dir = outputs.Directory("--out", out)
+    with outputs.Writing() as staged:
+        print(f"Faults {args.campaign}: {args.scheduler or f'up to {jobs} processes'} ...",
+              file=sys.stderr)
+        results = RunCampaign(campaign, num_jobs=jobs, scheduler=args.scheduler)
+        staged.WriteJson(results_path, to_json(results))
+        staged.WriteText(table_path, FormatTable(results))
+        with staged.Directory(plots_dir) as staging:
+            plot_path = plots_dir / WriteMarginPlot(results, staging / "violation_margin.png").name
     violating = sum(bool(r.violations) for r in results.impacts)
     print(f"{results.run.num_impacts} impacts in {results.run.wall_time:.1f} s; "
           f"{violating} with a violation")

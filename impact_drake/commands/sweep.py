@@ -4,7 +4,8 @@ import dataclasses
 import sys
 
 from impact_drake.commands.common import (
-    add_batch_arguments, check_batch_arguments, make_output_directory, write_json)
+    add_batch_arguments, check_batch_arguments, scenario_outputs)
+from impact_drake.output import OutputPath
 
 
 def add_parser(sub):
@@ -22,6 +23,7 @@ def add_parser(sub):
 
 
 def run(args):
+    from impact_drake.sweep.base_scene import base_scenario
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
     from impact_drake.sweep.plots import WriteSweepPlots
 
@@ -29,14 +31,20 @@ def run(args):
     benchmark = LoadBenchmark(args.benchmark)
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
-    out = make_output_directory(args.out, "--out")
-    where = args.scheduler or f"up to {jobs} processes"
-    print(f"Sweep {args.benchmark}: {where} ...", file=sys.stderr)
-    results = RunSweep(benchmark, num_jobs=jobs, scheduler=args.scheduler)
-    results_path = write_json(out / "results.json", results)
-    table_path = out / "table.md"
-    table_path.write_text(FormatTable(results))
-    plots = WriteSweepPlots(results, out)
+    out = OutputPath("--out", args.out)
+    outputs = scenario_outputs(benchmark.scenario, base_scenario(benchmark.scenario))
+    outputs.AddInput(args.benchmark)
+    results_path = outputs.File("--out", out / "results.json")
+    table_path = outputs.File("--out", out / "table.md")
+    plots_dir = outputs.Directory("--out", out)
+    with outputs.Writing() as staged:
+        where = args.scheduler or f"up to {jobs} processes"
+        print(f"Sweep {args.benchmark}: {where} ...", file=sys.stderr)
+        results = RunSweep(benchmark, num_jobs=jobs, scheduler=args.scheduler)
+        staged.WriteJson(results_path, results)
+        staged.WriteText(table_path, FormatTable(results))
+        with staged.Directory(plots_dir) as staging:
+            plots = [plots_dir / path.name for path in WriteSweepPlots(results, staging)]
     summary = results["summary"]["all"]
     print(f"{results['run']['num_impacts']} impacts in {results['run']['wall_time']:.1f} s; "
           "mean average error " + ", ".join(
