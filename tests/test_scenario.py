@@ -342,13 +342,6 @@ def test_scenario_files_lists_the_file_and_its_bases(tmp_path):
         (tmp_path / "a.yaml").resolve()]
 
 
-@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
-def test_shipped_scenarios_have_no_warnings(path):
-    from impact_drake.scene import MakeScene
-    scenario = LoadScenario(path)
-    assert ScenarioWarnings(scenario, MakeScene(scenario)) == []
-
-
 @pytest.mark.parametrize("aware_distance, offset, warned", [
     (0.10, -0.05, False), (0.05, -0.05, True), (0.03, -0.05, True), (0.03, 0.05, False)])
 def test_aware_constraints_off_at_contact_warns(experiment, aware_distance, offset, warned):

@@ -14,7 +14,9 @@ import pytest
 import yaml
 
 from impact_drake.paths import DIAGRAMS_DIR
-from impact_drake.scenario import ImpactAwareQpConfig, LoadScenario, Scenario
+from impact_drake.scenario import (
+    ImpactAwareQpConfig, LoadScenario, Scenario, ScenarioWarnings)
+from impact_drake.scene import MakeScene
 from impact_drake.simulation import RunSimulation
 
 SMOKE_DURATION = 0.05
@@ -58,3 +60,9 @@ def test_scenario_builds_and_runs_toward_the_wall(path):
         period = scenario.controller.control_period
         assert stats.steps >= int(SMOKE_DURATION / period)
         assert stats.failures == 0
+
+
+@pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda path: path.stem)
+def test_shipped_scenario_has_no_warnings(path):
+    scenario = LoadScenario(path)
+    assert ScenarioWarnings(scenario, MakeScene(scenario)) == []
