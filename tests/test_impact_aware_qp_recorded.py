@@ -1,0 +1,105 @@
+"""ImpactAwareQp against ticks recorded in closed loop (tests/data/qp_ticks.npz,
+written by tests/data/record_qp_ticks.py at commit fe63295, before the speed
+work on the tick): at each recorded input the program gives the recorded
+output to 1e-9, in the robust and the lambda form, with OSQP and DAQP; and on
+the 104 recorded ticks of the robust DAQP run (approach, aware constraints
+with and without slack, detection, retract) OSQP solves the same program to
+its tolerance."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from impact_drake.impact_aware_qp import ImpactAwareQp
+from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.scenario import LoadScenario, ResolvePolyhedronParameters
+from impact_drake.scene import MakeScene
+
+FIXTURE = Path(__file__).parent / "data" / "qp_ticks.npz"
+FORMS = {"robust": "experiment1.yaml", "lambda": "experiment1_lambda.yaml"}
+CASES = [f"{form}_{solver}" for form in FORMS for solver in ("osqp", "daqp")]
+ATOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    with np.load(FIXTURE) as data:
+        return {key: data[key] for key in data.files}
+
+
+@pytest.fixture(scope="module")
+def scene(experiment):
+    return MakeScene(experiment)
+
+
+def flat(p):
+    """AwarePredictions in the fixture's layout; NaN when None."""
+    if p is None:
+        return np.full(26, np.nan)
+    return np.concatenate([[p.approach_speed], p.impulsive_torque_bound,
+                           p.post_impact_velocity_bound, p.joint_velocity_jump,
+                           p.chosen_impulse, [p.normal_velocity_slack]])
+
+
+def make_qp(scene, form, solver):
+    """The program exactly as MakeSimulationDiagram builds it for `form`."""
+    base = LoadScenario(DIAGRAMS_DIR / FORMS[form])
+    scenario = dataclasses.replace(base, controller=dataclasses.replace(base.controller,
+                                                                        solver=solver))
+    config = scenario.controller
+    normal = scene.wall_normal_W
+    return ImpactAwareQp(scene.controller_model, normal,
+                         scene.wall_point_W + config.expected_wall_offset * normal,
+                         scenario.initial_q, config, ResolvePolyhedronParameters(scenario))
+
+
+def ticks(recorded, case):
+    """The recorded ticks of `case` as a list of {field: value}."""
+    fields = {key.split("__")[1] for key in recorded if key.startswith(case + "__")}
+    count = len(recorded[f"{case}__now"])
+    return [{field: recorded[f"{case}__{field}"][i] for field in fields} for i in range(count)]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_program_gives_the_recorded_ticks(scene, recorded, case):
+    form, solver = case.split("_")
+    qp = make_qp(scene, form, solver)
+    recorded_ticks = ticks(recorded, case)
+    assert any(t["aware"] for t in recorded_ticks)
+    assert any(t["retract_start"] >= 0 for t in recorded_ticks)
+    for t in recorded_ticks:
+        result = qp.Step(t["q"], t["v"], float(t["now"]), float(t["retract_start"]),
+                         t["warm_start"])
+        where = f"{case} at t = {float(t['now']):.3f} s"
+        assert (result.solved, result.aware) == (bool(t["solved"]), bool(t["aware"])), where
+        for field in ("x", "q_next", "v_next", "expected_torque"):
+            np.testing.assert_allclose(getattr(result, field), t[field], rtol=0, atol=ATOL,
+                                       err_msg=f"{field}, {where}")
+        assert abs(result.normal_velocity - t["normal_velocity"]) <= ATOL, where
+        np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=0,
+                                   atol=ATOL, err_msg=f"predictions, {where}")
+
+
+def test_daqp_and_osqp_agree_on_the_recorded_ticks(scene, recorded):
+    """OSQP (eps 1e-5) against DAQP (an exact active-set solution) on the same
+    inputs: the same plan (aware or not) and the tool's normal velocity and
+    the predictions at it to OSQP's tolerance."""
+    daqp, osqp = make_qp(scene, "robust", "daqp"), make_qp(scene, "robust", "osqp")
+    recorded_ticks = ticks(recorded, "robust_daqp")
+    assert len(recorded_ticks) >= 100
+    aware = 0
+    for t in recorded_ticks:
+        inputs = (t["q"], t["v"], float(t["now"]), float(t["retract_start"]), t["warm_start"])
+        reference, other = daqp.Step(*inputs), osqp.Step(*inputs)
+        where = f"t = {float(t['now']):.3f} s"
+        assert reference.solved and other.solved, where
+        assert reference.aware == other.aware, where
+        aware += reference.aware
+        np.testing.assert_allclose(other.x[:7], reference.x[:7], rtol=0, atol=1e-2,
+                                   err_msg=where)
+        assert abs(other.normal_velocity - reference.normal_velocity) <= 1e-5, where
+        np.testing.assert_allclose(flat(other.predictions), flat(reference.predictions),
+                                   rtol=0, atol=1e-3, err_msg=where)
+    assert aware >= 20
