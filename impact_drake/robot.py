@@ -17,6 +17,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
     JacobianWrtVariable, ModelInstanceIndex, RigidBody)
 
+_ORIGIN = np.zeros(3)
+
 
 @dataclass(frozen=True)
 class ImpactPointKinematics:
@@ -150,6 +152,7 @@ class RobotImpactModel:
         self._actuated = actuated_velocity_indices(plant, instances)
         self._actuated.flags.writeable = False
         self._context = plant.CreateDefaultContext()
+        self._checked_frame = None  # the frame CalcFromContextWithFrame accepted
 
     @property
     def plant(self):
@@ -178,10 +181,9 @@ class RobotImpactModel:
         self._plant.SetVelocities(self._context, v)
         return self.CalcFromContext(self._context)
 
-    def CalcFromContext(self, plant_context):
+    def CalcFromContext(self, plant_context) -> ImpactPointKinematics:
         """Evaluates at the state of `plant_context` (a context of the plant)."""
         plant, frame_B, world = self._plant, self._frame_B, self._world
-        v = plant.GetVelocities(plant_context)
         J = plant.CalcJacobianTranslationalVelocity(
             plant_context, JacobianWrtVariable.kV, frame_B, self._p_BC,
             world, world)
@@ -190,8 +192,40 @@ class RobotImpactModel:
             world, world)
         p_WC = plant.CalcPointsPositions(plant_context, frame_B, self._p_BC,
                                          world)
+        return self._kinematics(plant_context, J, Jdot_v.reshape(3), p_WC.reshape(3))
+
+    def CalcFromContextWithFrame(self, plant_context, frame) -> tuple[
+            ImpactPointKinematics, "FrameKinematics"]:
+        """(CalcFromContext, CalcFrameKinematics of `frame`) in one pass, for a
+        frame F fixed on the contact body with its origin at the contact point C
+        (the tool tip): F's spatial Jacobian and bias acceleration at C hold J
+        and Jdot_v as their translational rows. ValueError for another frame."""
+        if frame.index() != self._checked_frame:
+            self._check_frame_at_contact(frame)
+        plant, world = self._plant, self._world
+        J_V = plant.CalcJacobianSpatialVelocity(
+            plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
+        bias = plant.CalcBiasSpatialAcceleration(
+            plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
+        X_WF = frame.CalcPoseInWorld(plant_context)
+        Jdot_v = bias.translational()
+        point = self._kinematics(plant_context, J_V[3:], Jdot_v, X_WF.translation())
+        return point, FrameKinematics(X_WF=X_WF, J=J_V,
+                                      Jdot_v=np.concatenate([bias.rotational(), Jdot_v]))
+
+    def _check_frame_at_contact(self, frame):
+        X_BF = frame.GetFixedPoseInBodyFrame()
+        if frame.body().index() != self._body.index() or not np.allclose(
+                X_BF.translation(), self._p_BC.reshape(3), rtol=0, atol=1e-12):
+            raise ValueError(f"frame {frame.name()!r} is not at the contact point "
+                             f"{self._p_BC.reshape(3).tolist()} of body {self._body.name()!r}")
+        self._checked_frame = frame.index()
+
+    def _kinematics(self, plant_context, J, Jdot_v, p_WC):
+        plant = self._plant
+        v = plant.GetVelocities(plant_context)
         # CRB: the moving bodies' spatial inertia about Wo, shifted to the COM.
-        M_SWo_W = plant.CalcSpatialInertia(plant_context, world, self._moving)
+        M_SWo_W = plant.CalcSpatialInertia(plant_context, self._world, self._moving)
         com_W = M_SWo_W.get_com()
         M_SScm_W = M_SWo_W.Shift(com_W)
         return ImpactPointKinematics(
@@ -199,8 +233,8 @@ class RobotImpactModel:
             v=v,
             M=plant.CalcMassMatrix(plant_context),
             J=J,
-            Jdot_v=Jdot_v.reshape(3),
-            contact_point_W=p_WC.reshape(3),
+            Jdot_v=Jdot_v,
+            contact_point_W=p_WC,
             contact_velocity_W=J @ v,
             mass=float(M_SWo_W.get_mass()),
             com_W=com_W,
@@ -286,9 +320,9 @@ def CalcFrameKinematics(plant, plant_context, frame):
     """Evaluates a FrameKinematics for `frame` at the state of `plant_context`."""
     world = plant.world_frame()
     J = plant.CalcJacobianSpatialVelocity(
-        plant_context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
     bias = plant.CalcBiasSpatialAcceleration(
-        plant_context, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
     return FrameKinematics(X_WF=frame.CalcPoseInWorld(plant_context), J=J,
                            Jdot_v=np.concatenate([bias.rotational(), bias.translational()]))
 

@@ -20,7 +20,10 @@ from impact_drake.scene import MakeScene
 FIXTURE = Path(__file__).parent / "data" / "qp_ticks.npz"
 FORMS = {"robust": "experiment1.yaml", "lambda": "experiment1_lambda.yaml"}
 CASES = [f"{form}_{solver}" for form in FORMS for solver in ("osqp", "daqp")]
-ATOL = 1e-9
+#: "To 1e-9": absolute, and relative for the large entries (the slack column
+#: sigma / dt reaches ~400, where 1e-9 absolute would be 2.5e-12 relative,
+#: below what a change of rounding in the coefficients keeps).
+ATOL = RTOL = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -75,10 +78,11 @@ def test_the_program_gives_the_recorded_ticks(scene, recorded, case):
         where = f"{case} at t = {float(t['now']):.3f} s"
         assert (result.solved, result.aware) == (bool(t["solved"]), bool(t["aware"])), where
         for field in ("x", "q_next", "v_next", "expected_torque"):
-            np.testing.assert_allclose(getattr(result, field), t[field], rtol=0, atol=ATOL,
+            np.testing.assert_allclose(getattr(result, field), t[field], rtol=RTOL, atol=ATOL,
                                        err_msg=f"{field}, {where}")
-        assert abs(result.normal_velocity - t["normal_velocity"]) <= ATOL, where
-        np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=0,
+        assert result.normal_velocity == pytest.approx(t["normal_velocity"], rel=RTOL,
+                                                       abs=ATOL), where
+        np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=RTOL,
                                    atol=ATOL, err_msg=f"predictions, {where}")
 
 

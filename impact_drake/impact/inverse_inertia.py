@@ -12,7 +12,7 @@ The module also holds the small validation and Cholesky helpers shared by
 
 import numpy as np
 
-from impact_drake.impact.linalg import skew
+from impact_drake.impact.linalg import symmetric_3x3_inverse
 
 # Relative tolerance for the symmetry check of matrices that should be
 # symmetric (a mass matrix from Drake is symmetric to rounding only).
@@ -111,13 +111,30 @@ def rigid_body_inverse_inertia(mass, inertia_com, r):
     return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)
 
 
-def rigid_body_inverse_inertia_unchecked(mass, inertia_com, r):
+def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
+                                         r: np.ndarray) -> np.ndarray:
     """rigid_body_inverse_inertia without input validation, for values a
-    plant computed at every control tick (eq. 20 / the QP paper's eq. 24)."""
-    # -r^ I^-1 r^ = (r^)^T I^-1 r^ = X^T X with X = L^-1 r^ and I = L L^T:
-    # symmetric by construction.
-    X = np.linalg.solve(np.linalg.cholesky(inertia_com), skew(r))
-    return np.eye(3) / mass + X.T @ X
+    plant computed at every control tick (eq. 20 / the QP paper's eq. 24), in
+    plain floats: 1/m 1 + r^T^ P r^ with P = I^-1 (symmetric, adjugate), the
+    upper triangle mirrored so that W is symmetric by construction. ValueError
+    when det I <= 0 (I not positive definite)."""
+    P, det = symmetric_3x3_inverse(inertia_com)
+    if not det > 0.0:
+        raise ValueError(f"inertia_com is not positive definite: det = {det!r}")
+    x, y, z = np.asarray(r, float).tolist()
+    # T = P r^ (r^ = skew(r)), then W_ij = delta_ij / m + (r^T^ T)_ij.
+    (p00, p01, p02), (_, p11, p12), (_, _, p22) = P
+    t00, t01, t02 = p01 * z - p02 * y, p02 * x - p00 * z, p00 * y - p01 * x
+    t10, t11, t12 = p11 * z - p12 * y, p12 * x - p01 * z, p01 * y - p11 * x
+    t20, t21, t22 = p12 * z - p22 * y, p22 * x - p02 * z, p02 * y - p12 * x
+    inverse_mass = 1.0 / mass
+    w00 = inverse_mass + z * t10 - y * t20
+    w01 = z * t11 - y * t21
+    w02 = z * t12 - y * t22
+    w11 = inverse_mass + x * t21 - z * t01
+    w12 = x * t22 - z * t02
+    w22 = inverse_mass + y * t02 - x * t12
+    return np.array([[w00, w01, w02], [w01, w11, w12], [w02, w12, w22]])
 
 
 def inverse_inertia_crb(mass, com_W, inertia_com_W, contact_point_W):

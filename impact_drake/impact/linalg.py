@@ -11,6 +11,19 @@ def skew(p):
                      [-p[1], p[0], 0.0]])
 
 
+def symmetric_3x3_inverse(A) -> tuple[list, float]:
+    """(A^-1 as nested lists, det A) of a symmetric 3x3 A, by its adjugate in
+    plain floats (A^-1 = adj(A) / det A, symmetric by construction); for the
+    3x3 matrices a controller inverts every tick, where numpy's per-call
+    overhead exceeds the arithmetic. No check: the caller tests det A."""
+    (a, b, c), (_, d, e), (_, _, f) = A.tolist()
+    co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
+    co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * co_a + b * co_b + c * co_c
+    return [[co_a / det, co_b / det, co_c / det], [co_b / det, co_d / det, co_e / det],
+            [co_c / det, co_e / det, co_f / det]] if det != 0.0 else None, det
+
+
 def unit_vector(v, name="vector"):
     """v / ||v||; raises ValueError naming `name` if v is zero or not finite."""
     v = np.asarray(v, dtype=float).reshape(-1)

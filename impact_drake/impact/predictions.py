@@ -13,7 +13,7 @@ from impact_drake.impact.impulses import (
     check_restitution, classical_impulse, normal_impulse)
 from impact_drake.impact.inverse_inertia import (
     as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm)
-from impact_drake.impact.linalg import unit_vector
+from impact_drake.impact.linalg import symmetric_3x3_inverse, unit_vector
 
 
 class SingularConfigurationError(ValueError):
@@ -45,14 +45,25 @@ def check_not_singular(J, max_condition=1e8):
     return _raise_if_singular(J @ J.T, max_condition)
 
 
-def task_space_jump_map(J, W, max_condition=1e8):
+def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
     """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
     paper's eq. 15). No input validation, for values a plant computed at every
     control tick; raises SingularConfigurationError when cond(J J^T) >
-    max_condition."""
+    max_condition.
+
+    For the 3-row J of a contact point, (J J^T)^-1 comes from its adjugate in
+    plain floats, and cond(J J^T) <= tr^3 / (4 det) (lambda_max <= tr,
+    lambda_min >= 4 det / tr^2) spares the eigenvalues unless that bound
+    exceeds max_condition."""
     JJt = J @ J.T
-    _raise_if_singular(JJt, max_condition)
-    return J.T @ np.linalg.solve(JJt, W)
+    if JJt.shape != (3, 3):
+        _raise_if_singular(JJt, max_condition)
+        return J.T @ np.linalg.solve(JJt, W)
+    inverse, det = symmetric_3x3_inverse(JJt)
+    trace = float(JJt[0, 0] + JJt[1, 1] + JJt[2, 2])
+    if not (det > 0.0 and trace**3 <= 4.0 * det * max_condition):
+        _raise_if_singular(JJt, max_condition)
+    return J.T @ (np.array(inverse) @ W)
 
 
 def predict_classical(M, J, impulse):
