@@ -156,6 +156,8 @@ class ImpactAwareQp:
         self._position_limits = joint_position_limits(plant, model_instance)
         self._velocity_limits = joint_velocity_limits(plant, model_instance)
         self._effort = joint_effort_limits(plant, model_instance)
+        self._acceleration_bounds = rows.JointAccelerationBounds(
+            self._position_limits, self._velocity_limits, config.acceleration_limit, self.dt)
         plant.SetPositions(self._plant_context, model_instance, self.q0)
         self._R_WT0 = tool_frame.CalcPoseInWorld(self._plant_context).rotation()
         #: The expected torque at rest: the model's gravity torque at q0.
@@ -176,6 +178,7 @@ class ImpactAwareQp:
         # K_mu, fixed by n, mu and the discretisation (eq. 7).
         self._K = friction_cone_generators(self._normal, None, p.friction, p.num_generators,
                                            p.approximation)
+        self._K_norms = np.linalg.norm(self._K, axis=0)
         # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
         N = self._K.shape[1] if c.impact_aware and not c.robust else 0
         self._num_lambda = N
@@ -198,11 +201,14 @@ class ImpactAwareQp:
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
             np.full(num_rows, np.inf), x)
         self._prog = prog
-        # The row coefficients, rewritten in place every tick; the aware block
-        # (rows n:) stays zero and unbounded while it is off.
+        # The row coefficients and the box, rewritten in place every tick; the
+        # aware block (rows n:) stays zero and unbounded while it is off.
         self._A = np.zeros((num_rows, self._num_x))
         self._lower = np.full(num_rows, -np.inf)
         self._upper = np.full(num_rows, np.inf)
+        self._box_lower = np.zeros(self._num_x)  # lambda, slack >= 0
+        self._box_upper = np.zeros(self._num_x)  # <= 0 while the aware rows are off
+        self._aware_rows_written = False
         # The aware maps of eqs. 29-32 stacked into one template (eqs. 26-28),
         # d + d_qdd q_ddot + J_Delta iota within [lo, hi]: their constant parts.
         self._maps_d_qdd = np.zeros((2 * n + centroidal, n))
@@ -217,10 +223,16 @@ class ImpactAwareQp:
             c_bar = np.asarray(c.com_velocity_bounds, float)
             self._maps_lower = np.concatenate([self._maps_lower, -L_bar, -c_bar])
             self._maps_upper = np.concatenate([self._maps_upper, L_bar, c_bar])
-        w = c.weights
+        w, k = c.weights, c.task_gains
         self._weights = w
-        self._regularization = 2.0 * w["regularization"] * np.eye(self._num_x)
-        self._Q = self._regularization.copy()
+        # The task cost (eq. 5) in the tool frame's 6 rows [J_w; J] (see
+        # _task_cost): per-row weights 2 w, gains on J v and the targets' gains.
+        self._row_weights = np.repeat([2.0 * w["orientation"], 2.0 * w["contact_velocity"]], 3)
+        self._row_weights_column = self._row_weights[:, None]
+        self._row_velocity_gains = np.repeat(
+            [2.0 * k["orientation"], k["contact_velocity"]], 3)
+        self._q_ddot_diagonal = 2.0 * w["regularization"] + 2.0 * w["posture"]
+        self._Q = 2.0 * w["regularization"] * np.eye(self._num_x)
         self._b = np.zeros(self._num_x)
         self._options = SolverOptions()
         if c.solver == "osqp":
@@ -231,6 +243,7 @@ class ImpactAwareQp:
             self._solver = DaqpSolver()
         else:
             self._solver = ClarabelSolver()
+        self._check_osqp_status = c.solver == "osqp"
         self._result = MathematicalProgramResult()
 
     # ------------------------------------------------------------------
@@ -254,10 +267,7 @@ class ImpactAwareQp:
         if solved:
             qdd = x[:n]
         else:
-            box = rows.joint_acceleration_bounds(q, v, self._position_limits,
-                                                 self._velocity_limits,
-                                                 self._config.acceleration_limit, dt)
-            qdd = np.clip(-v / dt, *box)
+            qdd = np.clip(-v / dt, *self._acceleration_bounds(q, v))
             x = np.concatenate([qdd, np.zeros(self._num_lambda + self._num_slack)])
         v_next = v + qdd * dt
         if plan is None:
@@ -269,71 +279,68 @@ class ImpactAwareQp:
                       plan.point.M @ qdd + plan.h, predictions)
 
     def _plan(self, q, v, now, retract_start):
-        """Kinematics at (q, v) and the program's coefficients for this tick."""
-        c, dt, N = self._config, self.dt, self._num_lambda
+        """Kinematics at (q, v) and the program's coefficients for this tick,
+        written into the arrays the program is updated from."""
+        c, dt, n, N = self._config, self.dt, self.n, self._num_lambda
         plant, ctx = self._plant, self._plant_context
         plant.SetPositions(ctx, self._instance, q)
         plant.SetVelocities(ctx, self._instance, v)
-        point = self._impact_model.CalcFromContext(ctx)
-        tool = CalcFrameKinematics(plant, ctx, self._tool_frame)
+        point, tool = self._impact_model.CalcFromContextWithFrame(ctx, self._tool_frame)
         h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)  # C v - tau_g
         plan = _Plan(point=point, h=h)
+        J_n = self._normal @ point.J
         plan.c0, plan.g = rows.normal_velocity_prediction(
-            self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
+            J_n, v, self._normal @ point.Jdot_v, dt)
         distance = self._normal @ (point.contact_point_W - self._wall_point)
-        plan.aware = bool(c.impact_aware and retract_start < 0 and distance <= c.aware_distance)
-        plan.Q, plan.b = self._task_cost(point, tool, q, v,
-                                         self._target_velocity(now, retract_start), plan.aware)
-        n, A, lower, upper = self.n, self._A, self._lower, self._upper
+        plan.aware = aware = bool(c.impact_aware and retract_start < 0
+                                  and distance <= c.aware_distance)
+        self._task_cost(tool, q, v, self._target_velocity(now, retract_start), aware)
+        A, lower, upper = self._A, self._lower, self._upper
         A[:n, :n] = point.M  # torque limits (eq. 2): -tau_max <= M q_ddot + h <= tau_max
-        np.subtract(-self._effort, plan.h, out=lower[:n])
-        np.subtract(self._effort, plan.h, out=upper[:n])
-        lambda_upper = 0.0
-        if plan.aware:
-            block = self._aware_rows(plan, v)
-            A[n:, :n + N] = block.A
-            lower[n:], upper[n:] = block.lower, block.upper
-            if self._num_slack:
-                A[n:, -1] = dt * block.normal_velocity_coefficient
-            lambda_upper = np.inf
-        else:
+        np.subtract(-self._effort, h, out=lower[:n])
+        np.subtract(self._effort, h, out=upper[:n])
+        if aware:
+            self._aware_rows(plan, v)
+        elif self._aware_rows_written:
             A[n:] = 0.0
             lower[n:], upper[n:] = -np.inf, np.inf
-        plan.A, plan.lower, plan.upper = A, lower, upper
-        box_qdd = rows.joint_acceleration_bounds(
-            q, v, self._position_limits, self._velocity_limits, c.acceleration_limit, dt)
-        S = self._num_slack
-        plan.box = (np.concatenate([box_qdd[0], np.zeros(N + S)]),
-                    np.concatenate([box_qdd[1], np.full(N + S, lambda_upper)]))
+        self._aware_rows_written = aware
+        self._box_lower[:n], self._box_upper[:n] = self._acceleration_bounds(q, v)
+        self._box_upper[n:] = np.inf if aware else 0.0
         return plan
 
-    def _task_cost(self, point, tool, q, v, v_target, aware):
+    def _task_cost(self, tool, q, v, v_target, aware):
         """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5),
-        with A_i = J (tool-tip velocity), J_w (orientation), I (posture)."""
-        k, w, n = self._config.task_gains, self._weights, self.n
-        J, J_w = point.J, tool.J[:3]
-        k_o = k["orientation"]
+        with A_i = J (tool-tip velocity), J_w (orientation), I (posture), the
+        first two as the tool frame's 6 rows J_6 = [J_w; J] with row weights
+        D = 2 diag(w_o, w_o, w_o, w_v, w_v, w_v):
+
+          Q_qq = J_6^T D J_6 + 2 (w_r + w_p) I,  b_q = -J_6^T D r_6 - 2 w_p r_p,
+          r_6 = [k_o^2 e_R - 2 k_o J_w v - Jdot_w v; K_v (v_target - J v) - Jdot v]."""
+        k, n = self._config.task_gains, self.n
+        J6, bias = tool.J, tool.Jdot_v
         e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        r_v = k["contact_velocity"] * (v_target - J @ v) - point.Jdot_v
-        r_o = k_o**2 * e_R - 2.0 * k_o * (J_w @ v) - tool.Jdot_v[:3]
+        targets = np.concatenate([k["orientation"]**2 * e_R,
+                                  k["contact_velocity"] * v_target])
+        r6 = targets - self._row_velocity_gains * (J6 @ v) - bias
         r_p = k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v
-        w_v, w_o, w_p = w["contact_velocity"], w["orientation"], w["posture"]
-        Q, b = self._Q, self._b
-        Q[:n, :n] = (2.0 * w_v) * (J.T @ J) + (2.0 * w_o) * (J_w.T @ J_w)
-        Q[:n, :n] += self._regularization[:n, :n]
-        Q[range(n), range(n)] += 2.0 * w_p
-        b[:n] = -2.0 * (w_v * (J.T @ r_v) + w_o * (J_w.T @ r_o) + w_p * r_p)
+        Q_qq = J6.T @ (self._row_weights_column * J6)
+        Q_qq.flat[::n + 1] += self._q_ddot_diagonal
+        self._Q[:n, :n] = Q_qq
+        b = self._b
+        b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
         b[n + self._num_lambda:] = SLACK_COST if aware else 0.0
-        return Q, b
 
     def _aware_rows(self, plan, v):
-        """The impact-aware block as one LinearRows: eq. 33 and eqs. 29-32
-        (lambda form), or eqs. 29-32 at the polyhedron's vertices (robust form)."""
+        """Writes the impact-aware block (rows n:) of the program: eq. 33 and
+        eqs. 29-32 (lambda form), or eqs. 29-32 at the polyhedron's vertices
+        (robust form), with the slack's column."""
         c, n, dt, point = self._config, self.n, self.dt, plan.point
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)
              if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-        C = vertex_coefficients(W, self._normal, self._K, self._restitution).T
+        C = vertex_coefficients(W, self._normal, self._K, self._restitution,
+                                self._K_norms).T
         J_dq = task_space_jump_map(point.J, W)
         J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
         plan.W, plan.J_dq = W, J_dq
@@ -352,31 +359,40 @@ class ImpactAwareQp:
         if c.robust:
             E = J_Delta @ C
             plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
-            return rows.vertex_form_rows(d, self._maps_d_qdd, E, plan.c0, plan.g,
-                                         self._maps_lower, self._maps_upper, 0)
-        plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
-        planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
-                                             self._restitution)
-        template = rows.lambda_form_rows(d, self._maps_d_qdd, J_Delta @ self._K,
-                                         self._maps_lower, self._maps_upper)
-        m = len(template.lower)
-        return rows.LinearRows(
-            np.vstack([planes.A, template.A]), np.concatenate([planes.lower, template.lower]),
-            np.concatenate([planes.upper, template.upper]),
-            np.concatenate([planes.normal_velocity_coefficient, np.zeros(m)]))
+            block = rows.vertex_form_rows(d, self._maps_d_qdd, E, plan.c0, plan.g,
+                                          self._maps_lower, self._maps_upper, 0)
+        else:
+            plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
+            planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
+                                                 self._restitution)
+            template = rows.lambda_form_rows(d, self._maps_d_qdd, J_Delta @ self._K,
+                                             self._maps_lower, self._maps_upper)
+            block = rows.LinearRows(
+                np.vstack([planes.A, template.A]),
+                np.concatenate([planes.lower, template.lower]),
+                np.concatenate([planes.upper, template.upper]),
+                np.concatenate([planes.normal_velocity_coefficient,
+                                np.zeros(len(template.lower))]))
+        N = self._num_lambda
+        self._A[n:, :n + N] = block.A
+        self._lower[n:], self._upper[n:] = block.lower, block.upper
+        if self._num_slack:
+            self._A[n:, -1] = dt * block.normal_velocity_coefficient
 
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
-        self._cost.evaluator().UpdateCoefficients(plan.Q, plan.b, 0.0, is_convex=True)
-        self._box.evaluator().set_bounds(*plan.box)
-        self._rows.evaluator().UpdateCoefficients(plan.A, plan.lower, plan.upper)
-        self._solver.Solve(self._prog, warm_start, self._options, self._result)
-        if self._config.solver == "osqp":
-            success = self._result.get_solver_details().status_val in OSQP_SUCCESS
+        self._cost.evaluator().UpdateCoefficients(self._Q, self._b, 0.0, is_convex=True)
+        self._box.evaluator().set_bounds(self._box_lower, self._box_upper)
+        self._rows.evaluator().UpdateCoefficients(self._A, self._lower, self._upper)
+        result = self._result
+        self._solver.Solve(self._prog, warm_start, self._options, result)
+        if self._check_osqp_status:
+            success = result.get_solver_details().status_val in OSQP_SUCCESS
         else:
-            success = self._result.is_success()
-        x = self._result.get_x_val()
-        return x if success and np.all(np.isfinite(x)) else None
+            success = result.is_success()
+        x = result.get_x_val()
+        # A sum is finite only if every entry is (an overflowing sum rejects x too).
+        return x if success and np.isfinite(x.sum()) else None
 
     def _predictions_at(self, plan, v_next, v_n, lam):
         """The AwarePredictions at the commanded v_n^-."""

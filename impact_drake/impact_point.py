@@ -3,24 +3,27 @@ ImpactPointKinematics to W (the jump paper eqs. 20, 22) and X_iota with its
 projections (the QP paper eqs. 12-18). Shared by the polyhedron builder
 system, the impact report, `bench` and the `polyhedron` command."""
 
+import functools
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
-from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
+from impact_drake.impact.inverse_inertia import (
+    as_vector, inverse_inertia_gm, rigid_body_inverse_inertia_unchecked)
 from impact_drake.impact.polyhedron import (
-    ImpulsePolyhedron, PolyhedronProjections, project_polyhedron)
+    ImpulsePolyhedron, PolyhedronProjections, PolyhedronTemplate, project_polyhedron)
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.robot import ImpactPointKinematics
 
 
 def CalcInverseInertia(kinematics: ImpactPointKinematics, kind: str = "crb") -> np.ndarray:
     """W at the contact point: W_crb (jump paper eq. 20, QP paper eq. 24) or
-    W_gm = J M^-1 J^T (jump paper eq. 22)."""
+    W_gm = J M^-1 J^T (jump paper eq. 22). The CRB's mass and inertia come
+    from the plant (RobotImpactModel), so W_crb is computed unchecked."""
     if kind == "crb":
-        return inverse_inertia_crb(kinematics.mass, kinematics.com_W,
-                                   kinematics.inertia_com_W, kinematics.contact_point_W)
+        return rigid_body_inverse_inertia_unchecked(kinematics.mass, kinematics.inertia_com_W,
+                                                    kinematics.com_to_contact_W)
     if kind == "gm":
         return inverse_inertia_gm(kinematics.M, kinematics.J)
     raise ValueError(f"inverse_inertia={kind!r} must be crb or gm")
@@ -58,10 +61,19 @@ def CalcPolyhedronSnapshot(kinematics: ImpactPointKinematics, normal_W: np.ndarr
     """
     p = parameters
     W = CalcInverseInertia(kinematics, p.inverse_inertia)
-    polyhedron = ImpulsePolyhedron.build(
-        W, normal_W, v_minus, p.friction, restitution=p.restitution,
-        num_generators=p.num_generators, approximation=p.approximation)
+    template = _polyhedron_template(tuple(np.asarray(normal_W, float).tolist()), p)
+    polyhedron = template.Build(W, as_vector(v_minus, 3, "v_minus"))
     projections = project_polyhedron(
         polyhedron, kinematics.J, kinematics.mass, kinematics.com_W,
         kinematics.contact_point_W, p.peak_factor, p.impact_duration)
     return PolyhedronSnapshot(polyhedron, projections, kinematics)
+
+
+@functools.lru_cache(maxsize=16)
+def _polyhedron_template(normal_W: tuple, parameters: PolyhedronParameters
+                         ) -> PolyhedronTemplate:
+    """The state-independent part of the polyhedron, made once per normal and
+    (frozen, hashable) parameters."""
+    p = parameters
+    return PolyhedronTemplate.Make(normal_W, p.friction, p.restitution, p.num_generators,
+                                   p.approximation)

@@ -77,18 +77,36 @@ def joint_acceleration_bounds(q, v, position_limits, velocity_limits, accelerati
     `acceleration_limit` is a scalar; q, v and the limits are (n,) arrays
     (infinite limits are allowed).
     """
-    (q_lo, q_hi), (v_lo, v_hi) = position_limits, velocity_limits
-    a = float(acceleration_limit)
-    a_b = braking_fraction * a
-    q_next = q + v * dt  # q+ without the q_ddot dt^2 term
-    v_up = np.minimum(v_hi, np.sqrt(2.0 * a_b * np.maximum(q_hi - q_next, 0.0)))
-    v_down = np.maximum(v_lo, -np.sqrt(2.0 * a_b * np.maximum(q_next - q_lo, 0.0)))
-    ub = np.minimum(np.minimum((v_up - v) / dt, (q_hi - q_next) / dt**2), a)
-    lb = np.maximum(np.maximum((v_down - v) / dt, (q_lo - q_next) / dt**2), -a)
-    ub, lb = np.maximum(ub, -a), np.minimum(lb, a)
-    middle = 0.5 * (lb + ub)
-    crossed = lb > ub
-    return np.where(crossed, middle, lb), np.where(crossed, middle, ub)
+    return JointAccelerationBounds(position_limits, velocity_limits, acceleration_limit, dt,
+                                   braking_fraction)(q, v)
+
+
+class JointAccelerationBounds:
+    """joint_acceleration_bounds with the limits fixed, for a controller's
+    every tick: the upper bound on q_ddot and the upper bound on -q_ddot are
+    one expression in the signed limits [q_hi; -q_lo], [v_hi; -v_lo], so each
+    numpy operation runs once on both rows (2 x n)."""
+
+    def __init__(self, position_limits, velocity_limits, acceleration_limit: float, dt: float,
+                 braking_fraction: float = BRAKING_FRACTION):
+        (q_lo, q_hi), (v_lo, v_hi) = position_limits, velocity_limits
+        self._sign = np.array([[1.0], [-1.0]])
+        self._q_limit = np.vstack([q_hi, -np.asarray(q_lo, float)])
+        self._v_limit = np.vstack([v_hi, -np.asarray(v_lo, float)])
+        self._a = float(acceleration_limit)
+        self._two_a_b = 2.0 * braking_fraction * self._a
+        self._dt = float(dt)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lb, ub) on q_ddot at (q, v)."""
+        a, dt, sign = self._a, self._dt, self._sign
+        room = self._q_limit - sign * (q + v * dt)  # [q_hi - q+; q+ - q_lo], q+ without q_ddot
+        speed = np.minimum(self._v_limit, np.sqrt(self._two_a_b * np.maximum(room, 0.0)))
+        bound = np.maximum(np.minimum(np.minimum((speed - sign * v) / dt, room / dt**2), a), -a)
+        ub, lb = bound[0], -bound[1]
+        middle = 0.5 * (lb + ub)
+        crossed = lb > ub
+        return np.where(crossed, middle, lb), np.where(crossed, middle, ub)
 
 
 def torque_limit_rows(M, h, effort_limits, num_lambda):

@@ -24,7 +24,7 @@ def as_vector(value, size, name):
     array = np.asarray(value, dtype=float)
     if array.ndim != 1 or array.shape[0] != size:
         raise ValueError(f"{name} must be a vector of length {size}, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} {array.tolist()} is not finite")
     return array
 
@@ -36,7 +36,7 @@ def as_matrix(value, shape, name):
                               for got, want in zip(array.shape, shape)):
         wanted = " x ".join("n" if s is None else str(s) for s in shape)
         raise ValueError(f"{name} must be a {wanted} matrix, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} has non-finite entries: {array.tolist()}")
     return array
 
@@ -52,7 +52,7 @@ def as_positive_scalar(value, name):
 def check_finite_result(value, name, cause):
     """`value` (an array the math computed from finite inputs) if it is finite;
     ValueError saying that `name` overflows and naming `cause` otherwise."""
-    if not np.all(np.isfinite(value)):
+    if not np.isfinite(value).all():
         raise ValueError(f"{name}: not finite (overflow); {cause} is too large")
     return value
 

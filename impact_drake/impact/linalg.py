@@ -27,7 +27,7 @@ def symmetric_3x3_inverse(A) -> tuple[list, float]:
 def unit_vector(v, name="vector"):
     """v / ||v||; raises ValueError naming `name` if v is zero or not finite."""
     v = np.asarray(v, dtype=float).reshape(-1)
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():
         raise ValueError(f"{name} {v.tolist()} is not finite")
     scale = float(np.max(np.abs(v))) if v.size else 0.0
     # ||v|| = scale ||v / scale||: no overflow for huge entries.

@@ -76,7 +76,11 @@ def _tangents(n, tangents):
 
 
 def _frozen(a):
-    a = np.array(a, dtype=float)
+    return _read_only(np.array(a, dtype=float))
+
+
+def _read_only(a):
+    """`a` itself (an array this module just made), made read-only."""
     a.setflags(write=False)
     return a
 
@@ -117,18 +121,21 @@ def friction_cone_generators(normal, tangent_basis, mu, num_generators,
 # The impulse polyhedron (eq. 12)
 
 
-def vertex_coefficients(W, normal, generators, restitution):
+def vertex_coefficients(W, normal, generators, restitution, generator_norms=None):
     """The polyhedron's vertices per unit approach speed (2N x 3): ray k_i
     meets the plane n^T W iota = -(1 + c) v_n at s = (1 + c) / (n^T W k_i)
     per unit of -v_n (eqs. 10-12). Rows 0..N-1 at c_lo, N..2N-1 at c_hi.
 
-    No input validation (the controller calls it every tick); raises
-    ValueError when a ray never reaches the planes (n^T W k_i <= 0: friction
-    so high for W's coupling that the set is unbounded).
+    No input validation (the controller calls it every tick, with the
+    columns' norms `generator_norms` computed once); raises ValueError when a
+    ray never reaches the planes (n^T W k_i <= 0: friction so high for W's
+    coupling that the set is unbounded).
     """
     K = generators
     reach = (W.T @ normal) @ K  # n^T W k_i, the normal velocity jump per unit of ray i
-    tiny = 1e-12 * np.linalg.norm(W) * np.linalg.norm(K, axis=0)
+    if generator_norms is None:
+        generator_norms = np.linalg.norm(K, axis=0)
+    tiny = 1e-12 * np.linalg.norm(W) * generator_norms
     if np.any(reach <= tiny):
         i = int(np.argmin(reach))
         raise ValueError(
@@ -194,40 +201,10 @@ class ImpulsePolyhedron:
         """
         cholesky_factor(W, "W")  # symmetric positive definite, or ValueError
         W = as_matrix(W, (3, 3), "W")
-        n = unit_vector(normal, "normal")
         v_minus = as_vector(v_minus, 3, "v_minus")
-        v_n = float(n @ v_minus)
-        if not v_n < 0.0:
-            raise SeparatingVelocityError(
-                f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
-                "negative: the contact point is not approaching the wall")
-        c_lo, c_hi = _restitution(restitution)
-        T = _tangents(n, tangent_basis)
-        K = friction_cone_generators(n, T, mu, num_generators, approximation)
-        N = K.shape[1]
-
-        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi))
-        w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
-
-        faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
-        faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
-        faces /= np.linalg.norm(faces, axis=1, keepdims=True)
-        w_unit = w / np.linalg.norm(w)
-        A = np.vstack([faces, -w_unit, w_unit])
-        b = np.concatenate([np.zeros(N),
-                            [(1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n]])
-        b[N:] /= np.linalg.norm(w)
-        check_finite_result(b, "the polyhedron's planes b", f"v_minus {v_minus.tolist()}")
-
-        return cls(W=_frozen(W), normal=_frozen(n), tangents=_frozen(T),
-                   v_minus=_frozen(v_minus), v_n=v_n,
-                   friction=float(mu), restitution=(c_lo, c_hi),
-                   approximation=approximation, generators=_frozen(K),
-                   vertex_coefficients=_frozen(coefficients),
-                   vertices=_frozen(check_finite_result(
-                       -v_n * coefficients, "the polyhedron's vertices",
-                       f"v_minus {v_minus.tolist()}")),
-                   A=_frozen(A), b=_frozen(b))
+        template = PolyhedronTemplate.Make(normal, mu, restitution, num_generators,
+                                           approximation, tangent_basis)
+        return template.Build(W, v_minus)
 
     @property
     def num_generators(self):
@@ -281,6 +258,76 @@ class ImpulsePolyhedron:
         """Centroidal angular-momentum jumps (p - c)^ iota (eq. 18), 2N x 3."""
         return project_vertices(
             self.vertices, impulse_to_angular_momentum(contact_point_W, com_W))
+
+
+@dataclass(frozen=True, eq=False)
+class PolyhedronTemplate:
+    """What X_iota (eq. 12) keeps from one state to the next: the normal, the
+    tangents, the friction cone K_mu (eq. 7) with its rays' norms and unit
+    outward faces, mu, the restitution bounds and the approximation. Made
+    (and validated) once by `Make`; `Build(W, v_minus)` adds the state.
+    All arrays are read-only."""
+
+    normal: np.ndarray
+    tangents: np.ndarray
+    friction: float
+    restitution: tuple
+    approximation: str
+    generators: np.ndarray
+    generator_norms: np.ndarray
+    faces: np.ndarray
+
+    @classmethod
+    def Make(cls, normal, mu, restitution=DEFAULT_RESTITUTION, num_generators=8,
+             approximation="outer", tangent_basis=None) -> "PolyhedronTemplate":
+        """Validates the parameters (ValueError naming the bad one) and builds
+        the cone's generators and faces."""
+        n = unit_vector(normal, "normal")
+        c_lo, c_hi = _restitution(restitution)
+        T = _tangents(n, tangent_basis)
+        K = friction_cone_generators(n, T, mu, num_generators, approximation)
+        faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
+        faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
+        faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+        return cls(normal=_frozen(n), tangents=_frozen(T), friction=float(mu),
+                   restitution=(c_lo, c_hi), approximation=approximation,
+                   generators=_frozen(K), generator_norms=_frozen(np.linalg.norm(K, axis=0)),
+                   faces=_frozen(faces))
+
+    def Build(self, W: np.ndarray, v_minus: np.ndarray) -> "ImpulsePolyhedron":
+        """The ImpulsePolyhedron (eq. 12) for inverse inertia W (3x3, symmetric
+        positive definite: not checked) and pre-impact velocity v_minus (3,).
+
+        Raises SeparatingVelocityError (a ValueError) if n . v_minus >= 0, and
+        ValueError when some generator ray never reaches the planes or the
+        planes overflow.
+        """
+        n, K, (c_lo, c_hi) = self.normal, self.generators, self.restitution
+        v_n = float(n @ v_minus)
+        if not v_n < 0.0:
+            raise SeparatingVelocityError(
+                f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
+                "negative: the contact point is not approaching the wall")
+        N = K.shape[1]
+        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi), self.generator_norms)
+        w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
+        w_norm = np.linalg.norm(w)
+        w_unit = w / w_norm
+        A = np.vstack([self.faces, -w_unit, w_unit])
+        b = np.zeros(N + 2)
+        b[N:] = (1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n
+        b[N:] /= w_norm
+        vertices = -v_n * coefficients
+        if not (np.isfinite(b).all() and np.isfinite(vertices).all()):
+            cause = f"v_minus {np.asarray(v_minus).tolist()}"
+            check_finite_result(b, "the polyhedron's planes b", cause)
+            check_finite_result(vertices, "the polyhedron's vertices", cause)
+        return ImpulsePolyhedron(
+            W=_frozen(W), normal=self.normal, tangents=self.tangents,
+            v_minus=_frozen(v_minus), v_n=v_n, friction=self.friction,
+            restitution=self.restitution, approximation=self.approximation,
+            generators=K, vertex_coefficients=_read_only(coefficients),
+            vertices=_read_only(vertices), A=_read_only(A), b=_read_only(b))
 
 
 # --------------------------------------------------------------------------
@@ -370,18 +417,28 @@ class PolyhedronProjections:
 
 def project_polyhedron(poly, J, mass, com_W, contact_point_W,
                        peak_factor=DEFAULT_PEAK_FACTOR,
-                       impact_duration=DEFAULT_IMPACT_DURATION):
+                       impact_duration=DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
     """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections;
-    ValueError if one overflows."""
+    ValueError for a bad input or if one overflows. The inputs are checked
+    once here, then the six maps applied to the vertices in one pass."""
+    J = as_matrix(J, (3, None), "J")
+    mass = as_positive_scalar(mass, "mass")
+    offset = (as_vector(contact_point_W, 3, "contact_point_W")
+              - as_vector(com_W, 3, "com_W"))
+    force_per_impulse = (as_positive_scalar(peak_factor, "peak_factor")
+                         / as_positive_scalar(impact_duration, "impact_duration"))
+    V = poly.vertices
     projections = {
-        "velocity_jump_vertices": poly.velocity_jump_vertices(),
-        "force_vertices": poly.force_vertices(peak_factor, impact_duration),
-        "dq_vertices": poly.joint_velocity_jump_vertices(J),
-        "torque_vertices": poly.torque_vertices(J, peak_factor, impact_duration),
-        "com_velocity_vertices": poly.com_velocity_vertices(mass),
-        "angular_momentum_vertices": poly.angular_momentum_vertices(contact_point_W, com_W),
+        "velocity_jump_vertices": V @ poly.W.T,                              # eq. 13
+        "force_vertices": V * force_per_impulse,                             # eq. 14
+        "dq_vertices": V @ task_space_jump_map(J, poly.W).T,                 # eq. 15
+        "torque_vertices": V @ (J * force_per_impulse),                      # eq. 16
+        "com_velocity_vertices": V * (1.0 / mass),                           # eq. 17
+        "angular_momentum_vertices": V @ skew(offset).T,                     # eq. 18
     }
-    cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
-    return PolyhedronProjections(**{
-        name: _frozen(check_finite_result(vertices, name, cause))
-        for name, vertices in projections.items()})
+    if not all(np.isfinite(vertices).all() for vertices in projections.values()):
+        cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
+        for name, vertices in projections.items():
+            check_finite_result(vertices, name, cause)
+    return PolyhedronProjections(**{name: _read_only(vertices)
+                                    for name, vertices in projections.items()})
