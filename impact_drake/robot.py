@@ -327,6 +327,15 @@ def CalcFrameKinematics(plant, plant_context, frame):
                            Jdot_v=np.concatenate([bias.rotational(), bias.translational()]))
 
 
+def CalcFramePoseAndJacobian(plant: MultibodyPlant, plant_context, frame) -> tuple:
+    """(X_WF, J): the pose of `frame` and its spatial Jacobian (6, nv), rows
+    [angular; translational], at the state of `plant_context`: the part of
+    CalcFrameKinematics a velocity-level controller needs (no bias term)."""
+    world = plant.world_frame()
+    return frame.CalcPoseInWorld(plant_context), plant.CalcJacobianSpatialVelocity(
+        plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
+
+
 def orientation_error_W(R_WD, R_WT):
     """The rotation vector (world) that takes orientation R_WT to R_WD."""
     aa = (R_WD @ R_WT.transpose()).ToAngleAxis()

@@ -5,6 +5,8 @@ robot. An approaching tool has n . v^- < 0, and the impulse the wall applies
 to the robot points along +n (iota_n > 0).
 """
 
+import math
+
 import numpy as np
 
 from impact_drake.impact.inverse_inertia import (
@@ -50,8 +52,9 @@ def normal_impulse(W, normal, v_minus, restitution):
     n_W_n = float(n @ W @ n)
     if not n_W_n > 0.0:
         raise ValueError(f"W is not positive definite along the normal: n^T W n = {n_W_n:.6g}")
-    iota_n = check_finite_result(-(1.0 + c_r) * v_n / n_W_n, "the normal impulse",
-                                 f"v_minus {v_minus.tolist()}")
+    iota_n = -(1.0 + c_r) * v_n / n_W_n
+    if not math.isfinite(iota_n):
+        check_finite_result(iota_n, "the normal impulse", f"v_minus {v_minus.tolist()}")
     return iota_n * n
 
 

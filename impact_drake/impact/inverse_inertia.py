@@ -57,19 +57,26 @@ def check_finite_result(value, name, cause):
     return value
 
 
+def check_symmetric(A, name: str) -> np.ndarray:
+    """`A` as a finite, square, symmetric (to rounding) float matrix;
+    ValueError naming it otherwise."""
+    A = as_matrix(A, (None, None), name)
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"{name} must be square, got shape {A.shape}")
+    scale = max(1.0, float(np.abs(A).max()))
+    asymmetry = float(np.abs(A - A.T).max())
+    if asymmetry > _SYMMETRY_RTOL * scale:
+        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+    return A
+
+
 def cholesky_factor(A, name):
     """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
 
     Raises ValueError naming `A` when it is not square, not symmetric, or not
     positive definite.
     """
-    A = as_matrix(A, (None, None), name)
-    if A.shape[0] != A.shape[1]:
-        raise ValueError(f"{name} must be square, got shape {A.shape}")
-    scale = max(1.0, float(np.max(np.abs(A))))
-    asymmetry = float(np.max(np.abs(A - A.T)))
-    if asymmetry > _SYMMETRY_RTOL * scale:
-        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+    A = check_symmetric(A, name)
     try:
         return np.linalg.cholesky(0.5 * (A + A.T))
     except np.linalg.LinAlgError:
@@ -107,8 +114,8 @@ def rigid_body_inverse_inertia(mass, inertia_com, r):
     mass = as_positive_scalar(mass, "mass")
     inertia_com = as_matrix(inertia_com, (3, 3), "inertia_com")
     r = as_vector(r, 3, "r")
-    cholesky_factor(inertia_com, "inertia_com")  # symmetric positive definite
-    return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)
+    check_symmetric(inertia_com, "inertia_com")
+    return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)  # checks it is PD
 
 
 def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
@@ -116,11 +123,14 @@ def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
     """rigid_body_inverse_inertia without input validation, for values a
     plant computed at every control tick (eq. 20 / the QP paper's eq. 24), in
     plain floats: 1/m 1 + r^T^ P r^ with P = I^-1 (symmetric, adjugate), the
-    upper triangle mirrored so that W is symmetric by construction. ValueError
-    when det I <= 0 (I not positive definite)."""
+    upper triangle mirrored so that W is symmetric by construction. The one
+    check it keeps, for free: ValueError unless the leading minors of the
+    (symmetric) I are > 0 (Sylvester: I positive definite)."""
     P, det = symmetric_3x3_inverse(inertia_com)
-    if not det > 0.0:
-        raise ValueError(f"inertia_com is not positive definite: det = {det!r}")
+    (a, b, _), (_, d, _), _ = inertia_com.tolist()
+    if not (a > 0.0 and a * d - b * b > 0.0 and det > 0.0):
+        raise ValueError("inertia_com is not positive definite: leading minors "
+                         f"{a:.3e}, {a * d - b * b:.3e}, {det:.3e}")
     x, y, z = np.asarray(r, float).tolist()
     # T = P r^ (r^ = skew(r)), then W_ij = delta_ij / m + (r^T^ T)_ij.
     (p00, p01, p02), (_, p11, p12), (_, _, p22) = P

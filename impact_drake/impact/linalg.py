@@ -47,8 +47,15 @@ def tangent_basis(n):
     return t1, t2
 
 
-def damped_pseudo_inverse(J, damping=1e-4):
+def damped_pseudo_inverse(J: np.ndarray, damping: float = 1e-4) -> np.ndarray:
     """J^T (J J^T + damping^2 I)^-1, a pseudo-inverse that stays finite near
     singular configurations."""
+    return damped_least_squares(J, np.eye(J.shape[0]), damping)
+
+
+def damped_least_squares(J: np.ndarray, b: np.ndarray, damping: float = 1e-4) -> np.ndarray:
+    """damped_pseudo_inverse(J) @ b, by one solve with b instead of forming
+    the pseudo-inverse: J^T (J J^T + damping^2 I)^-1 b."""
     JJt = J @ J.T
-    return J.T @ np.linalg.solve(JJt + damping**2 * np.eye(JJt.shape[0]), np.eye(JJt.shape[0]))
+    JJt.flat[::JJt.shape[0] + 1] += damping**2
+    return J.T @ np.linalg.solve(JJt, b)

@@ -3,8 +3,8 @@
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from impact_drake.impact.linalg import damped_pseudo_inverse, unit_vector
-from impact_drake.robot import CalcFrameKinematics, orientation_error_W
+from impact_drake.impact.linalg import damped_least_squares, unit_vector
+from impact_drake.robot import CalcFramePoseAndJacobian, orientation_error_W
 
 
 class ToolVelocityReferenceController(LeafSystem):
@@ -70,18 +70,17 @@ class ToolVelocityReferenceController(LeafSystem):
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = time
         self._plant.SetPositions(self._plant_context, self._instance, q_d)
-        tool = CalcFrameKinematics(self._plant, self._plant_context, self._tool_frame)
-        p_WT = tool.X_WF.translation()
+        X_WT, J = CalcFramePoseAndJacobian(self._plant, self._plant_context, self._tool_frame)
+        p_WT = X_WT.translation()
         lateral = p_WT - self._p_WT0
         lateral -= self._direction * (self._direction @ lateral)
         axis = self._direction if retract_start < 0 else -self._retract_direction
         v_lin = (self.tool_speed_command(time, retract_start) * axis
                  - c.orientation_gain * lateral)
-        w = c.orientation_gain * orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        J = tool.J
-        J_pinv = damped_pseudo_inverse(J)
+        w = c.orientation_gain * orientation_error_W(self._R_WT0, X_WT.rotation())
         posture = c.posture_gain * (self._q0 - q_d)
-        v_d = J_pinv @ np.concatenate([w, v_lin]) + (np.eye(n) - J_pinv @ J) @ posture
+        # J^+ twist + (I - J^+ J) posture, J^+ the damped pseudo-inverse: one solve.
+        v_d = posture + damped_least_squares(J, np.concatenate([w, v_lin]) - J @ posture)
         scale = np.max(np.abs(v_d) / self._v_max)
         if scale > 1.0:
             v_d /= scale
