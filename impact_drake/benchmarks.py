@@ -4,6 +4,7 @@ Functions here return figures; they assert nothing about speed.
 """
 
 import time
+from typing import Callable
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -13,11 +14,12 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from impact_drake.impact.impulses import normal_impulse
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
-from impact_drake.impact.predictions import predict_jumps, predict_task_space
+from impact_drake.impact.predictions import JumpPredictions, predict_jumps, predict_task_space
+from impact_drake.robot import ImpactPointKinematics, RobotImpactModel
 from impact_drake.scene import MakeScene
 
 
-def median_us(function, repeats):
+def median_us(function: Callable[[], object], repeats: int) -> float:
     """Median wall-clock microseconds of `function()` over `repeats` calls."""
     function()  # warm-up: caches, lazy imports
     samples = np.empty(repeats)
@@ -28,7 +30,8 @@ def median_us(function, repeats):
     return float(np.median(samples)) / 1e3
 
 
-def time_prediction(impact_model, q, velocity_W, normal_W, restitution=0.0, repeats=2000):
+def time_prediction(impact_model: RobotImpactModel, q: np.ndarray, velocity_W: np.ndarray,
+                    normal_W: np.ndarray, restitution: float = 0.0, repeats: int = 2000) -> dict:
     """Median time, in microseconds, of one joint-velocity-jump prediction at q.
 
     `impact_model` is a RobotImpactModel, `q` the whole plant's positions
@@ -44,11 +47,11 @@ def time_prediction(impact_model, q, velocity_W, normal_W, restitution=0.0, repe
     v = np.zeros(impact_model.plant.num_velocities())
     velocity_W = np.asarray(velocity_W, float)
 
-    def crb(k):
+    def crb(k: ImpactPointKinematics) -> np.ndarray:
         W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
         return predict_task_space(k.J, W, normal_impulse(W, normal_W, velocity_W, restitution))
 
-    def all_three(k):
+    def all_three(k: ImpactPointKinematics) -> JumpPredictions:
         W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
         return predict_jumps(k.M, k.J, W, normal_W, velocity_W, restitution)
 

@@ -86,7 +86,7 @@ def _check_keys(name, mapping, keys):
         raise ValueError(f"controller.{name} must be >= 0, got {bad}")
 
 
-def validate_config(config) -> None:
+def validate_config(config: object) -> None:
     """Raises ValueError naming the first bad key of an ImpactAwareQpConfig."""
     if config.solver not in SOLVERS:
         raise ValueError(f"controller.solver must be one of {SOLVERS}, got '{config.solver}'")

@@ -11,11 +11,14 @@ body's spatial velocity, angular first, expressed in world).
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
-    JacobianWrtVariable, ModelInstanceIndex, RigidBody)
+    Frame, JacobianWrtVariable, ModelInstanceIndex, RigidBody)
+from pydrake.systems.framework import Context
 
 _ORIGIN = np.zeros(3)
 
@@ -61,7 +64,7 @@ class ImpactPointKinematics:
     actuated_velocity_indices: np.ndarray
 
     @property
-    def com_to_contact_W(self):
+    def com_to_contact_W(self) -> np.ndarray:
         """p_cp: the vector from the CRB's centre of mass to the contact point."""
         return self.contact_point_W - self.com_W
 
@@ -88,7 +91,7 @@ def _resolve_body(plant, body, model_instances):
     return matches[0]
 
 
-def moving_body_indices(plant, model_instances=None):
+def moving_body_indices(plant: MultibodyPlant, model_instances: object = None) -> list:
     """Indices of the bodies of `model_instances` not welded to the world.
 
     A body counts as moving unless its path to the world is only weld joints;
@@ -105,7 +108,7 @@ def moving_body_indices(plant, model_instances=None):
     return sorted(indices)
 
 
-def actuated_velocity_indices(plant, model_instances=None):
+def actuated_velocity_indices(plant: MultibodyPlant, model_instances: object = None) -> np.ndarray:
     """Indices into v of the actuated joints' velocities, in actuation order."""
     instances = set(_model_instance_list(plant, model_instances))
     indices = []
@@ -155,33 +158,33 @@ class RobotImpactModel:
         self._checked_frame = None  # the frame CalcFromContextWithFrame accepted
 
     @property
-    def plant(self):
+    def plant(self) -> MultibodyPlant:
         return self._plant
 
     @property
-    def contact_body(self):
+    def contact_body(self) -> RigidBody:
         return self._body
 
     @property
-    def p_BC(self):
+    def p_BC(self) -> np.ndarray:
         return self._p_BC.reshape(3).copy()
 
     @property
-    def moving_body_indices(self):
+    def moving_body_indices(self) -> list:
         """The BodyIndex list the CRB is summed over (world-welded excluded)."""
         return list(self._moving)
 
     @property
-    def actuated_velocity_indices(self):
+    def actuated_velocity_indices(self) -> np.ndarray:
         return self._actuated
 
-    def Calc(self, q, v):
+    def Calc(self, q: np.ndarray, v: np.ndarray) -> ImpactPointKinematics:
         """Sets q, v (whole plant) in the private context and evaluates."""
         self._plant.SetPositions(self._context, q)
         self._plant.SetVelocities(self._context, v)
         return self.CalcFromContext(self._context)
 
-    def CalcFromContext(self, plant_context) -> ImpactPointKinematics:
+    def CalcFromContext(self, plant_context: Context) -> ImpactPointKinematics:
         """Evaluates at the state of `plant_context` (a context of the plant)."""
         plant, frame_B, world = self._plant, self._frame_B, self._world
         J = plant.CalcJacobianTranslationalVelocity(
@@ -194,7 +197,7 @@ class RobotImpactModel:
                                          world)
         return self._kinematics(plant_context, J, Jdot_v.reshape(3), p_WC.reshape(3))
 
-    def CalcFromContextWithFrame(self, plant_context, frame) -> tuple[
+    def CalcFromContextWithFrame(self, plant_context: Context, frame: Frame) -> tuple[
             ImpactPointKinematics, "FrameKinematics"]:
         """(CalcFromContext, CalcFrameKinematics of `frame`) in one pass, for a
         frame F fixed on the contact body with its origin at the contact point C
@@ -247,7 +250,8 @@ def _select(values, select, model_instance):
     return values if model_instance is None else select(model_instance, values)
 
 
-def joint_position_limits(plant, model_instance=None):
+def joint_position_limits(plant: MultibodyPlant,
+                          model_instance: Optional[ModelInstanceIndex] = None) -> tuple:
     """(lower, upper) position limits, (nq,) or the model instance's share.
 
     Unlimited entries are -inf / +inf (e.g. a floating base).
@@ -258,7 +262,8 @@ def joint_position_limits(plant, model_instance=None):
                     plant.GetPositionsFromArray, model_instance))
 
 
-def joint_limit_violations(plant, model_instance, q):
+def joint_limit_violations(plant: MultibodyPlant, model_instance: Optional[ModelInstanceIndex],
+                           q: np.ndarray) -> list:
     """[(joint name, q_i, lower, upper)] for each single-dof joint of
     `model_instance` whose position in `q` (the instance's positions) is
     outside its limits; empty when all are within."""
@@ -278,13 +283,14 @@ def joint_limit_violations(plant, model_instance, q):
     return violations
 
 
-def describe_limit_violations(violations):
+def describe_limit_violations(violations: list) -> str:
     """The joint_limit_violations list as text: "name = q not in [lo, hi]; ..."."""
     return "; ".join(f"{name} = {value:g} not in [{lo:g}, {hi:g}]"
                      for name, value, lo, hi in violations)
 
 
-def joint_velocity_limits(plant, model_instance=None):
+def joint_velocity_limits(plant: MultibodyPlant,
+                          model_instance: Optional[ModelInstanceIndex] = None) -> tuple:
     """(lower, upper) velocity limits, (nv,) or the model instance's share."""
     return (_select(plant.GetVelocityLowerLimits(),
                     plant.GetVelocitiesFromArray, model_instance),
@@ -292,7 +298,8 @@ def joint_velocity_limits(plant, model_instance=None):
                     plant.GetVelocitiesFromArray, model_instance))
 
 
-def joint_effort_limits(plant, model_instance=None):
+def joint_effort_limits(plant: MultibodyPlant,
+                        model_instance: Optional[ModelInstanceIndex] = None) -> np.ndarray:
     """Actuator effort limits (nu,), in actuation order; |u_i| <= limit_i.
 
     Drake's effort limits are symmetric (JointActuator.effort_limit());
@@ -316,7 +323,8 @@ class FrameKinematics:
     Jdot_v: np.ndarray
 
 
-def CalcFrameKinematics(plant, plant_context, frame):
+def CalcFrameKinematics(plant: MultibodyPlant, plant_context: Context,
+                        frame: Frame) -> "FrameKinematics":
     """Evaluates a FrameKinematics for `frame` at the state of `plant_context`."""
     world = plant.world_frame()
     J = plant.CalcJacobianSpatialVelocity(
@@ -327,7 +335,7 @@ def CalcFrameKinematics(plant, plant_context, frame):
                            Jdot_v=np.concatenate([bias.rotational(), bias.translational()]))
 
 
-def CalcFramePoseAndJacobian(plant: MultibodyPlant, plant_context, frame) -> tuple:
+def CalcFramePoseAndJacobian(plant: MultibodyPlant, plant_context: Context, frame: Frame) -> tuple:
     """(X_WF, J): the pose of `frame` and its spatial Jacobian (6, nv), rows
     [angular; translational], at the state of `plant_context`: the part of
     CalcFrameKinematics a velocity-level controller needs (no bias term)."""
@@ -336,7 +344,7 @@ def CalcFramePoseAndJacobian(plant: MultibodyPlant, plant_context, frame) -> tup
         plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
 
 
-def orientation_error_W(R_WD, R_WT):
+def orientation_error_W(R_WD: RotationMatrix, R_WT: RotationMatrix) -> np.ndarray:
     """The rotation vector (world) that takes orientation R_WT to R_WD."""
     aa = (R_WD @ R_WT.transpose()).ToAngleAxis()
     return aa.axis() * aa.angle()

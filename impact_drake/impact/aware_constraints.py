@@ -43,7 +43,7 @@ class LinearRows:
     normal_velocity_coefficient: np.ndarray = None
 
 
-def normal_velocity_slack_column(blocks):
+def normal_velocity_slack_column(blocks: list) -> np.ndarray:
     """The column of a slack sigma >= 0 that enforces stacked `blocks` for
     v_n^- + sigma instead of v_n^- (an approach speed smaller by sigma).
 
@@ -58,8 +58,11 @@ def normal_velocity_slack_column(blocks):
         else b.normal_velocity_coefficient for b in blocks])
 
 
-def joint_acceleration_bounds(q, v, position_limits, velocity_limits, acceleration_limit,
-                              dt, braking_fraction=BRAKING_FRACTION):
+def joint_acceleration_bounds(q: np.ndarray, v: np.ndarray, position_limits: tuple,
+                              velocity_limits: tuple, acceleration_limit: float,
+                              dt: float,
+                              braking_fraction: float = BRAKING_FRACTION) -> tuple[np.ndarray,
+                              np.ndarray]:
     """(lb, ub) on q_ddot from the joint position, velocity and acceleration
     limits (QP paper Sec. 3.2, "by numerical derivation scheme"):
 
@@ -109,7 +112,8 @@ class JointAccelerationBounds:
         return np.where(crossed, middle, lb), np.where(crossed, middle, ub)
 
 
-def torque_limit_rows(M, h, effort_limits, num_lambda):
+def torque_limit_rows(M: np.ndarray, h: np.ndarray, effort_limits: np.ndarray,
+                      num_lambda: int) -> "LinearRows":
     """Joint torque limits (eq. 2) for a fixed base without sustained contact:
     -tau_max <= M q_ddot + h <= tau_max, h = C v - tau_g (Coriolis and
     gravity: the PD actuators' output and the gravity feed-forward share one
@@ -119,14 +123,16 @@ def torque_limit_rows(M, h, effort_limits, num_lambda):
     return LinearRows(A, -effort_limits - h, effort_limits - h)
 
 
-def normal_velocity_prediction(J_n, v, normal_bias, dt):
+def normal_velocity_prediction(J_n: np.ndarray, v: np.ndarray, normal_bias: float,
+                               dt: float) -> tuple[float, np.ndarray]:
     """(c0, g) with v_n^-(t_k+1) = c0 + g . q_ddot (Sec. 5.3): c0 = J_n v +
     dt n.Jdot v, g = dt J_n."""
     J_n = np.asarray(J_n, float)
     return float(J_n @ v + dt * normal_bias), dt * J_n
 
 
-def restitution_plane_rows(normal_reach, c0, g, restitution):
+def restitution_plane_rows(normal_reach: np.ndarray, c0: float, g: np.ndarray,
+                           restitution: tuple) -> "LinearRows":
     """The planes of restitution (eq. 33) with v_n^- = c0 + g . q_ddot:
 
         -(1 + c_lo) v_n^- <= n^T W K lambda <= -(1 + c_hi) v_n^-,
@@ -143,7 +149,8 @@ def restitution_plane_rows(normal_reach, c0, g, restitution):
                       np.array([1.0 + c_lo, 1.0 + c_hi]))
 
 
-def lambda_form_rows(d, d_qdd, jump_map_K, lower, upper):
+def lambda_form_rows(d: np.ndarray, d_qdd: np.ndarray, jump_map_K: np.ndarray, lower: np.ndarray,
+                     upper: np.ndarray) -> "LinearRows":
     """Template (eqs. 26-28) with iota = K lambda: lower <= d + d_qdd q_ddot +
     J_Delta K lambda <= upper, for one chosen impulse of the polyhedron.
 
@@ -157,7 +164,9 @@ def lambda_form_rows(d, d_qdd, jump_map_K, lower, upper):
     return LinearRows(A, np.asarray(lower, float) - d, np.asarray(upper, float) - d)
 
 
-def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
+def vertex_form_rows(d: np.ndarray, d_qdd: np.ndarray, vertex_jumps: np.ndarray, c0: float,
+                     g: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                     num_lambda: int) -> "LinearRows":
     """The robust form: the template (eq. 28) at every vertex of the impulse
     polyhedron instead of for one chosen lambda (beyond the papers).
 
@@ -182,7 +191,7 @@ def vertex_form_rows(d, d_qdd, vertex_jumps, c0, g, lower, upper, num_lambda):
     return LinearRows(A, lower_rows, upper_rows, -np.concatenate([e_max, e_min]))
 
 
-def vertex_extremes(d, vertex_jumps, speed):
+def vertex_extremes(d: np.ndarray, vertex_jumps: np.ndarray, speed: float) -> np.ndarray:
     """max_j |d + speed E_ij| per row i: the largest magnitude of a post-impact
     quantity over the polyhedron at approach speed `speed` (>= 0)."""
     E = np.asarray(vertex_jumps, float)

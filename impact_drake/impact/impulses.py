@@ -18,7 +18,7 @@ class SeparatingVelocityError(ValueError):
     """The pre-impact contact velocity does not approach the wall: no impact."""
 
 
-def check_restitution(restitution):
+def check_restitution(restitution: float) -> float:
     """`restitution` as a float in [0, 1]; ValueError naming the bad value otherwise."""
     c_r = float(restitution)
     if not (0.0 <= c_r <= 1.0):
@@ -26,13 +26,14 @@ def check_restitution(restitution):
     return c_r
 
 
-def velocity_jump(v_minus, restitution):
+def velocity_jump(v_minus: np.ndarray, restitution: float) -> np.ndarray:
     """Task-space velocity jump dv = -(1 + c_r) v^- (jump paper, below eq. 1)."""
     v_minus = as_vector(v_minus, 3, "v_minus")
     return -(1.0 + check_restitution(restitution)) * v_minus
 
 
-def normal_impulse(W, normal, v_minus, restitution):
+def normal_impulse(W: np.ndarray, normal: np.ndarray, v_minus: np.ndarray,
+                   restitution: float) -> np.ndarray:
     """Normal impulse iota = iota_n n, iota_n = -(1 + c_r) v_n^- / (n^T W n) (eq. 12).
 
     W is a 3 x 3 inverse inertia matrix (W_gm or W_crb), `normal` the contact
@@ -58,7 +59,7 @@ def normal_impulse(W, normal, v_minus, restitution):
     return iota_n * n
 
 
-def classical_impulse(W_gm, v_minus, restitution):
+def classical_impulse(W_gm: np.ndarray, v_minus: np.ndarray, restitution: float) -> np.ndarray:
     """Classical impulse iota_c = (J M^-1 J^T)^-1 dv, dv = -(1 + c_r) v^- (eq. 5).
 
     `W_gm` is J M^-1 J^T (see inverse_inertia_gm). Returns the full 3-vector;
@@ -70,7 +71,7 @@ def classical_impulse(W_gm, v_minus, restitution):
                                f"v_minus {np.asarray(v_minus, float).tolist()}")
 
 
-def normal_component(iota, normal):
+def normal_component(iota: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """The normal part (n . iota) n of an impulse, n normalised (jump paper Sec. VI)."""
     iota = as_vector(iota, 3, "iota")
     n = unit_vector(normal, "normal")

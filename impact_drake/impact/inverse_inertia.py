@@ -19,7 +19,7 @@ from impact_drake.impact.linalg import symmetric_3x3_inverse
 _SYMMETRY_RTOL = 1e-9
 
 
-def as_vector(value, size, name):
+def as_vector(value: object, size: int, name: str) -> np.ndarray:
     """`value` as a finite float vector of length `size`; ValueError naming it otherwise."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 1 or array.shape[0] != size:
@@ -29,7 +29,7 @@ def as_vector(value, size, name):
     return array
 
 
-def as_matrix(value, shape, name):
+def as_matrix(value: object, shape: tuple, name: str) -> np.ndarray:
     """`value` as a finite 2-D float array; `shape` entries that are None match any size."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 2 or any(want is not None and got != want
@@ -41,7 +41,7 @@ def as_matrix(value, shape, name):
     return array
 
 
-def as_positive_scalar(value, name):
+def as_positive_scalar(value: object, name: str) -> float:
     """`value` as a finite float > 0; ValueError naming it otherwise."""
     scalar = float(value)
     if not np.isfinite(scalar) or scalar <= 0.0:
@@ -49,7 +49,7 @@ def as_positive_scalar(value, name):
     return scalar
 
 
-def check_finite_result(value, name, cause):
+def check_finite_result(value: object, name: str, cause: str) -> object:
     """`value` (an array the math computed from finite inputs) if it is finite;
     ValueError saying that `name` overflows and naming `cause` otherwise."""
     if not np.isfinite(value).all():
@@ -57,7 +57,7 @@ def check_finite_result(value, name, cause):
     return value
 
 
-def check_symmetric(A, name: str) -> np.ndarray:
+def check_symmetric(A: np.ndarray, name: str) -> np.ndarray:
     """`A` as a finite, square, symmetric (to rounding) float matrix;
     ValueError naming it otherwise."""
     A = as_matrix(A, (None, None), name)
@@ -70,7 +70,7 @@ def check_symmetric(A, name: str) -> np.ndarray:
     return A
 
 
-def cholesky_factor(A, name):
+def cholesky_factor(A: np.ndarray, name: str) -> np.ndarray:
     """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
 
     Raises ValueError naming `A` when it is not square, not symmetric, or not
@@ -85,13 +85,13 @@ def cholesky_factor(A, name):
                          f"{eigenvalues[0]:.3e}") from None
 
 
-def cholesky_solve(A, B, name):
+def cholesky_solve(A: np.ndarray, B: np.ndarray, name: str) -> np.ndarray:
     """X = A^-1 B for symmetric positive-definite A, by Cholesky (no explicit inverse)."""
     L = cholesky_factor(A, name)
     return np.linalg.solve(L.T, np.linalg.solve(L, B))
 
 
-def inverse_inertia_gm(M, J):
+def inverse_inertia_gm(M: np.ndarray, J: np.ndarray) -> np.ndarray:
     """Generalized-momentum IIM W_gm = J M^-1 J^T (jump paper eq. 22).
 
     M is the nv x nv symmetric positive-definite joint-space inertia matrix,
@@ -104,7 +104,7 @@ def inverse_inertia_gm(M, J):
     return X.T @ X
 
 
-def rigid_body_inverse_inertia(mass, inertia_com, r):
+def rigid_body_inverse_inertia(mass: float, inertia_com: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Point inverse inertia of one rigid body: 1/m 1 - r^ I^-1 r^.
 
     `inertia_com` is the rotational inertia about the centre of mass and `r`
@@ -147,7 +147,8 @@ def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
     return np.array([[w00, w01, w02], [w01, w11, w12], [w02, w12, w22]])
 
 
-def inverse_inertia_crb(mass, com_W, inertia_com_W, contact_point_W):
+def inverse_inertia_crb(mass: float, com_W: np.ndarray, inertia_com_W: np.ndarray,
+                        contact_point_W: np.ndarray) -> np.ndarray:
     """Composite-rigid-body IIM W_crb = 1/m 1 - R_cp^T p^_cp I^-1 p^_cp R_cp (eq. 20).
 
     All inputs are in world coordinates: `mass` and `inertia_com_W` are the

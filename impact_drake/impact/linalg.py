@@ -3,7 +3,7 @@
 import numpy as np
 
 
-def skew(p):
+def skew(p: np.ndarray) -> np.ndarray:
     """The skew-symmetric matrix p^ with p^ x = p cross x."""
     p = np.asarray(p, dtype=float).reshape(3)
     return np.array([[0.0, -p[2], p[1]],
@@ -11,7 +11,7 @@ def skew(p):
                      [-p[1], p[0], 0.0]])
 
 
-def symmetric_3x3_inverse(A) -> tuple[list, float]:
+def symmetric_3x3_inverse(A: np.ndarray) -> tuple[list, float]:
     """(A^-1 as nested lists, det A) of a symmetric 3x3 A, by its adjugate in
     plain floats (A^-1 = adj(A) / det A, symmetric by construction); for the
     3x3 matrices a controller inverts every tick, where numpy's per-call
@@ -24,7 +24,7 @@ def symmetric_3x3_inverse(A) -> tuple[list, float]:
             [co_c / det, co_e / det, co_f / det]] if det != 0.0 else None, det
 
 
-def unit_vector(v, name="vector"):
+def unit_vector(v: np.ndarray, name: str = "vector") -> np.ndarray:
     """v / ||v||; raises ValueError naming `name` if v is zero or not finite."""
     v = np.asarray(v, dtype=float).reshape(-1)
     if not np.isfinite(v).all():
@@ -37,7 +37,7 @@ def unit_vector(v, name="vector"):
     return (v / scale) / (norm / scale)
 
 
-def tangent_basis(n):
+def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors (t1, t2) with (t1, t2, n) a right-handed orthonormal frame."""
     n = unit_vector(n, "normal")
     helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])

@@ -6,7 +6,7 @@ from impact_drake.impact.inverse_inertia import as_matrix, as_vector, cholesky_s
 from impact_drake.impact.linalg import tangent_basis, unit_vector
 
 
-def absolute_prediction_error(dq_predicted, dq_measured):
+def absolute_prediction_error(dq_predicted: np.ndarray, dq_measured: np.ndarray) -> np.ndarray:
     """Absolute prediction error e = dq* - dq° (jump paper eq. 25), a D-vector."""
     dq_predicted = np.asarray(dq_predicted, dtype=float)
     if dq_predicted.ndim != 1 or dq_predicted.size == 0:
@@ -17,12 +17,12 @@ def absolute_prediction_error(dq_predicted, dq_measured):
     return dq_predicted - dq_measured
 
 
-def average_prediction_error(dq_predicted, dq_measured):
+def average_prediction_error(dq_predicted: np.ndarray, dq_measured: np.ndarray) -> float:
     """Average prediction error 1/D sum_i |dq*_i - dq°_i| (jump paper eq. 26)."""
     return float(np.mean(np.abs(absolute_prediction_error(dq_predicted, dq_measured))))
 
 
-def condition_number(M):
+def condition_number(M: np.ndarray) -> float:
     """2-norm condition number of a square matrix, e.g. the JSIM (jump paper eq. 9)."""
     M = as_matrix(M, (None, None), "M")
     if M.shape[0] != M.shape[1]:
@@ -30,7 +30,7 @@ def condition_number(M):
     return float(np.linalg.cond(M, 2))
 
 
-def stick_coefficient(W, normal):
+def stick_coefficient(W: np.ndarray, normal: np.ndarray) -> float:
     """Stick coefficient mu_bar = ||W_tt^-1 W_tn|| (jump paper eq. 27, Stronge eq. 4.12).
 
     W (3 x 3, symmetric positive definite) is rotated into the contact frame

@@ -17,6 +17,7 @@ property the QP uses to write the constraints linear in q_ddot, Sec. 5.3).
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -89,8 +90,9 @@ def _read_only(a):
 # Friction cone (eq. 7)
 
 
-def friction_cone_generators(normal, tangent_basis, mu, num_generators,
-                             approximation="outer"):
+def friction_cone_generators(normal: np.ndarray, tangent_basis: Optional[tuple], mu: float,
+                             num_generators: int,
+                             approximation: str = "outer") -> np.ndarray:
     """The matrix K_mu (3 x N) of eq. 7: one ray direction per column.
 
     Column i is k_i = n + mu_eff (cos th_i t1 + sin th_i t2), th_i = 2 pi i / N,
@@ -121,7 +123,9 @@ def friction_cone_generators(normal, tangent_basis, mu, num_generators,
 # The impulse polyhedron (eq. 12)
 
 
-def vertex_coefficients(W, normal, generators, restitution, generator_norms=None):
+def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarray,
+                        restitution: tuple,
+                        generator_norms: Optional[np.ndarray] = None) -> np.ndarray:
     """The polyhedron's vertices per unit approach speed (2N x 3): ray k_i
     meets the plane n^T W iota = -(1 + c) v_n at s = (1 + c) / (n^T W k_i)
     per unit of -v_n (eqs. 10-12). Rows 0..N-1 at c_lo, N..2N-1 at c_hi.
@@ -189,8 +193,10 @@ class ImpulsePolyhedron:
     b: np.ndarray
 
     @classmethod
-    def build(cls, W, normal, v_minus, mu, restitution=DEFAULT_RESTITUTION,
-              num_generators=8, approximation="outer", tangent_basis=None):
+    def build(cls, W: np.ndarray, normal: np.ndarray, v_minus: np.ndarray, mu: float,
+              restitution: tuple = DEFAULT_RESTITUTION,
+              num_generators: int = 8, approximation: str = "outer",
+              tangent_basis: Optional[tuple] = None) -> "ImpulsePolyhedron":
         """Intersects the friction cone (eq. 7) with the restitution planes
         (eqs. 10-11) for the pre-impact contact velocity `v_minus`.
 
@@ -207,15 +213,15 @@ class ImpulsePolyhedron:
         return template.Build(W, v_minus)
 
     @property
-    def num_generators(self):
+    def num_generators(self) -> int:
         return self.generators.shape[1]
 
     @property
-    def normal_velocity_map(self):
+    def normal_velocity_map(self) -> np.ndarray:
         """The row n^T W (3,): n^T W iota is the normal velocity jump (eq. 10)."""
         return self.normal @ self.W
 
-    def contains(self, iota, tol=1e-9):
+    def contains(self, iota: np.ndarray, tol: float = 1e-9) -> bool:
         """Whether A iota <= b + tol * scale, scale = max(||iota||, max |b|).
 
         The rows of A are unit vectors, so A iota - b are signed distances in
@@ -229,32 +235,33 @@ class ImpulsePolyhedron:
     # Projections (eqs. 13-18), each the vertex set of the projected polyhedron:
     # rows are the images of `vertices`, in the same order.
 
-    def velocity_jump_vertices(self):
+    def velocity_jump_vertices(self) -> np.ndarray:
         """Contact-velocity jumps W iota (eq. 13), 2N x 3."""
         return project_vertices(self.vertices, self.W)
 
-    def force_vertices(self, peak_factor=DEFAULT_PEAK_FACTOR,
-                       impact_duration=DEFAULT_IMPACT_DURATION):
+    def force_vertices(self, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                       impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
         """Peak contact forces a iota / dt (eq. 14), 2N x 3."""
         return project_vertices(
             self.vertices, impulse_to_force(peak_factor, impact_duration))
 
-    def joint_velocity_jump_vertices(self, J):
+    def joint_velocity_jump_vertices(self, J: np.ndarray) -> np.ndarray:
         """Joint-velocity jumps J^T (J J^T)^-1 W iota (eq. 15), 2N x n."""
         return project_vertices(self.vertices,
                                 impulse_to_joint_velocity(J, self.W))
 
-    def torque_vertices(self, J, peak_factor=DEFAULT_PEAK_FACTOR,
-                        impact_duration=DEFAULT_IMPACT_DURATION):
+    def torque_vertices(self, J: np.ndarray, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                        impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
         """Impulsive joint torques J^T a iota / dt (eq. 16), 2N x n."""
         return project_vertices(
             self.vertices, impulse_to_torque(J, peak_factor, impact_duration))
 
-    def com_velocity_vertices(self, mass):
+    def com_velocity_vertices(self, mass: float) -> np.ndarray:
         """COM-velocity jumps iota / m (eq. 17, R_cp = I in world), 2N x 3."""
         return project_vertices(self.vertices, impulse_to_com_velocity(mass))
 
-    def angular_momentum_vertices(self, contact_point_W, com_W):
+    def angular_momentum_vertices(self, contact_point_W: np.ndarray,
+                                  com_W: np.ndarray) -> np.ndarray:
         """Centroidal angular-momentum jumps (p - c)^ iota (eq. 18), 2N x 3."""
         return project_vertices(
             self.vertices, impulse_to_angular_momentum(contact_point_W, com_W))
@@ -278,8 +285,10 @@ class PolyhedronTemplate:
     faces: np.ndarray
 
     @classmethod
-    def Make(cls, normal, mu, restitution=DEFAULT_RESTITUTION, num_generators=8,
-             approximation="outer", tangent_basis=None) -> "PolyhedronTemplate":
+    def Make(cls, normal: np.ndarray, mu: float, restitution: tuple = DEFAULT_RESTITUTION,
+             num_generators: int = 8,
+             approximation: str = "outer",
+             tangent_basis: Optional[tuple] = None) -> "PolyhedronTemplate":
         """Validates the parameters (ValueError naming the bad one) and builds
         the cone's generators and faces."""
         n = unit_vector(normal, "normal")
@@ -334,15 +343,15 @@ class PolyhedronTemplate:
 # The special Jacobians of eq. 27: Delta d = J_Delta_d iota, in world frame.
 
 
-def impulse_to_force(peak_factor=DEFAULT_PEAK_FACTOR,
-                     impact_duration=DEFAULT_IMPACT_DURATION):
+def impulse_to_force(peak_factor: float = DEFAULT_PEAK_FACTOR,
+                     impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
     """a / dt * I (3x3): impulse to peak contact force (eq. 14)."""
     a = as_positive_scalar(peak_factor, "peak_factor")
     dt = as_positive_scalar(impact_duration, "impact_duration")
     return (a / dt) * np.eye(3)
 
 
-def impulse_to_joint_velocity(J, W):
+def impulse_to_joint_velocity(J: np.ndarray, W: np.ndarray) -> np.ndarray:
     """J^T (J J^T)^-1 W (n x 3): impulse to joint-velocity jump (eq. 15).
 
     J (3 x n) is the translational contact Jacobian in world coordinates; it
@@ -353,32 +362,32 @@ def impulse_to_joint_velocity(J, W):
     return task_space_jump_map(J, W)  # SingularConfigurationError, a ValueError
 
 
-def impulse_to_torque(J, peak_factor=DEFAULT_PEAK_FACTOR,
-                      impact_duration=DEFAULT_IMPACT_DURATION):
+def impulse_to_torque(J: np.ndarray, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                      impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
     """J^T a / dt (n x 3): impulse to impulsive joint torque (eqs. 14, 16)."""
     return as_matrix(J, (3, None), "J").T @ impulse_to_force(peak_factor,
                                                      impact_duration)
 
 
-def impulse_to_com_velocity(mass):
+def impulse_to_com_velocity(mass: float) -> np.ndarray:
     """I / m (3x3): impulse to COM-velocity jump (eq. 17, R_cp = I in world)."""
     return np.eye(3) / as_positive_scalar(mass, "mass")
 
 
-def impulse_to_angular_momentum(contact_point_W, com_W):
+def impulse_to_angular_momentum(contact_point_W: np.ndarray, com_W: np.ndarray) -> np.ndarray:
     """(p - c)^ (3x3): impulse to centroidal angular-momentum jump (eq. 18)."""
     p = as_vector(contact_point_W, 3, "contact_point_W")
     c = as_vector(com_W, 3, "com_W")
     return skew(p - c)
 
 
-def project_vertices(vertices, M):
+def project_vertices(vertices: np.ndarray, M: np.ndarray) -> np.ndarray:
     """Rows M v for each row v of `vertices`: the image of a vertex set under
     the linear map M (k x 3). The image of the polyhedron is their hull."""
     return np.asarray(vertices, dtype=float) @ np.asarray(M, dtype=float).T
 
 
-def bounds(vertices):
+def bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper): the component-wise min and max over the rows.
 
     A linear function of the impulse takes its extremes over the polyhedron at
@@ -409,15 +418,16 @@ class PolyhedronProjections:
     com_velocity_vertices: np.ndarray      # iota / m, eq. 17 (2N x 3)
     angular_momentum_vertices: np.ndarray  # (p - c)^ iota, eq. 18 (2N x 3)
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
         """{key: nested lists}, ready for json.dump."""
         return {name: np.asarray(getattr(self, name)).tolist()
                 for name in self.__dataclass_fields__}
 
 
-def project_polyhedron(poly, J, mass, com_W, contact_point_W,
-                       peak_factor=DEFAULT_PEAK_FACTOR,
-                       impact_duration=DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
+def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_W: np.ndarray,
+                       contact_point_W: np.ndarray,
+                       peak_factor: float = DEFAULT_PEAK_FACTOR,
+                       impact_duration: float = DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
     """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections;
     ValueError for a bad input or if one overflows. The inputs are checked
     once here, then the six maps applied to the vertices in one pass."""

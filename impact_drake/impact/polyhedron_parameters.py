@@ -32,7 +32,7 @@ def _at_most_max_generators(value):
 
 
 def _one_of(name, choices):
-    def check(value):
+    def check(value: object) -> object:
         if value not in choices:
             raise ValueError(f"{name}={value!r} must be one of {choices}")
         return value

@@ -6,6 +6,7 @@
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def _raise_if_singular(JJt, max_condition):
     return condition
 
 
-def check_not_singular(J, max_condition=1e8):
+def check_not_singular(J: np.ndarray, max_condition: float = 1e8) -> float:
     """Raise SingularConfigurationError if cond(J J^T) > max_condition (assumption 5).
 
     Returns the condition number of J J^T otherwise.
@@ -66,7 +67,7 @@ def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8
     return J.T @ (np.array(inverse) @ W)
 
 
-def predict_classical(M, J, impulse):
+def predict_classical(M: np.ndarray, J: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Classical joint velocity jump dq_c = M^-1 J^T iota (eq. 6 / eq. 3), by Cholesky."""
     M = as_matrix(M, (None, None), "M")
     J = as_matrix(J, (3, M.shape[0]), "J")
@@ -74,7 +75,7 @@ def predict_classical(M, J, impulse):
     return cholesky_solve(M, J.T @ impulse, "M")
 
 
-def predict_task_space(J, W, impulse):
+def predict_task_space(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Task-space joint velocity jump dq = J^T (J J^T)^-1 W iota (eq. 17).
 
     With W = W_crb this is eq. 21, with W = W_gm eq. 23. Raises
@@ -116,7 +117,9 @@ class JumpPredictions:
             object.__setattr__(self, name, _read_only(getattr(self, name)))
 
 
-def predict_jumps(M, J, W_crb, normal, v_minus, restitution, measured_impulse=None):
+def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.ndarray,
+                  v_minus: np.ndarray, restitution: float,
+                  measured_impulse: Optional[np.ndarray] = None) -> JumpPredictions:
     """All three joint-velocity-jump predictions of the jump paper (eqs. 6, 21, 23).
 
     M: nv x nv joint-space inertia; J: 3 x nv translational contact Jacobian;

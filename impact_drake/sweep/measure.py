@@ -34,7 +34,7 @@ POLYHEDRON_TOLERANCE = 1e-6
 """`ImpulsePolyhedron.contains` tolerance (relative) of the sweep's checks."""
 
 
-def vector(x) -> Vector:
+def vector(x: np.ndarray) -> Vector:
     """`x` flattened into a tuple of Python floats (a record's vector)."""
     return tuple(float(v) for v in np.asarray(x, float).reshape(-1))
 
@@ -79,12 +79,12 @@ def EvaluatePredictions(kinematics, normal: np.ndarray, dq_measured: np.ndarray,
     }
     with_measured = {"crb": meas.dq_crb, "classical": meas.dq_classical, "gm": meas.dq_gm}
 
-    def errors(dq):
+    def errors(dq: np.ndarray) -> dict:
         return dict(dq=vector(dq),
                     absolute_error=vector(absolute_prediction_error(dq, dq_measured)),
                     average_error=average_prediction_error(dq, dq_measured))
 
-    def inside(W):
+    def inside(W: np.ndarray) -> bool:
         return InsideBenchmarkPolyhedron(W, normal, v_minus, measured_impulse, friction,
                                          prediction)
 

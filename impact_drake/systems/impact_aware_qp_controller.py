@@ -3,9 +3,10 @@ as a LeafSystem; the program itself is impact_drake.impact_aware_qp.ImpactAwareQ
 
 import dataclasses
 import time
+from typing import Optional
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from impact_drake.impact_aware_qp import AwarePredictions, ImpactAwareQp
 
@@ -106,7 +107,7 @@ class ImpactAwareQpController(LeafSystem):
         # system, outside the Context (GetStatistics reads it).
         self._step_ms = []
 
-        def group(value, output=None):
+        def group(value: object, output: Optional[str] = None) -> int:
             index = self.DeclareDiscreteState(BasicVector(value))
             if output is not None:
                 self.DeclareStateOutputPort(output, index)
@@ -170,17 +171,17 @@ class ImpactAwareQpController(LeafSystem):
     # ------------------------------------------------------------------
     # Read-out
 
-    def SetReferenceState(self, context, q, v):
+    def SetReferenceState(self, context: Context, q: np.ndarray, v: np.ndarray) -> None:
         """Sets the reference (q_d, v_d) the QP integrates from, in `context`
         (this system's), e.g. to start it moving."""
         context.get_mutable_discrete_state(self._reference).SetFromVector(
             np.concatenate([np.asarray(q, float).reshape(self._n),
                             np.asarray(v, float).reshape(self._n)]))
 
-    def GetStatistics(self, context):
+    def GetStatistics(self, context: Context) -> ControllerStatistics:
         """A ControllerStatistics from `context` (this system's) and the step times
         measured since construction."""
-        def value(group):
+        def value(group: int) -> np.ndarray:
             return context.get_discrete_state(group).get_value().copy()
 
         times = np.asarray(self._step_ms) if self._step_ms else np.zeros(1)

@@ -50,7 +50,7 @@ class ToolVelocityReferenceController(LeafSystem):
         self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired,
                                      {self.discrete_state_ticket(self._state)})
 
-    def tool_speed_command(self, time, retract_start):
+    def tool_speed_command(self, time: float, retract_start: float) -> float:
         """The commanded tool-tip speed (m/s): along the approach direction
         while approaching; negative while retracting, i.e. along the retract
         direction."""
