@@ -148,7 +148,8 @@ def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarra
             "of restitution: the friction is too high for the coupling in W")
     per_speed = K.T / reach[:, None]  # N x 3, the ray points with n^T W x = 1
     c_lo, c_hi = restitution
-    return np.vstack([(1.0 + c_lo) * per_speed, (1.0 + c_hi) * per_speed])
+    scales = np.array([1.0 + c_lo, 1.0 + c_hi])[:, None, None]
+    return (scales * per_speed).reshape(2 * len(reach), 3)  # the c_lo ring, then c_hi
 
 
 @dataclass(frozen=True, eq=False)

@@ -137,10 +137,11 @@ class ImpactAwareQpController(LeafSystem):
         n = self._n
         reference = context.get_discrete_state(self._reference).get_value()
         q, v = reference[:n], reference[n:]
-        retract_start, last_aware = context.get_discrete_state(self._times).get_value()
+        times = context.get_discrete_state(self._times).get_value()
+        retract_start, last_aware = times
         failures = context.get_discrete_state(self._status).get_value()[1]
         measured = self._state_port.Eval(context)
-        sensor_ok = bool(np.all(np.isfinite(measured)))
+        sensor_ok = bool(np.isfinite(measured).all())
         now = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = now
@@ -161,7 +162,8 @@ class ImpactAwareQpController(LeafSystem):
         discrete_state.set_value(self._solution, tick.x)
         discrete_state.set_value(self._expected_torque, tick.expected_torque)
         discrete_state.set_value(self._normal_velocity, [tick.normal_velocity])
-        discrete_state.set_value(self._times, [retract_start, last_aware])
+        if tick.predictions is not None or retract_start != times[0]:
+            discrete_state.set_value(self._times, [retract_start, last_aware])
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
         discrete_state.set_value(self._status, [float(tick.solved),
