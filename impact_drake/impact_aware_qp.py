@@ -15,8 +15,7 @@ from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coef
 from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import (
-    CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits,
-    orientation_error_W)
+    joint_effort_limits, joint_position_limits, joint_velocity_limits, orientation_error_W)
 
 #: OSQP statuses that count as a solution: OSQP_SOLVED, OSQP_SOLVED_INACCURATE.
 OSQP_SUCCESS = (1, 2)
