@@ -12,36 +12,36 @@ The module also holds the small validation and Cholesky helpers shared by
 
 import numpy as np
 
-from impact_drake.impact.linalg import skew
+from impact_drake.impact.linalg import symmetric_3x3_inverse
 
 # Relative tolerance for the symmetry check of matrices that should be
 # symmetric (a mass matrix from Drake is symmetric to rounding only).
 _SYMMETRY_RTOL = 1e-9
 
 
-def as_vector(value, size, name):
+def as_vector(value: object, size: int, name: str) -> np.ndarray:
     """`value` as a finite float vector of length `size`; ValueError naming it otherwise."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 1 or array.shape[0] != size:
         raise ValueError(f"{name} must be a vector of length {size}, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} {array.tolist()} is not finite")
     return array
 
 
-def as_matrix(value, shape, name):
+def as_matrix(value: object, shape: tuple, name: str) -> np.ndarray:
     """`value` as a finite 2-D float array; `shape` entries that are None match any size."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 2 or any(want is not None and got != want
                               for got, want in zip(array.shape, shape)):
         wanted = " x ".join("n" if s is None else str(s) for s in shape)
         raise ValueError(f"{name} must be a {wanted} matrix, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} has non-finite entries: {array.tolist()}")
     return array
 
 
-def as_positive_scalar(value, name):
+def as_positive_scalar(value: object, name: str) -> float:
     """`value` as a finite float > 0; ValueError naming it otherwise."""
     scalar = float(value)
     if not np.isfinite(scalar) or scalar <= 0.0:
@@ -49,27 +49,34 @@ def as_positive_scalar(value, name):
     return scalar
 
 
-def check_finite_result(value, name, cause):
+def check_finite_result(value: object, name: str, cause: str) -> object:
     """`value` (an array the math computed from finite inputs) if it is finite;
     ValueError saying that `name` overflows and naming `cause` otherwise."""
-    if not np.all(np.isfinite(value)):
+    if not np.isfinite(value).all():
         raise ValueError(f"{name}: not finite (overflow); {cause} is too large")
     return value
 
 
-def cholesky_factor(A, name):
+def check_symmetric(A: np.ndarray, name: str) -> np.ndarray:
+    """`A` as a finite, square, symmetric (to rounding) float matrix;
+    ValueError naming it otherwise."""
+    A = as_matrix(A, (None, None), name)
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"{name} must be square, got shape {A.shape}")
+    scale = max(1.0, float(np.abs(A).max()))
+    asymmetry = float(np.abs(A - A.T).max())
+    if asymmetry > _SYMMETRY_RTOL * scale:
+        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+    return A
+
+
+def cholesky_factor(A: np.ndarray, name: str) -> np.ndarray:
     """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
 
     Raises ValueError naming `A` when it is not square, not symmetric, or not
     positive definite.
     """
-    A = as_matrix(A, (None, None), name)
-    if A.shape[0] != A.shape[1]:
-        raise ValueError(f"{name} must be square, got shape {A.shape}")
-    scale = max(1.0, float(np.max(np.abs(A))))
-    asymmetry = float(np.max(np.abs(A - A.T)))
-    if asymmetry > _SYMMETRY_RTOL * scale:
-        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+    A = check_symmetric(A, name)
     try:
         return np.linalg.cholesky(0.5 * (A + A.T))
     except np.linalg.LinAlgError:
@@ -78,13 +85,13 @@ def cholesky_factor(A, name):
                          f"{eigenvalues[0]:.3e}") from None
 
 
-def cholesky_solve(A, B, name):
+def cholesky_solve(A: np.ndarray, B: np.ndarray, name: str) -> np.ndarray:
     """X = A^-1 B for symmetric positive-definite A, by Cholesky (no explicit inverse)."""
     L = cholesky_factor(A, name)
     return np.linalg.solve(L.T, np.linalg.solve(L, B))
 
 
-def inverse_inertia_gm(M, J):
+def inverse_inertia_gm(M: np.ndarray, J: np.ndarray) -> np.ndarray:
     """Generalized-momentum IIM W_gm = J M^-1 J^T (jump paper eq. 22).
 
     M is the nv x nv symmetric positive-definite joint-space inertia matrix,
@@ -97,7 +104,7 @@ def inverse_inertia_gm(M, J):
     return X.T @ X
 
 
-def rigid_body_inverse_inertia(mass, inertia_com, r):
+def rigid_body_inverse_inertia(mass: float, inertia_com: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Point inverse inertia of one rigid body: 1/m 1 - r^ I^-1 r^.
 
     `inertia_com` is the rotational inertia about the centre of mass and `r`
@@ -107,20 +114,41 @@ def rigid_body_inverse_inertia(mass, inertia_com, r):
     mass = as_positive_scalar(mass, "mass")
     inertia_com = as_matrix(inertia_com, (3, 3), "inertia_com")
     r = as_vector(r, 3, "r")
-    cholesky_factor(inertia_com, "inertia_com")  # symmetric positive definite
-    return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)
+    check_symmetric(inertia_com, "inertia_com")
+    return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)  # checks it is PD
 
 
-def rigid_body_inverse_inertia_unchecked(mass, inertia_com, r):
+def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
+                                         r: np.ndarray) -> np.ndarray:
     """rigid_body_inverse_inertia without input validation, for values a
-    plant computed at every control tick (eq. 20 / the QP paper's eq. 24)."""
-    # -r^ I^-1 r^ = (r^)^T I^-1 r^ = X^T X with X = L^-1 r^ and I = L L^T:
-    # symmetric by construction.
-    X = np.linalg.solve(np.linalg.cholesky(inertia_com), skew(r))
-    return np.eye(3) / mass + X.T @ X
+    plant computed at every control tick (eq. 20 / the QP paper's eq. 24), in
+    plain floats: 1/m 1 + r^T^ P r^ with P = I^-1 (symmetric, adjugate), the
+    upper triangle mirrored so that W is symmetric by construction. The one
+    check it keeps, for free: ValueError unless the leading minors of the
+    (symmetric) I are > 0 (Sylvester: I positive definite)."""
+    P, det = symmetric_3x3_inverse(inertia_com)
+    (a, b, _), (_, d, _), _ = inertia_com.tolist()
+    if not (a > 0.0 and a * d - b * b > 0.0 and det > 0.0):
+        raise ValueError("inertia_com is not positive definite: leading minors "
+                         f"{a:.3e}, {a * d - b * b:.3e}, {det:.3e}")
+    x, y, z = np.asarray(r, float).tolist()
+    # T = P r^ (r^ = skew(r)), then W_ij = delta_ij / m + (r^T^ T)_ij.
+    (p00, p01, p02), (_, p11, p12), (_, _, p22) = P
+    t00, t01, t02 = p01 * z - p02 * y, p02 * x - p00 * z, p00 * y - p01 * x
+    t10, t11, t12 = p11 * z - p12 * y, p12 * x - p01 * z, p01 * y - p11 * x
+    t20, t21, t22 = p12 * z - p22 * y, p22 * x - p02 * z, p02 * y - p12 * x
+    inverse_mass = 1.0 / mass
+    w00 = inverse_mass + z * t10 - y * t20
+    w01 = z * t11 - y * t21
+    w02 = z * t12 - y * t22
+    w11 = inverse_mass + x * t21 - z * t01
+    w12 = x * t22 - z * t02
+    w22 = inverse_mass + y * t02 - x * t12
+    return np.array([[w00, w01, w02], [w01, w11, w12], [w02, w12, w22]])
 
 
-def inverse_inertia_crb(mass, com_W, inertia_com_W, contact_point_W):
+def inverse_inertia_crb(mass: float, com_W: np.ndarray, inertia_com_W: np.ndarray,
+                        contact_point_W: np.ndarray) -> np.ndarray:
     """Composite-rigid-body IIM W_crb = 1/m 1 - R_cp^T p^_cp I^-1 p^_cp R_cp (eq. 20).
 
     All inputs are in world coordinates: `mass` and `inertia_com_W` are the

@@ -3,7 +3,7 @@
 import numpy as np
 
 
-def skew(p):
+def skew(p: np.ndarray) -> np.ndarray:
     """The skew-symmetric matrix p^ with p^ x = p cross x."""
     p = np.asarray(p, dtype=float).reshape(3)
     return np.array([[0.0, -p[2], p[1]],
@@ -11,10 +11,23 @@ def skew(p):
                      [-p[1], p[0], 0.0]])
 
 
-def unit_vector(v, name="vector"):
+def symmetric_3x3_inverse(A: np.ndarray) -> tuple[list, float]:
+    """(A^-1 as nested lists, det A) of a symmetric 3x3 A, by its adjugate in
+    plain floats (A^-1 = adj(A) / det A, symmetric by construction); for the
+    3x3 matrices a controller inverts every tick, where numpy's per-call
+    overhead exceeds the arithmetic. No check: the caller tests det A."""
+    (a, b, c), (_, d, e), (_, _, f) = A.tolist()
+    co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
+    co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * co_a + b * co_b + c * co_c
+    return [[co_a / det, co_b / det, co_c / det], [co_b / det, co_d / det, co_e / det],
+            [co_c / det, co_e / det, co_f / det]] if det != 0.0 else None, det
+
+
+def unit_vector(v: np.ndarray, name: str = "vector") -> np.ndarray:
     """v / ||v||; raises ValueError naming `name` if v is zero or not finite."""
     v = np.asarray(v, dtype=float).reshape(-1)
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():
         raise ValueError(f"{name} {v.tolist()} is not finite")
     scale = float(np.max(np.abs(v))) if v.size else 0.0
     # ||v|| = scale ||v / scale||: no overflow for huge entries.
@@ -24,7 +37,7 @@ def unit_vector(v, name="vector"):
     return (v / scale) / (norm / scale)
 
 
-def tangent_basis(n):
+def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors (t1, t2) with (t1, t2, n) a right-handed orthonormal frame."""
     n = unit_vector(n, "normal")
     helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -34,8 +47,10 @@ def tangent_basis(n):
     return t1, t2
 
 
-def damped_pseudo_inverse(J, damping=1e-4):
-    """J^T (J J^T + damping^2 I)^-1, a pseudo-inverse that stays finite near
-    singular configurations."""
+def damped_least_squares(J: np.ndarray, b: np.ndarray, damping: float = 1e-4) -> np.ndarray:
+    """J^T (J J^T + damping^2 I)^-1 b: the damped pseudo-inverse of J (finite
+    near singular configurations) applied to b, by one solve instead of
+    forming the pseudo-inverse."""
     JJt = J @ J.T
-    return J.T @ np.linalg.solve(JJt + damping**2 * np.eye(JJt.shape[0]), np.eye(JJt.shape[0]))
+    JJt.flat[::JJt.shape[0] + 1] += damping**2
+    return J.T @ np.linalg.solve(JJt, b)

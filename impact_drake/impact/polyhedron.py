@@ -17,6 +17,7 @@ property the QP uses to write the constraints linear in q_ddot, Sec. 5.3).
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -76,7 +77,11 @@ def _tangents(n, tangents):
 
 
 def _frozen(a):
-    a = np.array(a, dtype=float)
+    return _read_only(np.array(a, dtype=float))
+
+
+def _read_only(a):
+    """`a` itself (an array this module just made), made read-only."""
     a.setflags(write=False)
     return a
 
@@ -85,8 +90,9 @@ def _frozen(a):
 # Friction cone (eq. 7)
 
 
-def friction_cone_generators(normal, tangent_basis, mu, num_generators,
-                             approximation="outer"):
+def friction_cone_generators(normal: np.ndarray, tangent_basis: Optional[tuple], mu: float,
+                             num_generators: int,
+                             approximation: str = "outer") -> np.ndarray:
     """The matrix K_mu (3 x N) of eq. 7: one ray direction per column.
 
     Column i is k_i = n + mu_eff (cos th_i t1 + sin th_i t2), th_i = 2 pi i / N,
@@ -117,18 +123,23 @@ def friction_cone_generators(normal, tangent_basis, mu, num_generators,
 # The impulse polyhedron (eq. 12)
 
 
-def vertex_coefficients(W, normal, generators, restitution):
+def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarray,
+                        restitution: tuple,
+                        generator_norms: Optional[np.ndarray] = None) -> np.ndarray:
     """The polyhedron's vertices per unit approach speed (2N x 3): ray k_i
     meets the plane n^T W iota = -(1 + c) v_n at s = (1 + c) / (n^T W k_i)
     per unit of -v_n (eqs. 10-12). Rows 0..N-1 at c_lo, N..2N-1 at c_hi.
 
-    No input validation (the controller calls it every tick); raises
-    ValueError when a ray never reaches the planes (n^T W k_i <= 0: friction
-    so high for W's coupling that the set is unbounded).
+    No input validation (the controller calls it every tick, with the
+    columns' norms `generator_norms` computed once); raises ValueError when a
+    ray never reaches the planes (n^T W k_i <= 0: friction so high for W's
+    coupling that the set is unbounded).
     """
     K = generators
     reach = (W.T @ normal) @ K  # n^T W k_i, the normal velocity jump per unit of ray i
-    tiny = 1e-12 * np.linalg.norm(W) * np.linalg.norm(K, axis=0)
+    if generator_norms is None:
+        generator_norms = np.linalg.norm(K, axis=0)
+    tiny = 1e-12 * np.linalg.norm(W) * generator_norms
     if np.any(reach <= tiny):
         i = int(np.argmin(reach))
         raise ValueError(
@@ -137,7 +148,8 @@ def vertex_coefficients(W, normal, generators, restitution):
             "of restitution: the friction is too high for the coupling in W")
     per_speed = K.T / reach[:, None]  # N x 3, the ray points with n^T W x = 1
     c_lo, c_hi = restitution
-    return np.vstack([(1.0 + c_lo) * per_speed, (1.0 + c_hi) * per_speed])
+    scales = np.array([1.0 + c_lo, 1.0 + c_hi])[:, None, None]
+    return (scales * per_speed).reshape(2 * len(reach), 3)  # the c_lo ring, then c_hi
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,8 +194,10 @@ class ImpulsePolyhedron:
     b: np.ndarray
 
     @classmethod
-    def build(cls, W, normal, v_minus, mu, restitution=DEFAULT_RESTITUTION,
-              num_generators=8, approximation="outer", tangent_basis=None):
+    def build(cls, W: np.ndarray, normal: np.ndarray, v_minus: np.ndarray, mu: float,
+              restitution: tuple = DEFAULT_RESTITUTION,
+              num_generators: int = 8, approximation: str = "outer",
+              tangent_basis: Optional[tuple] = None) -> "ImpulsePolyhedron":
         """Intersects the friction cone (eq. 7) with the restitution planes
         (eqs. 10-11) for the pre-impact contact velocity `v_minus`.
 
@@ -194,51 +208,21 @@ class ImpulsePolyhedron:
         """
         cholesky_factor(W, "W")  # symmetric positive definite, or ValueError
         W = as_matrix(W, (3, 3), "W")
-        n = unit_vector(normal, "normal")
         v_minus = as_vector(v_minus, 3, "v_minus")
-        v_n = float(n @ v_minus)
-        if not v_n < 0.0:
-            raise SeparatingVelocityError(
-                f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
-                "negative: the contact point is not approaching the wall")
-        c_lo, c_hi = _restitution(restitution)
-        T = _tangents(n, tangent_basis)
-        K = friction_cone_generators(n, T, mu, num_generators, approximation)
-        N = K.shape[1]
-
-        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi))
-        w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
-
-        faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
-        faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
-        faces /= np.linalg.norm(faces, axis=1, keepdims=True)
-        w_unit = w / np.linalg.norm(w)
-        A = np.vstack([faces, -w_unit, w_unit])
-        b = np.concatenate([np.zeros(N),
-                            [(1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n]])
-        b[N:] /= np.linalg.norm(w)
-        check_finite_result(b, "the polyhedron's planes b", f"v_minus {v_minus.tolist()}")
-
-        return cls(W=_frozen(W), normal=_frozen(n), tangents=_frozen(T),
-                   v_minus=_frozen(v_minus), v_n=v_n,
-                   friction=float(mu), restitution=(c_lo, c_hi),
-                   approximation=approximation, generators=_frozen(K),
-                   vertex_coefficients=_frozen(coefficients),
-                   vertices=_frozen(check_finite_result(
-                       -v_n * coefficients, "the polyhedron's vertices",
-                       f"v_minus {v_minus.tolist()}")),
-                   A=_frozen(A), b=_frozen(b))
+        template = PolyhedronTemplate.Make(normal, mu, restitution, num_generators,
+                                           approximation, tangent_basis)
+        return template.Build(W, v_minus)
 
     @property
-    def num_generators(self):
+    def num_generators(self) -> int:
         return self.generators.shape[1]
 
     @property
-    def normal_velocity_map(self):
+    def normal_velocity_map(self) -> np.ndarray:
         """The row n^T W (3,): n^T W iota is the normal velocity jump (eq. 10)."""
         return self.normal @ self.W
 
-    def contains(self, iota, tol=1e-9):
+    def contains(self, iota: np.ndarray, tol: float = 1e-9) -> bool:
         """Whether A iota <= b + tol * scale, scale = max(||iota||, max |b|).
 
         The rows of A are unit vectors, so A iota - b are signed distances in
@@ -252,50 +236,123 @@ class ImpulsePolyhedron:
     # Projections (eqs. 13-18), each the vertex set of the projected polyhedron:
     # rows are the images of `vertices`, in the same order.
 
-    def velocity_jump_vertices(self):
+    def velocity_jump_vertices(self) -> np.ndarray:
         """Contact-velocity jumps W iota (eq. 13), 2N x 3."""
         return project_vertices(self.vertices, self.W)
 
-    def force_vertices(self, peak_factor=DEFAULT_PEAK_FACTOR,
-                       impact_duration=DEFAULT_IMPACT_DURATION):
+    def force_vertices(self, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                       impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
         """Peak contact forces a iota / dt (eq. 14), 2N x 3."""
         return project_vertices(
             self.vertices, impulse_to_force(peak_factor, impact_duration))
 
-    def joint_velocity_jump_vertices(self, J):
+    def joint_velocity_jump_vertices(self, J: np.ndarray) -> np.ndarray:
         """Joint-velocity jumps J^T (J J^T)^-1 W iota (eq. 15), 2N x n."""
         return project_vertices(self.vertices,
                                 impulse_to_joint_velocity(J, self.W))
 
-    def torque_vertices(self, J, peak_factor=DEFAULT_PEAK_FACTOR,
-                        impact_duration=DEFAULT_IMPACT_DURATION):
+    def torque_vertices(self, J: np.ndarray, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                        impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
         """Impulsive joint torques J^T a iota / dt (eq. 16), 2N x n."""
         return project_vertices(
             self.vertices, impulse_to_torque(J, peak_factor, impact_duration))
 
-    def com_velocity_vertices(self, mass):
+    def com_velocity_vertices(self, mass: float) -> np.ndarray:
         """COM-velocity jumps iota / m (eq. 17, R_cp = I in world), 2N x 3."""
         return project_vertices(self.vertices, impulse_to_com_velocity(mass))
 
-    def angular_momentum_vertices(self, contact_point_W, com_W):
+    def angular_momentum_vertices(self, contact_point_W: np.ndarray,
+                                  com_W: np.ndarray) -> np.ndarray:
         """Centroidal angular-momentum jumps (p - c)^ iota (eq. 18), 2N x 3."""
         return project_vertices(
             self.vertices, impulse_to_angular_momentum(contact_point_W, com_W))
+
+
+@dataclass(frozen=True, eq=False)
+class PolyhedronTemplate:
+    """What X_iota (eq. 12) keeps from one state to the next: the normal, the
+    tangents, the friction cone K_mu (eq. 7) with its rays' norms and unit
+    outward faces, mu, the restitution bounds and the approximation. Made
+    (and validated) once by `Make`; `Build(W, v_minus)` adds the state.
+    All arrays are read-only."""
+
+    normal: np.ndarray
+    tangents: np.ndarray
+    friction: float
+    restitution: tuple
+    approximation: str
+    generators: np.ndarray
+    generator_norms: np.ndarray
+    faces: np.ndarray
+
+    @classmethod
+    def Make(cls, normal: np.ndarray, mu: float, restitution: tuple = DEFAULT_RESTITUTION,
+             num_generators: int = 8,
+             approximation: str = "outer",
+             tangent_basis: Optional[tuple] = None) -> "PolyhedronTemplate":
+        """Validates the parameters (ValueError naming the bad one) and builds
+        the cone's generators and faces."""
+        n = unit_vector(normal, "normal")
+        c_lo, c_hi = _restitution(restitution)
+        T = _tangents(n, tangent_basis)
+        K = friction_cone_generators(n, T, mu, num_generators, approximation)
+        faces = np.cross(K.T, np.roll(K, -1, axis=1).T)  # k_i x k_{i+1}
+        faces *= -np.sign(faces @ n)[:, None]  # outward: the axis n is inside
+        faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+        return cls(normal=_frozen(n), tangents=_frozen(T), friction=float(mu),
+                   restitution=(c_lo, c_hi), approximation=approximation,
+                   generators=_frozen(K), generator_norms=_frozen(np.linalg.norm(K, axis=0)),
+                   faces=_frozen(faces))
+
+    def Build(self, W: np.ndarray, v_minus: np.ndarray) -> "ImpulsePolyhedron":
+        """The ImpulsePolyhedron (eq. 12) for inverse inertia W (3x3, symmetric
+        positive definite: not checked) and pre-impact velocity v_minus (3,).
+
+        Raises SeparatingVelocityError (a ValueError) if n . v_minus >= 0, and
+        ValueError when some generator ray never reaches the planes or the
+        planes overflow.
+        """
+        n, K, (c_lo, c_hi) = self.normal, self.generators, self.restitution
+        v_n = float(n @ v_minus)
+        if not v_n < 0.0:
+            raise SeparatingVelocityError(
+                f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
+                "negative: the contact point is not approaching the wall")
+        N = K.shape[1]
+        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi), self.generator_norms)
+        w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
+        w_norm = np.linalg.norm(w)
+        w_unit = w / w_norm
+        A = np.vstack([self.faces, -w_unit, w_unit])
+        b = np.zeros(N + 2)
+        b[N:] = (1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n
+        b[N:] /= w_norm
+        vertices = -v_n * coefficients
+        if not (np.isfinite(b).all() and np.isfinite(vertices).all()):
+            cause = f"v_minus {np.asarray(v_minus).tolist()}"
+            check_finite_result(b, "the polyhedron's planes b", cause)
+            check_finite_result(vertices, "the polyhedron's vertices", cause)
+        return ImpulsePolyhedron(
+            W=_frozen(W), normal=self.normal, tangents=self.tangents,
+            v_minus=_frozen(v_minus), v_n=v_n, friction=self.friction,
+            restitution=self.restitution, approximation=self.approximation,
+            generators=K, vertex_coefficients=_read_only(coefficients),
+            vertices=_read_only(vertices), A=_read_only(A), b=_read_only(b))
 
 
 # --------------------------------------------------------------------------
 # The special Jacobians of eq. 27: Delta d = J_Delta_d iota, in world frame.
 
 
-def impulse_to_force(peak_factor=DEFAULT_PEAK_FACTOR,
-                     impact_duration=DEFAULT_IMPACT_DURATION):
+def impulse_to_force(peak_factor: float = DEFAULT_PEAK_FACTOR,
+                     impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
     """a / dt * I (3x3): impulse to peak contact force (eq. 14)."""
     a = as_positive_scalar(peak_factor, "peak_factor")
     dt = as_positive_scalar(impact_duration, "impact_duration")
     return (a / dt) * np.eye(3)
 
 
-def impulse_to_joint_velocity(J, W):
+def impulse_to_joint_velocity(J: np.ndarray, W: np.ndarray) -> np.ndarray:
     """J^T (J J^T)^-1 W (n x 3): impulse to joint-velocity jump (eq. 15).
 
     J (3 x n) is the translational contact Jacobian in world coordinates; it
@@ -306,32 +363,32 @@ def impulse_to_joint_velocity(J, W):
     return task_space_jump_map(J, W)  # SingularConfigurationError, a ValueError
 
 
-def impulse_to_torque(J, peak_factor=DEFAULT_PEAK_FACTOR,
-                      impact_duration=DEFAULT_IMPACT_DURATION):
+def impulse_to_torque(J: np.ndarray, peak_factor: float = DEFAULT_PEAK_FACTOR,
+                      impact_duration: float = DEFAULT_IMPACT_DURATION) -> np.ndarray:
     """J^T a / dt (n x 3): impulse to impulsive joint torque (eqs. 14, 16)."""
     return as_matrix(J, (3, None), "J").T @ impulse_to_force(peak_factor,
                                                      impact_duration)
 
 
-def impulse_to_com_velocity(mass):
+def impulse_to_com_velocity(mass: float) -> np.ndarray:
     """I / m (3x3): impulse to COM-velocity jump (eq. 17, R_cp = I in world)."""
     return np.eye(3) / as_positive_scalar(mass, "mass")
 
 
-def impulse_to_angular_momentum(contact_point_W, com_W):
+def impulse_to_angular_momentum(contact_point_W: np.ndarray, com_W: np.ndarray) -> np.ndarray:
     """(p - c)^ (3x3): impulse to centroidal angular-momentum jump (eq. 18)."""
     p = as_vector(contact_point_W, 3, "contact_point_W")
     c = as_vector(com_W, 3, "com_W")
     return skew(p - c)
 
 
-def project_vertices(vertices, M):
+def project_vertices(vertices: np.ndarray, M: np.ndarray) -> np.ndarray:
     """Rows M v for each row v of `vertices`: the image of a vertex set under
     the linear map M (k x 3). The image of the polyhedron is their hull."""
     return np.asarray(vertices, dtype=float) @ np.asarray(M, dtype=float).T
 
 
-def bounds(vertices):
+def bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper): the component-wise min and max over the rows.
 
     A linear function of the impulse takes its extremes over the polyhedron at
@@ -362,26 +419,37 @@ class PolyhedronProjections:
     com_velocity_vertices: np.ndarray      # iota / m, eq. 17 (2N x 3)
     angular_momentum_vertices: np.ndarray  # (p - c)^ iota, eq. 18 (2N x 3)
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
         """{key: nested lists}, ready for json.dump."""
         return {name: np.asarray(getattr(self, name)).tolist()
                 for name in self.__dataclass_fields__}
 
 
-def project_polyhedron(poly, J, mass, com_W, contact_point_W,
-                       peak_factor=DEFAULT_PEAK_FACTOR,
-                       impact_duration=DEFAULT_IMPACT_DURATION):
+def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_W: np.ndarray,
+                       contact_point_W: np.ndarray,
+                       peak_factor: float = DEFAULT_PEAK_FACTOR,
+                       impact_duration: float = DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
     """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections;
-    ValueError if one overflows."""
+    ValueError for a bad input or if one overflows. The inputs are checked
+    once here, then the six maps applied to the vertices in one pass."""
+    J = as_matrix(J, (3, None), "J")
+    mass = as_positive_scalar(mass, "mass")
+    offset = (as_vector(contact_point_W, 3, "contact_point_W")
+              - as_vector(com_W, 3, "com_W"))
+    force_per_impulse = (as_positive_scalar(peak_factor, "peak_factor")
+                         / as_positive_scalar(impact_duration, "impact_duration"))
+    V = poly.vertices
     projections = {
-        "velocity_jump_vertices": poly.velocity_jump_vertices(),
-        "force_vertices": poly.force_vertices(peak_factor, impact_duration),
-        "dq_vertices": poly.joint_velocity_jump_vertices(J),
-        "torque_vertices": poly.torque_vertices(J, peak_factor, impact_duration),
-        "com_velocity_vertices": poly.com_velocity_vertices(mass),
-        "angular_momentum_vertices": poly.angular_momentum_vertices(contact_point_W, com_W),
+        "velocity_jump_vertices": V @ poly.W.T,                              # eq. 13
+        "force_vertices": V * force_per_impulse,                             # eq. 14
+        "dq_vertices": V @ task_space_jump_map(J, poly.W).T,                 # eq. 15
+        "torque_vertices": V @ (J * force_per_impulse),                      # eq. 16
+        "com_velocity_vertices": V * (1.0 / mass),                           # eq. 17
+        "angular_momentum_vertices": V @ skew(offset).T,                     # eq. 18
     }
-    cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
-    return PolyhedronProjections(**{
-        name: _frozen(check_finite_result(vertices, name, cause))
-        for name, vertices in projections.items()})
+    if not all(np.isfinite(vertices).all() for vertices in projections.values()):
+        cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
+        for name, vertices in projections.items():
+            check_finite_result(vertices, name, cause)
+    return PolyhedronProjections(**{name: _read_only(vertices)
+                                    for name, vertices in projections.items()})

@@ -6,6 +6,7 @@
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from impact_drake.impact.impulses import (
     check_restitution, classical_impulse, normal_impulse)
 from impact_drake.impact.inverse_inertia import (
     as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm)
-from impact_drake.impact.linalg import unit_vector
+from impact_drake.impact.linalg import symmetric_3x3_inverse, unit_vector
 
 
 class SingularConfigurationError(ValueError):
@@ -33,7 +34,7 @@ def _raise_if_singular(JJt, max_condition):
     return condition
 
 
-def check_not_singular(J, max_condition=1e8):
+def check_not_singular(J: np.ndarray, max_condition: float = 1e8) -> float:
     """Raise SingularConfigurationError if cond(J J^T) > max_condition (assumption 5).
 
     Returns the condition number of J J^T otherwise.
@@ -45,17 +46,28 @@ def check_not_singular(J, max_condition=1e8):
     return _raise_if_singular(J @ J.T, max_condition)
 
 
-def task_space_jump_map(J, W, max_condition=1e8):
+def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
     """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
     paper's eq. 15). No input validation, for values a plant computed at every
     control tick; raises SingularConfigurationError when cond(J J^T) >
-    max_condition."""
+    max_condition.
+
+    For the 3-row J of a contact point, (J J^T)^-1 comes from its adjugate in
+    plain floats, and cond(J J^T) <= tr^3 / (4 det) (lambda_max <= tr,
+    lambda_min >= 4 det / tr^2) spares the eigenvalues unless that bound
+    exceeds max_condition."""
     JJt = J @ J.T
-    _raise_if_singular(JJt, max_condition)
-    return J.T @ np.linalg.solve(JJt, W)
+    if JJt.shape != (3, 3):
+        _raise_if_singular(JJt, max_condition)
+        return J.T @ np.linalg.solve(JJt, W)
+    inverse, det = symmetric_3x3_inverse(JJt)
+    trace = float(JJt[0, 0] + JJt[1, 1] + JJt[2, 2])
+    if not (det > 0.0 and trace**3 <= 4.0 * det * max_condition):
+        _raise_if_singular(JJt, max_condition)
+    return J.T @ (np.array(inverse) @ W)
 
 
-def predict_classical(M, J, impulse):
+def predict_classical(M: np.ndarray, J: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Classical joint velocity jump dq_c = M^-1 J^T iota (eq. 6 / eq. 3), by Cholesky."""
     M = as_matrix(M, (None, None), "M")
     J = as_matrix(J, (3, M.shape[0]), "J")
@@ -63,7 +75,7 @@ def predict_classical(M, J, impulse):
     return cholesky_solve(M, J.T @ impulse, "M")
 
 
-def predict_task_space(J, W, impulse):
+def predict_task_space(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Task-space joint velocity jump dq = J^T (J J^T)^-1 W iota (eq. 17).
 
     With W = W_crb this is eq. 21, with W = W_gm eq. 23. Raises
@@ -105,7 +117,9 @@ class JumpPredictions:
             object.__setattr__(self, name, _read_only(getattr(self, name)))
 
 
-def predict_jumps(M, J, W_crb, normal, v_minus, restitution, measured_impulse=None):
+def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.ndarray,
+                  v_minus: np.ndarray, restitution: float,
+                  measured_impulse: Optional[np.ndarray] = None) -> JumpPredictions:
     """All three joint-velocity-jump predictions of the jump paper (eqs. 6, 21, 23).
 
     M: nv x nv joint-space inertia; J: 3 x nv translational contact Jacobian;

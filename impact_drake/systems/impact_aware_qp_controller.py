@@ -3,9 +3,10 @@ as a LeafSystem; the program itself is impact_drake.impact_aware_qp.ImpactAwareQ
 
 import dataclasses
 import time
+from typing import Optional
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from impact_drake.impact_aware_qp import AwarePredictions, ImpactAwareQp
 
@@ -106,7 +107,7 @@ class ImpactAwareQpController(LeafSystem):
         # system, outside the Context (GetStatistics reads it).
         self._step_ms = []
 
-        def group(value, output=None):
+        def group(value: object, output: Optional[str] = None) -> int:
             index = self.DeclareDiscreteState(BasicVector(value))
             if output is not None:
                 self.DeclareStateOutputPort(output, index)
@@ -136,10 +137,11 @@ class ImpactAwareQpController(LeafSystem):
         n = self._n
         reference = context.get_discrete_state(self._reference).get_value()
         q, v = reference[:n], reference[n:]
-        retract_start, last_aware = context.get_discrete_state(self._times).get_value()
+        times = context.get_discrete_state(self._times).get_value()
+        retract_start, last_aware = times
         failures = context.get_discrete_state(self._status).get_value()[1]
         measured = self._state_port.Eval(context)
-        sensor_ok = bool(np.all(np.isfinite(measured)))
+        sensor_ok = bool(np.isfinite(measured).all())
         now = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = now
@@ -160,7 +162,8 @@ class ImpactAwareQpController(LeafSystem):
         discrete_state.set_value(self._solution, tick.x)
         discrete_state.set_value(self._expected_torque, tick.expected_torque)
         discrete_state.set_value(self._normal_velocity, [tick.normal_velocity])
-        discrete_state.set_value(self._times, [retract_start, last_aware])
+        if tick.predictions is not None or retract_start != times[0]:
+            discrete_state.set_value(self._times, [retract_start, last_aware])
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
         discrete_state.set_value(self._status, [float(tick.solved),
@@ -170,17 +173,17 @@ class ImpactAwareQpController(LeafSystem):
     # ------------------------------------------------------------------
     # Read-out
 
-    def SetReferenceState(self, context, q, v):
+    def SetReferenceState(self, context: Context, q: np.ndarray, v: np.ndarray) -> None:
         """Sets the reference (q_d, v_d) the QP integrates from, in `context`
         (this system's), e.g. to start it moving."""
         context.get_mutable_discrete_state(self._reference).SetFromVector(
             np.concatenate([np.asarray(q, float).reshape(self._n),
                             np.asarray(v, float).reshape(self._n)]))
 
-    def GetStatistics(self, context):
+    def GetStatistics(self, context: Context) -> ControllerStatistics:
         """A ControllerStatistics from `context` (this system's) and the step times
         measured since construction."""
-        def value(group):
+        def value(group: int) -> np.ndarray:
             return context.get_discrete_state(group).get_value().copy()
 
         times = np.asarray(self._step_ms) if self._step_ms else np.zeros(1)
