@@ -128,8 +128,11 @@ def test_the_programs_tick_follows_the_equations(scene, daqp_experiment, state):
     p, speed = tick.predictions, -tick.normal_velocity
     assert p.approach_speed == pytest.approx(speed, abs=1e-15)
     torque_bound, velocity_bound = polyhedron_extremes(k, n, speed, tick.v_next, params)
-    np.testing.assert_allclose(p.impulsive_torque_bound, torque_bound, rtol=1e-9)
-    np.testing.assert_allclose(p.post_impact_velocity_bound, velocity_bound, rtol=1e-9)
+    # rtol, plus an atol for entries that are zero to rounding (joint 7, ~1e-14)
+    np.testing.assert_allclose(p.impulsive_torque_bound, torque_bound, rtol=1e-9,
+                               atol=1e-12 * np.max(np.abs(torque_bound)))
+    np.testing.assert_allclose(p.post_impact_velocity_bound, velocity_bound, rtol=1e-9,
+                               atol=1e-12 * np.max(np.abs(velocity_bound)))
     torque_limits = np.asarray(config.impulsive_torque_bounds)
     velocity_limits = joint_velocity_limits(plant, model.robot)[1]
     if p.normal_velocity_slack > 1e-9:  # the slack (cost 1e4) only where a limit needs it

@@ -7,7 +7,7 @@ from impact_drake.scene import MakeScene
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.systems.reference_controller import (
     ToolVelocityReferenceController)
-from impact_drake.impact.linalg import damped_pseudo_inverse
+from impact_drake.impact.linalg import damped_least_squares
 
 from conftest import advance_one_tick
 
@@ -81,8 +81,9 @@ def test_ramp_is_smooth_and_reaches_the_speed(scene, reference_scenario):
     assert controller.tool_speed_command(2 * config.ramp_time, -1.0) == config.approach_speed
 
 
-def test_damped_pseudo_inverse_is_a_right_inverse_when_full_rank():
-    J = np.random.default_rng(0).normal(size=(6, 7))
-    np.testing.assert_allclose(J @ damped_pseudo_inverse(J), np.eye(6), atol=1e-6)
+def test_damped_least_squares_solves_full_rank_and_stays_finite_when_singular():
+    rng = np.random.default_rng(0)
+    J, b = rng.normal(size=(6, 7)), rng.normal(size=6)
+    np.testing.assert_allclose(J @ damped_least_squares(J, b), b, atol=1e-6)
     singular = np.vstack([J[:5], J[4]])
-    assert np.all(np.isfinite(damped_pseudo_inverse(singular)))
+    assert np.all(np.isfinite(damped_least_squares(singular, b)))
