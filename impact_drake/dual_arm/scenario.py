@@ -1,0 +1,173 @@
+"""Typed dual-arm scenarios (diagrams/experiment2_*.yaml).
+
+A dual-arm scenario file has a top-level `dual_arm:` block (the QP); that key
+is what `impact-drake simulate` dispatches on (`IsDualArmScenarioFile`). A
+file may start with `base: other.yaml` (relative to it) and override fields.
+"""
+
+import dataclasses
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from impact_drake.impact.polyhedron_parameters import (
+    PolyhedronParameterError, PolyhedronParameters)
+from impact_drake.paths import PACKAGE_NAME
+from impact_drake.scenario import MeshcatConfig, ScenarioError, yaml_error_message
+
+#: The arms, in the controller model's joint order.
+ARMS = ("left", "right")
+
+
+@dataclasses.dataclass
+class DualArmQpConfig:
+    """The dual-arm impact-aware QP (QP paper eq. 39, fixed bases).
+
+    reference_velocity: the contact task's speed along each palm normal (m/s);
+    arrival_offset: the synchronisation task's target, s_right - s_left =
+      reference_velocity * arrival_offset (s; > 0: the right palm arrives
+      later; 0: synchronised impacts);
+    impact_aware: false drops the aware constraints (eqs. 29-30): the
+      impact-unaware QP, for comparison;
+    aware_distance: the aware constraints of an arm switch on when its palm is
+      this close to the expected box face (m).
+    """
+    impact_aware: bool = True
+    reference_velocity: float = 0.25
+    arrival_offset: float = 0.0
+    weights: typing.Dict[str, float] = dataclasses.field(default_factory=lambda: {
+        "contact_velocity": 100.0, "synchronization": 100.0, "orientation": 10.0,
+        "posture": 1.0, "regularization": 1e-4})
+    task_gains: typing.Dict[str, float] = dataclasses.field(default_factory=lambda: {
+        "contact_velocity": 50.0, "synchronization_kp": 100.0, "synchronization_kd": 20.0,
+        "orientation": 50.0, "posture_kp": 10.0, "posture_kd": 6.0})
+    friction: float = 0.79
+    restitution: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.3])
+    num_generators: int = 8
+    approximation: str = "outer"
+    inverse_inertia: str = "crb"
+    peak_factor: float = 3.0
+    impact_duration: float = 0.018
+    impulsive_torque_bounds: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+    acceleration_limit: float = 15.0
+    aware_distance: float = 0.05
+    solver: str = "daqp"
+    control_period: float = 0.001
+
+
+@dataclasses.dataclass
+class GraspConfig:
+    """After each palm's detection (Remark 5.1): an admittance task along the
+    palm normal, v = admittance_gain (squeeze_force - f_n) into the box, holds
+    the box; `hold_time` after the second detection both palms rise at
+    `lift_speed` until they have risen `lift_height`."""
+    squeeze_force: float = 25.0       # N per palm
+    admittance_gain: float = 0.001    # (m/s) / N
+    hold_time: float = 0.1            # s
+    lift_speed: float = 0.1           # m/s
+    lift_height: float = 0.15         # m
+
+
+@dataclasses.dataclass
+class DualArmScenario:
+    """One dual-arm run. Both arms start at `initial_q` (the scene is
+    mirror-symmetric). The controller knows the box only as
+    `expected_box_center` and `expected_box_width` (along the palms' normals)."""
+    dual_arm: DualArmQpConfig = dataclasses.field(default_factory=DualArmQpConfig)
+    grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
+    plant_config: MultibodyPlantConfig = dataclasses.field(
+        default_factory=lambda: MultibodyPlantConfig(
+            time_step=0.0005, discrete_contact_approximation="similar",
+            contact_model="point"))
+    directives: str = f"package://{PACKAGE_NAME}/two_panda_box.dmd.yaml"
+    controller_directives: str = f"package://{PACKAGE_NAME}/two_panda_controller.dmd.yaml"
+    plant_drive_model: str = "fr3_reflected_inertia"
+    initial_q: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, -0.488, 0.0, -2.421, 0.0, 3.503, 0.785])
+    expected_box_center: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.0, 0.68])
+    expected_box_width: float = 0.30
+    force_threshold: float = 20.0
+    duration: float = 2.5
+    visualization: MeshcatConfig = dataclasses.field(default_factory=lambda: MeshcatConfig(
+        camera_position=[0.0, -1.8, 1.3], camera_target=[0.0, 0.0, 0.6],
+        polyhedron_scale=0.05))
+
+
+def IsDualArmScenarioFile(path) -> bool:
+    """Whether `path` is a YAML mapping with a top-level `dual_arm` key (or a
+    `base` that is one); False for anything unreadable (the caller's loader
+    then reports it)."""
+    try:
+        root = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError):
+        return False
+    if not isinstance(root, dict):
+        return False
+    if "dual_arm" in root:
+        return True
+    return "base" in root and IsDualArmScenarioFile(Path(path).parent / str(root["base"]))
+
+
+def LoadDualArmScenario(filename) -> DualArmScenario:
+    """Loads `filename` over its `base` (if any) over the defaults; ScenarioError
+    naming the file on any error."""
+    path = Path(filename)
+    try:
+        text = path.read_text()
+        root = yaml.safe_load(text) or {}
+    except (OSError, yaml.YAMLError) as error:
+        raise ScenarioError(f"{path}: {yaml_error_message(error)}") from None
+    defaults = DualArmScenario()
+    if "base" in root:
+        defaults = LoadDualArmScenario(path.parent / str(root.pop("base")))
+        text = yaml.safe_dump(root)
+    try:
+        scenario = yaml_load_typed(schema=DualArmScenario, data=text, defaults=defaults)
+    except RuntimeError as error:
+        raise ScenarioError(f"{path}: {error}") from None
+    ValidateDualArmScenario(scenario, str(path))
+    return scenario
+
+
+def ValidateDualArmScenario(scenario: DualArmScenario, where: str = "scenario") -> None:
+    """ScenarioError naming the first bad field."""
+    c, g = scenario.dual_arm, scenario.grasp
+    checks = [("dual_arm.reference_velocity", c.reference_velocity > 0),
+              ("dual_arm.arrival_offset", abs(c.arrival_offset) <= 0.5),
+              ("dual_arm.control_period", c.control_period > 0),
+              ("dual_arm.acceleration_limit", c.acceleration_limit > 0),
+              ("dual_arm.solver", c.solver in ("osqp", "daqp", "clarabel")),
+              ("grasp.squeeze_force", g.squeeze_force > 0),
+              ("grasp.admittance_gain", g.admittance_gain > 0),
+              ("grasp.lift_speed", g.lift_speed > 0),
+              ("grasp.lift_height", g.lift_height >= 0),
+              ("grasp.hold_time", g.hold_time >= 0),
+              ("force_threshold", scenario.force_threshold > 0),
+              ("duration", scenario.duration > 0),
+              ("initial_q", len(scenario.initial_q) == 7),
+              ("expected_box_center", len(scenario.expected_box_center) == 3),
+              ("expected_box_width", scenario.expected_box_width > 0),
+              ("dual_arm.impulsive_torque_bounds",
+               len(c.impulsive_torque_bounds) == 7 and min(c.impulsive_torque_bounds) > 0)]
+    for name, ok in checks:
+        if not ok:
+            raise ScenarioError(f"{where}: '{name}' is out of range")
+    ResolveDualArmPolyhedronParameters(scenario)
+
+
+def ResolveDualArmPolyhedronParameters(scenario: DualArmScenario) -> PolyhedronParameters:
+    """The impulse polyhedron's parameters of both contacts."""
+    c = scenario.dual_arm
+    try:
+        return PolyhedronParameters(
+            friction=c.friction, restitution=tuple(c.restitution),
+            num_generators=c.num_generators, approximation=c.approximation,
+            inverse_inertia=c.inverse_inertia, peak_factor=c.peak_factor,
+            impact_duration=c.impact_duration)
+    except PolyhedronParameterError as error:
+        raise ScenarioError(f"dual_arm.{error.field}: {error}") from None
