@@ -34,6 +34,10 @@ def run(args):
     from impact_drake.plots import WriteSimulationPlots
     from impact_drake.simulation import RunSimulation, Summarize
 
+    from impact_drake.dual_arm.scenario import IsDualArmScenarioFile
+    if IsDualArmScenarioFile(args.scenario):  # Experiment 2: two arms (dual_arm/)
+        from impact_drake.dual_arm.command import run as run_dual_arm
+        return run_dual_arm(args)
     scenario = load_scenario(args)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {args.duration}")

@@ -1,0 +1,85 @@
+"""Runs a dual-arm scenario's Diagram and collects its logs."""
+
+import dataclasses
+import sys
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from impact_drake.dual_arm.diagram import DualArmDiagram, MakeDualArmDiagram
+
+
+@dataclasses.dataclass
+class DualArmResult:
+    """Logged signals of one run, (k, N) arrays sampled at `times` (plant
+    period) or `controller_times` (control period)."""
+    scenario: object
+    built: DualArmDiagram
+    times: np.ndarray
+    plant_state: np.ndarray          # the whole simulated plant's [q; v]
+    contact_force_W: list            # per arm, (3, N)
+    impact_state: list               # per arm, (5, N) ImpactDetector state
+    controller_times: np.ndarray
+    controller_logs: dict            # DUAL_ARM_DEBUG_PORTS + grasp_times -> (k, M)
+    wall_time: float
+    sim_duration: float
+
+    def arm_state(self, i):
+        """(q, v) of arm i, (7, N) each."""
+        plant, robot = self.built.plant, self.built.scene.arms[i].robot
+        q = np.vstack([plant.GetPositionsFromArray(robot, x)
+                       for x in self.plant_state[:plant.num_positions()].T]).T
+        v = np.vstack([plant.GetVelocitiesFromArray(robot, x)
+                       for x in self.plant_state[plant.num_positions():].T]).T
+        return q, v
+
+    def box_pose_and_velocity(self):
+        """(p_WBox (3, N), v_WBox (3, N), w_WBox (3, N)) from the logged state."""
+        plant, body = self.built.plant, self.built.scene.box_body
+        nq = plant.num_positions()
+        q0, v0 = body.floating_positions_start(), body.floating_velocities_start_in_v()
+        x = self.plant_state
+        return x[q0 + 4:q0 + 7], x[nq + v0 + 3:nq + v0 + 6], x[nq + v0:nq + v0 + 3]
+
+
+def RunDualArmSimulation(scenario, meshcat=None, duration=None, progress=True,
+                         record=False) -> DualArmResult:
+    built = MakeDualArmDiagram(scenario, meshcat=meshcat)
+    duration = scenario.duration if duration is None else float(duration)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant_context = built.plant.GetMyMutableContextFromRoot(context)
+    for arm in built.scene.arms:
+        built.plant.SetPositions(plant_context, arm.robot, scenario.initial_q)
+    if record and built.visualizer is not None:
+        built.visualizer.StartRecording(set_transforms_while_recording=False)
+    simulator.Initialize()
+    steps, start = 20, time.perf_counter()
+    for i in range(1, steps + 1):
+        simulator.AdvanceTo(duration * i / steps)
+        if progress:
+            print(f"\r  simulating {duration * i / steps:6.3f} / {duration:.3f} s "
+                  f"[{'#' * i}{'.' * (steps - i)}] {time.perf_counter() - start:5.1f} s wall",
+                  end="", file=sys.stderr, flush=True)
+    wall_time = time.perf_counter() - start
+    if progress:
+        print(file=sys.stderr)
+    if record and built.visualizer is not None:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+
+    def log(name):
+        return built.loggers[name].FindLog(context)
+
+    arms = [arm.name for arm in built.scene.arms]
+    controller_names = [name for name in built.loggers
+                        if name != "plant_state" and not name.endswith(("_W", "_impact_state"))]
+    state = log("plant_state")
+    return DualArmResult(
+        scenario=scenario, built=built, times=state.sample_times(), plant_state=state.data(),
+        contact_force_W=[log(f"{a}_contact_force_W").data() for a in arms],
+        impact_state=[log(f"{a}_impact_state").data() for a in arms],
+        controller_times=log("qp_status").sample_times(),
+        controller_logs={name: log(name).data() for name in controller_names},
+        wall_time=wall_time, sim_duration=duration)

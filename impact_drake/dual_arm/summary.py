@@ -1,0 +1,190 @@
+"""The dual-arm run's summary (issue 13's JSON contract) from its logs."""
+
+import numpy as np
+
+from impact_drake.analysis import first_impact_interval
+from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia
+from impact_drake.impact.polyhedron import ImpulsePolyhedron
+from impact_drake.impact_point import CalcInverseInertia, CalcPolyhedronSnapshot
+from impact_drake.impact_report import _impact_window_impulse
+from impact_drake.robot import joint_velocity_limits
+
+#: The window after the contact interval in which post-impact joint velocities
+#: are checked against their limits (the jump paper's 20 ms jump window).
+POST_IMPACT_WINDOW = 0.02
+#: The window before contact in which "no slow-down" is checked.
+PRE_IMPACT_WINDOW = 0.05
+#: A box counts as held when it is at least this high above its start...
+LIFT_REQUIRED = 0.10
+#: ...and both palms still push on it with more than this (N).
+HOLD_FORCE = 1.0
+
+
+def impact_pulse_end(times, normal_force, start):
+    """The end of the first force pulse of a contact that starts at `start`
+    and may stay closed (the grasp keeps squeezing): the first local minimum
+    of the normal force after its first peak, or its first fall to
+    CONTACT_FORCE_THRESHOLD."""
+    from impact_drake.analysis import CONTACT_FORCE_THRESHOLD
+    k = int(np.searchsorted(times, start))
+    f = np.asarray(normal_force, float)
+    rising = True
+    for j in range(k + 1, len(f) - 1):
+        if f[j] <= CONTACT_FORCE_THRESHOLD:
+            return float(times[j])
+        if rising and f[j] < f[j - 1]:
+            rising = False
+        if not rising and f[j] <= f[j - 1] and f[j] < f[j + 1]:
+            return float(times[j])
+    return float(times[-1])
+
+
+def _controller_state(result, k):
+    """The controller plant's (q, v) (14 each) at plant sample k."""
+    q, v = zip(*(result.arm_state(i) for i in range(2)))
+    return (np.concatenate([q[0][:, k], q[1][:, k]]),
+            np.concatenate([v[0][:, k], v[1][:, k]]))
+
+
+def _normal_range(polyhedron, normal):
+    """[min, max] of n.iota over the polyhedron's vertices (N s), or None."""
+    if polyhedron is None:
+        return None
+    values = polyhedron.vertices @ normal
+    return [float(values.min()), float(values.max())]
+
+
+def TwoBodyPolyhedron(result, kinematics, normal, k):
+    """Beyond the paper: the polyhedron of eq. 12 for the impact between the
+    palm and the free box, with the two-body inverse inertia W_robot + W_box
+    (W_box = 1/m 1 - r^ I^-1 r^ of the box at the contact point, r from the
+    box's COM, jump paper eq. 20 for one body) and the relative pre-impact
+    velocity v_palm - v_box(contact point), at plant sample k. An analysis
+    with the simulated box's inertia: the controller never sees it.
+    Returns (polyhedron, relative velocity)."""
+    plant, body = result.built.plant, result.built.scene.box_body
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, result.plant_state[:, k])
+    X_WB = plant.EvalBodyPoseInWorld(context, body)
+    V_WB = plant.EvalBodySpatialVelocityInWorld(context, body)
+    R = X_WB.rotation().matrix()
+    p_com = X_WB @ body.default_com()
+    inertia = R @ body.default_rotational_inertia().CopyToFullMatrix3() @ R.T
+    r = kinematics.contact_point_W - p_com
+    v_box = V_WB.translational() + np.cross(V_WB.rotational(), kinematics.contact_point_W
+                                            - X_WB.translation())
+    W_box = rigid_body_inverse_inertia(body.default_mass(), inertia, r)
+    parameters = result.built.polyhedron_parameters
+    W = CalcInverseInertia(kinematics, parameters.inverse_inertia) + W_box
+    v_rel = kinematics.contact_velocity_W - v_box
+    return ImpulsePolyhedron.build(W, normal, v_rel, parameters.friction,
+                                   parameters.restitution, parameters.num_generators,
+                                   parameters.approximation), v_rel
+
+
+def ContactRecord(result, i) -> dict:
+    """One hand's entry of `contacts`; impact keys None without a contact."""
+    built, times = result.built, result.times
+    model = built.scene.controller_model.arms[i]
+    parameters = built.polyhedron_parameters
+    normal = built.controller.program.normals_W[i]
+    force = result.contact_force_W[i]
+    _, v_arm = result.arm_state(i)
+    limits = joint_velocity_limits(model.plant)[1][model.velocity_indices]
+    record = {"name": model.name, "contact_velocity_at_impact": None, "impact_time": None,
+              "impulse_W": None, "impulse_inside_polyhedron": None,
+              "measured_impulsive_torque": None,
+              "impulsive_torque_bounds": list(result.scenario.dual_arm.impulsive_torque_bounds),
+              "max_abs_post_impact_joint_velocity": None,
+              "joint_velocity_limits": limits.tolist()}
+    interval = first_impact_interval(times, force)
+    if interval is None:
+        return record
+    k0 = max(int(np.searchsorted(times, interval.start)) - 1, 0)
+    kinematics = model.impact_model.Calc(*_controller_state(result, k0))
+    v_minus = kinematics.contact_velocity_W
+    # The impulse of the impact: the QP paper's dt = impact_duration window
+    # (as impact_report.py for Experiment 1); the grasp's squeeze after it is
+    # no part of the impact.
+    impulse = _impact_window_impulse(times, force, interval, parameters.impact_duration)
+    pulse_end = impact_pulse_end(times, normal @ force, interval.start)
+    J = kinematics.J[:, model.velocity_indices]
+    pre = np.flatnonzero((times >= interval.start - PRE_IMPACT_WINDOW) & (times <= times[k0]))
+    speeds = [-normal @ model.impact_model.Calc(*_controller_state(result, k)).contact_velocity_W
+              for k in pre]
+    post = (times >= interval.start) & (times <= interval.start + parameters.impact_duration
+                                        + POST_IMPACT_WINDOW)
+    detection = result.impact_state[i][1, -1]
+    try:
+        one_body = CalcPolyhedronSnapshot(kinematics, normal, v_minus, parameters).polyhedron
+        inside = one_body.contains(impulse, tol=1e-6)
+    except ValueError:
+        one_body, inside = None, None
+    try:
+        two_body, v_rel = TwoBodyPolyhedron(result, kinematics, normal, k0)
+        inside_two_body = two_body.contains(impulse, tol=1e-6)
+    except ValueError:
+        two_body, v_rel, inside_two_body = None, None, None
+    record.update({
+        "relative_contact_velocity_at_impact": None if v_rel is None else v_rel.tolist(),
+        "relative_approach_speed_at_impact":
+            None if v_rel is None else float(-normal @ v_rel),
+        "impulse_inside_two_body_polyhedron": inside_two_body,
+        "normal_impulse": float(normal @ impulse),
+        "normal_impulse_range_one_body": _normal_range(one_body, normal),
+        "normal_impulse_range_two_body": _normal_range(two_body, normal),
+        "contact_velocity_at_impact": v_minus.tolist(),
+        "approach_speed_at_impact": float(-normal @ v_minus),
+        "min_approach_speed_before_impact": float(min(speeds)) if speeds else None,
+        "impact_time": interval.start,
+        "detection_time": float(detection) if detection >= 0 else None,
+        "impact_duration": pulse_end - interval.start,
+        "impulse_of_first_pulse_W": _impact_window_impulse(
+            times, force, interval, pulse_end - interval.start).tolist(),
+        "peak_contact_force": interval.peak_force,
+        "impulse_W": impulse.tolist(),
+        "impulse_inside_polyhedron": inside,
+        "polyhedron_vertices_W": None if one_body is None else one_body.vertices.tolist(),
+        "measured_impulsive_torque": (J.T @ impulse * parameters.peak_force_per_impulse).tolist(),
+        "max_abs_post_impact_joint_velocity": np.abs(v_arm[:, post]).max(axis=1).tolist(),
+    })
+    return record
+
+
+def SummarizeDualArm(result) -> dict:
+    """The summary written to `<scenario>.summary.json` (SI units)."""
+    contacts = [ContactRecord(result, i) for i in range(2)]
+    p_box, v_box, _ = result.box_pose_and_velocity()
+    lift = float(p_box[2, -1] - p_box[2, 0])
+    squeeze = [float(result.built.controller.program.normals_W[i] @ result.contact_force_W[i][:, -1])
+               for i in range(2)]
+    held = bool(lift >= LIFT_REQUIRED and min(squeeze) > HOLD_FORCE)
+    times = [c["impact_time"] for c in contacts]
+    status = result.controller_logs["qp_status"]
+    steps = result.built.controller.StepTimesMs()
+    return {
+        "scenario": "dual_arm",
+        "sim_duration": result.sim_duration,
+        "wall_time": result.wall_time,
+        "real_time_factor": result.sim_duration / result.wall_time,
+        "impact_aware": result.scenario.dual_arm.impact_aware,
+        "reference_velocity": result.scenario.dual_arm.reference_velocity,
+        "arrival_offset": result.scenario.dual_arm.arrival_offset,
+        "contacts": contacts,
+        "impact_time_difference": (abs(times[0] - times[1])
+                                   if None not in times else None),
+        "box_mass": result.built.scene.box_mass,
+        "box_lift_height": lift,
+        "box_held": held,
+        "box_max_speed_before_lift": float(np.linalg.norm(v_box, axis=0)[
+            result.times < (result.controller_logs["grasp_times"][2, -1]
+                            if result.controller_logs["grasp_times"][2, -1] > 0
+                            else np.inf)].max()),
+        "final_squeeze_force": squeeze,
+        "grasp_times": result.controller_logs["grasp_times"][:, -1].tolist(),
+        "qp_failures": int(status[1, -1]),
+        "controller_step_ms_median": float(np.median(steps)) if steps.size else None,
+        "normal_velocity_slack_max": result.controller_logs["normal_velocity_slack"].max(
+            axis=1).tolist(),
+        "plant_drive_model": result.built.scene.drive_model,
+    }
