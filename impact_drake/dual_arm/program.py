@@ -14,6 +14,7 @@ x = [q_ddot (14); sigma_left / dt; sigma_right / dt].
   min  sum_arms w_v ||J_i q_ddot + Jdot_i v - K_v (v_target_i - J_i v)||^2   contact velocity
      + w_s (g_s q_ddot + b_s - (-kp e_s - kd de_s))^2                       synchronisation
      + sum_arms w_o ||orientation error acceleration||^2 + w_p posture + w_r ||x||^2
+       (posture: q_ddot = kp (q0 - q) - kd v, with kp = 0 for a grasping arm)
   s.t. joint position / velocity / acceleration limits, torque limits (eq. 2),
        for each arm while aware: eqs. 29-30 at every vertex of its polyhedron.
 
@@ -217,8 +218,14 @@ class DualArmImpactAwareQp:
         h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
         Q = 2.0 * w["regularization"] * np.eye(self.num_x)
         b = np.zeros(self.num_x)
+        # Posture: toward q0 while approaching; damping only once an arm grasps
+        # (its posture then is wherever the grasp and the lift put it).
+        kp = np.full(n, k["posture_kp"])
+        for i, arm in enumerate(self._arms):
+            if grasp.detected[i]:
+                kp[arm.velocity_indices] = 0.0
         Q[range(n), range(n)] += 2.0 * w["posture"]
-        b[:n] -= 2.0 * w["posture"] * (k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v)
+        b[:n] -= 2.0 * w["posture"] * (kp * (self.q0 - q) - k["posture_kd"] * v)
         A, lower, upper = self._A, self._lower, self._upper
         A[:] = 0.0
         lower[:], upper[:] = -np.inf, np.inf

@@ -28,11 +28,11 @@ class DualArmResult:
     def arm_state(self, i):
         """(q, v) of arm i, (7, N) each."""
         plant, robot = self.built.plant, self.built.scene.arms[i].robot
-        q = np.vstack([plant.GetPositionsFromArray(robot, x)
-                       for x in self.plant_state[:plant.num_positions()].T]).T
-        v = np.vstack([plant.GetVelocitiesFromArray(robot, x)
-                       for x in self.plant_state[plant.num_positions():].T]).T
-        return q, v
+        nq = plant.num_positions()
+        q_index = plant.GetPositionsFromArray(robot, np.arange(nq, dtype=float)).astype(int)
+        v_index = plant.GetVelocitiesFromArray(
+            robot, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+        return self.plant_state[q_index], self.plant_state[nq + v_index]
 
     def box_pose_and_velocity(self):
         """(p_WBox (3, N), v_WBox (3, N), w_WBox (3, N)) from the logged state."""

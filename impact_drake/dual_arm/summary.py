@@ -41,9 +41,8 @@ def impact_pulse_end(times, normal_force, start):
 
 def _controller_state(result, k):
     """The controller plant's (q, v) (14 each) at plant sample k."""
-    q, v = zip(*(result.arm_state(i) for i in range(2)))
-    return (np.concatenate([q[0][:, k], q[1][:, k]]),
-            np.concatenate([v[0][:, k], v[1][:, k]]))
+    (q_l, v_l), (q_r, v_r) = result.arm_state(0), result.arm_state(1)
+    return np.concatenate([q_l[:, k], q_r[:, k]]), np.concatenate([v_l[:, k], v_r[:, k]])
 
 
 def _normal_range(polyhedron, normal):
