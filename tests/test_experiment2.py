@@ -153,3 +153,44 @@ def test_short_closed_loop_moves_both_palms_toward_the_box():
     assert result.controller_logs["qp_status"][1, -1] == 0
     p_box, _, _ = result.box_pose_and_velocity()
     assert np.linalg.norm(p_box[:, -1] - p_box[:, 0]) < 1e-3  # the box rests
+
+
+CONTACT_KEYS = {"name", "contact_velocity_at_impact", "impact_time", "impulse_W",
+                "impulse_inside_polyhedron", "measured_impulsive_torque",
+                "impulsive_torque_bounds", "max_abs_post_impact_joint_velocity",
+                "joint_velocity_limits"}
+
+
+def test_summary_contract_before_any_contact(tmp_path):
+    """The summary's keys (issue 13's contract) on a run that ends before the
+    palms reach the box: impact keys are None, the box rests, not held."""
+    from impact_drake.dual_arm.simulation import RunDualArmSimulation
+    from impact_drake.dual_arm.summary import SummarizeDualArm
+    result = RunDualArmSimulation(DualArmScenario(), duration=0.05, progress=False)
+    summary = SummarizeDualArm(result)
+    assert [c["name"] for c in summary["contacts"]] == ["left", "right"]
+    for contact in summary["contacts"]:
+        assert CONTACT_KEYS <= set(contact)
+        assert contact["impact_time"] is None and contact["impulse_W"] is None
+        assert contact["joint_velocity_limits"] == pytest.approx([2.175] * 4 + [2.61] * 3)
+    assert summary["impact_time_difference"] is None
+    assert summary["box_mass"] == pytest.approx(1.08)
+    assert abs(summary["box_lift_height"]) < 1e-3
+    assert summary["box_held"] is False
+
+
+DUAL_ARM_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if IsDualArmScenarioFile(p))
+
+
+@pytest.mark.parametrize("path", DUAL_ARM_FILES, ids=lambda p: p.name)
+def test_shipped_dual_arm_scenarios_load(path):
+    scenario = LoadDualArmScenario(path)
+    assert len(scenario.initial_q) == 7
+    assert scenario.duration > 0
+    assert 0.0 <= scenario.dual_arm.arrival_offset <= 0.03
+
+
+def test_dual_arm_files_are_the_experiment2_ones():
+    assert {p.name for p in DUAL_ARM_FILES} == {
+        "experiment2_box.yaml", "experiment2_light_box.yaml", "experiment2_unaware.yaml",
+        "experiment2_desync.yaml"}

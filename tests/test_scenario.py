@@ -4,12 +4,15 @@ import pytest
 
 from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
+from impact_drake.dual_arm.scenario import IsDualArmScenarioFile
 from impact_drake.scenario import (
     ApplyOverrides, ImpactAwareQpConfig, LoadScenario, ReferenceControllerConfig, ScenarioError)
 
 
 # benchmark.yaml is the sweep's protocol, not a scenario: tests/test_sweep.py loads it.
-SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if p.name != "benchmark.yaml")
+# Dual-arm scenarios (a top-level `dual_arm:`) are tests/test_experiment2.py's.
+SCENARIO_FILES = sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if p.name != "benchmark.yaml"
+                        and not IsDualArmScenarioFile(p))
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)

@@ -8,6 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from scipy.spatial import ConvexHull  # noqa: E402
 
 from impact_drake.dual_arm.summary import _controller_state  # noqa: E402
 
@@ -57,12 +58,16 @@ def WriteDualArmPlots(result, directory, name, summary) -> list:
             ax.text(0.5, 0.5, "no contact", ha="center", transform=ax.transAxes)
             continue
         V, iota = np.asarray(contact["polyhedron_vertices_W"]), np.asarray(contact["impulse_W"])
-        ax.scatter(V[:, 2], V @ normals[i], s=10, color="tab:green", label="polyhedron vertices")
-        ax.scatter(V[:, 1], V @ normals[i], s=10, color="tab:olive", marker="^",
-                   label="(y component)")
+        # The polyhedron's projection onto the (world z, normal) plane: the
+        # convex hull of its projected vertices (a linear image of a polytope).
+        points = np.column_stack([V[:, 2], V @ normals[i]])
+        hull = ConvexHull(points)
+        ax.fill(*points[hull.vertices].T, color="tab:green", alpha=0.3,
+                label="polyhedron (projection)")
+        ax.scatter(*points.T, s=8, color="tab:green")
         ax.plot([iota[2]], [iota @ normals[i]], "rx", ms=10, mew=2,
-                label=f"measured (inside: {contact['impulse_inside_polyhedron']})")
-        ax.set_xlabel("tangential impulse, world z (green) / y (olive) (N s)")
+                label=f"measured (inside in 3-D: {contact['impulse_inside_polyhedron']})")
+        ax.set_xlabel("tangential impulse, world z (N s)")
         ax.set_ylabel("normal impulse (N s)")
         ax.legend(fontsize=7)
     fig.suptitle("Impulses and impulse polyhedra (cf. QP paper Fig. 12)")
