@@ -194,3 +194,13 @@ def test_dual_arm_files_are_the_experiment2_ones():
     assert {p.name for p in DUAL_ARM_FILES} == {
         "experiment2_box.yaml", "experiment2_light_box.yaml", "experiment2_unaware.yaml",
         "experiment2_desync.yaml"}
+
+
+def test_simulate_rejects_set_on_a_dual_arm_scenario(tmp_path, capsys):
+    from impact_drake.cli import main
+    out = tmp_path / "out"
+    code = main(["simulate", str(DIAGRAMS_DIR / "experiment2_box.yaml"), "--set",
+                 "duration=1", "--out", str(out)])
+    assert code == 2
+    assert "error: --set is not supported" in capsys.readouterr().err
+    assert not out.exists()

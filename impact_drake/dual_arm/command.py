@@ -15,7 +15,7 @@ def run(args) -> int:
     from impact_drake.dual_arm.simulation import RunDualArmSimulation
     from impact_drake.dual_arm.summary import SummarizeDualArm
 
-    if getattr(args, "set", None):
+    if getattr(args, "overrides", None):
         raise UsageError("--set is not supported for dual-arm scenarios; write an overlay "
                          "file with `base:` instead")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):

@@ -28,7 +28,10 @@ TIME_AFTER_CONTACT = 0.12
 def _contact_figures(contact):
     keys = ("impact_time", "approach_speed_at_impact", "relative_approach_speed_at_impact",
             "normal_impulse", "normal_impulse_range_one_body", "normal_impulse_range_two_body",
-            "impulse_inside_polyhedron", "impulse_inside_two_body_polyhedron", "impact_duration")
+            "impulse_inside_polyhedron", "impulse_inside_two_body_polyhedron", "impact_duration",
+            "compression_end_time", "compression_impulse_W",
+            "compression_impulse_inside_polyhedron",
+            "compression_impulse_inside_two_body_polyhedron")
     return {key: contact.get(key) for key in keys}
 
 
@@ -79,7 +82,8 @@ def main(argv=None) -> int:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(records, indent=2) + "\n")
     print("offset_ms  dt_meas_ms  far_v_rel  far_v_rel/first  far_iota_n  far_iota_n/first  "
-          "near_iota_n  near_in_1body  near_in_2body  far_in_1body  far_in_2body")
+          "near_iota_n  near_in_1body  near_in_2body  far_in_1body  far_in_2body  "
+          "compression (near, far): in_1body  in_2body")
     for r in records:
         n, f = r["near"], r["far"]
         fmt = lambda x: "None" if x is None else f"{x:.4f}"  # noqa: E731
@@ -89,7 +93,11 @@ def main(argv=None) -> int:
               f"  {fmt(f['normal_impulse'])}  {fmt(r['far_normal_impulse_ratio_to_first'])}"
               f"  {fmt(n['normal_impulse'])}  {n['impulse_inside_polyhedron']}"
               f"  {n['impulse_inside_two_body_polyhedron']}  {f['impulse_inside_polyhedron']}"
-              f"  {f['impulse_inside_two_body_polyhedron']}")
+              f"  {f['impulse_inside_two_body_polyhedron']}"
+              f"  ({n['compression_impulse_inside_polyhedron']}, "
+              f"{f['compression_impulse_inside_polyhedron']})"
+              f"  ({n['compression_impulse_inside_two_body_polyhedron']}, "
+              f"{f['compression_impulse_inside_two_body_polyhedron']})")
     print(f"Records: {args.out}")
     return 0
 

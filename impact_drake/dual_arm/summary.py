@@ -53,6 +53,33 @@ def _normal_range(polyhedron, normal):
     return [float(values.min()), float(values.max())]
 
 
+def _box_at(result, point_W, k):
+    """The box at plant sample k: the velocity of its material point at
+    `point_W`, its COM, rotational inertia about the COM (world) and mass."""
+    plant, body = result.built.plant, result.built.scene.box_body
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, result.plant_state[:, k])
+    X_WB = plant.EvalBodyPoseInWorld(context, body)
+    V_WB = plant.EvalBodySpatialVelocityInWorld(context, body)
+    R = X_WB.rotation().matrix()
+    inertia = R @ body.default_rotational_inertia().CopyToFullMatrix3() @ R.T
+    v_point = V_WB.translational() + np.cross(V_WB.rotational(), point_W - X_WB.translation())
+    return v_point, X_WB @ body.default_com(), inertia, body.default_mass()
+
+
+def CompressionEnd(result, i, k_start, normal):
+    """The first plant sample from `k_start` at which palm i stops approaching
+    the box: n.(v_palm - v_box at the palm point) >= 0 (the end of
+    compression); the last sample if it never does."""
+    model = result.built.scene.controller_model.arms[i]
+    for k in range(k_start, len(result.times)):
+        point = model.impact_model.Calc(*_controller_state(result, k))
+        v_box = _box_at(result, point.contact_point_W, k)[0]
+        if normal @ (point.contact_velocity_W - v_box) >= 0.0:
+            return k
+    return len(result.times) - 1
+
+
 def TwoBodyPolyhedron(result, kinematics, normal, k):
     """Beyond the paper: the polyhedron of eq. 12 for the impact between the
     palm and the free box, with the two-body inverse inertia W_robot + W_box
@@ -61,18 +88,9 @@ def TwoBodyPolyhedron(result, kinematics, normal, k):
     velocity v_palm - v_box(contact point), at plant sample k. An analysis
     with the simulated box's inertia: the controller never sees it.
     Returns (polyhedron, relative velocity)."""
-    plant, body = result.built.plant, result.built.scene.box_body
-    context = plant.CreateDefaultContext()
-    plant.SetPositionsAndVelocities(context, result.plant_state[:, k])
-    X_WB = plant.EvalBodyPoseInWorld(context, body)
-    V_WB = plant.EvalBodySpatialVelocityInWorld(context, body)
-    R = X_WB.rotation().matrix()
-    p_com = X_WB @ body.default_com()
-    inertia = R @ body.default_rotational_inertia().CopyToFullMatrix3() @ R.T
+    v_box, p_com, inertia, mass = _box_at(result, kinematics.contact_point_W, k)
     r = kinematics.contact_point_W - p_com
-    v_box = V_WB.translational() + np.cross(V_WB.rotational(), kinematics.contact_point_W
-                                            - X_WB.translation())
-    W_box = rigid_body_inverse_inertia(body.default_mass(), inertia, r)
+    W_box = rigid_body_inverse_inertia(mass, inertia, r)
     parameters = result.built.polyhedron_parameters
     W = CalcInverseInertia(kinematics, parameters.inverse_inertia) + W_box
     v_rel = kinematics.contact_velocity_W - v_box
@@ -124,7 +142,17 @@ def ContactRecord(result, i) -> dict:
         inside_two_body = two_body.contains(impulse, tol=1e-6)
     except ValueError:
         two_body, v_rel, inside_two_body = None, None, None
+    # The impulse up to the end of compression: for a rigid-body impact it
+    # lies on the c_r = 0 plane of the polyhedron whose W is right.
+    k_end = CompressionEnd(result, i, k0 + 1, normal)
+    compression = np.trapezoid(force[:, k0:k_end + 1], times[k0:k_end + 1], axis=1)
     record.update({
+        "compression_end_time": float(times[k_end]),
+        "compression_impulse_W": compression.tolist(),
+        "compression_impulse_inside_polyhedron":
+            None if one_body is None else one_body.contains(compression, tol=1e-6),
+        "compression_impulse_inside_two_body_polyhedron":
+            None if two_body is None else two_body.contains(compression, tol=1e-6),
         "relative_contact_velocity_at_impact": None if v_rel is None else v_rel.tolist(),
         "relative_approach_speed_at_impact":
             None if v_rel is None else float(-normal @ v_rel),
