@@ -7,6 +7,7 @@
   impact-drake bench ...               timing figures
   impact-drake sweep ...               the 250-impact benchmark
   impact-drake faults ...              the fault-injection campaign
+  impact-drake desync ...              the dual-arm grab swept over an arrival offset
 
 Bad input (an ImpactDrakeError) prints `error: ...` and exits with code 2,
 without a traceback; any other exception is a bug and keeps its traceback.
@@ -26,7 +27,7 @@ from impact_drake.errors import ImpactDrakeError
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 EXIT_TERMINATED = 128 + signal.SIGTERM
-COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep", "faults")
+COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep", "faults", "desync")
 # Flags whose value is a comma-separated number list, which may start with "-".
 VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 

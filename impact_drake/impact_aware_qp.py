@@ -280,7 +280,7 @@ class ImpactAwareQp:
     def _plan(self, q, v, now, retract_start):
         """Kinematics at (q, v) and the program's coefficients for this tick,
         written into the arrays the program is updated from."""
-        c, dt, n, N = self._config, self.dt, self.n, self._num_lambda
+        c, dt, n = self._config, self.dt, self.n
         plant, ctx = self._plant, self._plant_context
         plant.SetPositions(ctx, self._instance, q)
         plant.SetVelocities(ctx, self._instance, v)

@@ -422,26 +422,30 @@ def _pop_base(root, where):
 
 
 def _overlay(root, defaults, where):
-    """`defaults` (a Scenario) with the YAML node tree `root` loaded over it by
-    yaml_load_typed. An untagged `controller` mapping keeps the variant of
-    `defaults.controller`; a tagged one (`!ImpactAwareQpConfig`) may switch."""
-    if isinstance(root, yaml.MappingNode):
+    """`defaults` (a Scenario, or another schema's dataclass) with the YAML node
+    tree `root` loaded over it by yaml_load_typed. An untagged `controller`
+    mapping keeps the variant of `defaults.controller`; a tagged one
+    (`!ImpactAwareQpConfig`) may switch."""
+    if isinstance(root, yaml.MappingNode) and hasattr(defaults, "controller"):
         for key, value in root.value:
             if (isinstance(key, yaml.ScalarNode) and key.value == "controller"
                     and isinstance(value, yaml.MappingNode) and value.tag == MAP_TAG):
                 value.tag = f"!{type(defaults.controller).__name__}"
     try:
-        return yaml_load_typed(schema=Scenario, data=yaml.serialize(root) if root else "{}",
-                               defaults=defaults)
+        return yaml_load_typed(schema=type(defaults),
+                               data=yaml.serialize(root) if root else "{}", defaults=defaults)
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         hint = ("; it looks like a sweep benchmark (impact-drake sweep), not a scenario"
                 if "'configurations'" in str(error) else "")
         raise ScenarioError(f"{where}: {yaml_error_message(error)}{hint}") from None
 
 
-def _load_file(path, chain=()):
-    """The Scenario of file `path` over its bases (not validated); `chain` holds
-    the resolved files that overlay it, to detect a cycle of bases."""
+def LoadOverlaidFile(path: str | Path, schema: type = None, chain: tuple = ()):
+    """The `schema` dataclass (default Scenario) of YAML file `path` over its
+    `base:` files, not validated: one size cap, duplicate-key check and cycle
+    check for every scenario schema. `chain` holds the resolved files that
+    overlay it, to detect a cycle of bases."""
+    schema = Scenario if schema is None else schema
     path = Path(path)
     if path.is_dir():
         raise ScenarioError(f"scenario '{path}' is a directory, not a YAML file")
@@ -453,19 +457,20 @@ def _load_file(path, chain=()):
         raise ScenarioError(f"'{path}': the bases form a cycle: {cycle}")
     where = f"'{path}'"
     root = compose_yaml(read_yaml_text(path, where), where)
-    return _overlay(root, _load_base(root, resolved.parent, (*chain, resolved), where), where)
+    return _overlay(root, _load_base(root, resolved.parent, (*chain, resolved), where, schema),
+                    where)
 
 
-def _load_base(root, directory, chain, where):
-    """The Scenario named by the `base:` of `root` (relative to `directory`),
-    removed from `root`; the default Scenario when there is none."""
+def _load_base(root, directory, chain, where, schema=Scenario):
+    """The `schema` dataclass named by the `base:` of `root` (relative to
+    `directory`), removed from `root`; the default one when there is none."""
     base = _pop_base(root, where)
     if base is None:
-        return Scenario()
+        return schema()
     path = directory / base
     if not path.is_file():
         raise ScenarioError(f"{where}: base '{base}' not found (looked at {path})")
-    return _load_file(path, chain)
+    return LoadOverlaidFile(path, schema, chain)
 
 
 def ApplyOverrides(scenario: Scenario, overrides: typing.Iterable[str]) -> Scenario:
@@ -498,7 +503,7 @@ def LoadScenario(filename: str | Path | None = None, data: str | None = None) ->
     `base:` (a file relative to the overlaying file's directory, or to the
     current directory for `data`). Overlays are loaded recursively."""
     if filename is not None:
-        return ValidateScenario(_load_file(filename))
+        return ValidateScenario(LoadOverlaidFile(filename))
     root = compose_yaml(data, "the scenario")
     return ValidateScenario(_overlay(root, _load_base(root, Path.cwd(), (), "the scenario"),
                                      "the scenario"))
@@ -515,7 +520,8 @@ def ScenarioFiles(filename: str | Path) -> list[Path]:
     files, path = [], Path(filename)
     while path is not None and path.is_file() and path.resolve() not in files:
         files.append(path.resolve())
-        base = _pop_base(compose_yaml(path.read_text(), f"'{path}'"), f"'{path}'")
+        base = _pop_base(compose_yaml(read_yaml_text(path, f"'{path}'"), f"'{path}'"),
+                         f"'{path}'")
         path = None if base is None else path.resolve().parent / base
     return files
 

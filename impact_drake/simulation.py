@@ -70,21 +70,13 @@ def _tool_kinematics(built, q, v):
     return positions, velocities
 
 
-def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
-                  duration: float | None = None, progress: bool = True, record: bool = False,
-                  initial_v: np.ndarray | None = None) -> SimulationResult:
-    """Builds and runs `scenario` for `duration` (default: the scenario's),
-    from the robot's `initial_v` (default: at rest)."""
-    built = MakeSimulationDiagram(scenario, meshcat=meshcat)
-    duration = scenario.duration if duration is None else float(duration)
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
-    plant_context = built.plant.GetMyMutableContextFromRoot(context)
-    built.plant.SetPositions(plant_context, built.robot, scenario.initial_q)
-    if initial_v is not None:
-        built.plant.SetVelocities(plant_context, built.robot, initial_v)
-    if record and built.visualizer is not None:
-        built.visualizer.StartRecording(set_transforms_while_recording=False)
+def AdvanceWithProgress(simulator: Simulator, duration: float, progress: bool = True,
+                        recorder=None) -> float:
+    """Initializes `simulator` and advances it to `duration` in 20 steps, with a
+    progress bar on stderr; records the run in MeshcatVisualizer `recorder`
+    when given. Returns the wall time of the run (s)."""
+    if recorder is not None:
+        recorder.StartRecording(set_transforms_while_recording=False)
     simulator.Initialize()
     steps = 20
     start = time.perf_counter()
@@ -98,9 +90,27 @@ def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
     wall_time = time.perf_counter() - start
     if progress:
         print(file=sys.stderr)
-    if record and built.visualizer is not None:
-        built.visualizer.StopRecording()
-        built.visualizer.PublishRecording()
+    if recorder is not None:
+        recorder.StopRecording()
+        recorder.PublishRecording()
+    return wall_time
+
+
+def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
+                  duration: float | None = None, progress: bool = True, record: bool = False,
+                  initial_v: np.ndarray | None = None) -> SimulationResult:
+    """Builds and runs `scenario` for `duration` (default: the scenario's),
+    from the robot's `initial_v` (default: at rest)."""
+    built = MakeSimulationDiagram(scenario, meshcat=meshcat)
+    duration = scenario.duration if duration is None else float(duration)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant_context = built.plant.GetMyMutableContextFromRoot(context)
+    built.plant.SetPositions(plant_context, built.robot, scenario.initial_q)
+    if initial_v is not None:
+        built.plant.SetVelocities(plant_context, built.robot, initial_v)
+    wall_time = AdvanceWithProgress(simulator, duration, progress,
+                                    built.visualizer if record else None)
 
     _check_controller_ran(scenario, built, context)
 

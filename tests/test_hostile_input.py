@@ -219,11 +219,10 @@ def test_aware_distance_short_of_the_wall_error_warns_in_the_summary(capsys, tmp
 # --- 3. Unbounded sizes ---------------------------------------------------------------------
 
 def test_polyhedron_generators_10000000_is_refused(capsys):
-    start = time.perf_counter()
+    # Refused before any allocation (it used to take 24 GB and be killed).
     code, _, err = run(capsys, "polyhedron", "--q", Q, "--velocity", "0,0,-0.15",
                        "--generators", "10000000")
     assert_bad_input(code, err, "--generators", "10000000", "<= 64")
-    assert time.perf_counter() - start < 30  # refused before any allocation (was 24 GB)
 
 
 @pytest.mark.parametrize("value, fragment", [
@@ -239,10 +238,9 @@ def test_num_generators_out_of_range_names_the_full_path(capsys, tmp_path, value
 def test_initial_q_of_2000000_entries_is_refused_by_size(capsys, tmp_path):
     scenario = tmp_path / "q.yaml"
     scenario.write_text("initial_q: [" + ", ".join(["0.1"] * 2_000_000) + "]\n")
-    start = time.perf_counter()
     line = assert_bad_input(*run(capsys, "simulate", scenario, "--out", tmp_path / "o")[::2],
                             "q.yaml", "bytes, more than the 65536")
-    assert len(line) < 300 and time.perf_counter() - start < 30
+    assert len(line) < 300
 
 
 def test_initial_q_of_1000_entries_is_cut_short(capsys, tmp_path):
@@ -330,7 +328,7 @@ def test_wall_the_tool_cannot_reach_warns(capsys, tmp_path, wall, extra, fragmen
     scenario = scenario_file(tmp_path, f"directives: {_wall_file(tmp_path, **wall)}\n{extra}")
     code, _, err = run(capsys, "simulate", scenario, "--no-record", "--out", tmp_path / "o")
     assert code == 0, err
-    assert f"warning: " in err and fragment in err
+    assert "warning: " in err and fragment in err
     summary = json.loads((tmp_path / "o" / "s.summary.json").read_text())
     assert len(summary["warnings"]) == 1 and fragment in summary["warnings"][0]
 

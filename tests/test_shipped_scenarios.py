@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from impact_drake.dual_arm.scenario import IsDualArmScenarioFile
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.scenario import (
     ImpactAwareQpConfig, LoadScenario, Scenario, ScenarioWarnings)
@@ -31,8 +32,10 @@ def top_level_keys(path):
 
 
 def shipped_scenarios():
+    """Single-arm scenario files; the dual-arm ones (Experiment 2, `dual_arm:`
+    here or in a base) run 50 ms in test_experiment2.py."""
     return sorted(path for path in DIAGRAMS_DIR.glob("*.yaml")
-                  if top_level_keys(path) <= SCENARIO_KEYS)
+                  if top_level_keys(path) <= SCENARIO_KEYS and not IsDualArmScenarioFile(path))
 
 
 def test_the_glob_finds_the_scenarios_and_skips_the_benchmark():

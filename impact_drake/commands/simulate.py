@@ -1,13 +1,16 @@
 """`impact-drake simulate`: run a scenario's diagram, write replay, summary, plots."""
 
+import argparse
+import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 
 from impact_drake.commands.common import (
     MakeMeshcat, UsageError, add_meshcat_host_argument, add_set_argument, load_scenario,
     scenario_outputs)
-from impact_drake.output import OutputPath
+from impact_drake.output import OutputPath, OutputSet
 from impact_drake.scenario import scenario_name
 
 
@@ -33,57 +36,52 @@ def add_parser(sub):
     simulate.set_defaults(func=run)
 
 
-def run(args):
-    from impact_drake.diagram import MakeSimulationDiagram
-    from impact_drake.impact_report import AnalyzeImpact
-    from impact_drake.plots import WriteSimulationPlots
-    from impact_drake.scenario import ScenarioWarnings
-    from impact_drake.simulation import RunSimulation, Summarize
+@dataclasses.dataclass
+class SimulateOutputs:
+    """The output paths of one `simulate` run, registered in `outputs`:
+    the replay (None with --no-record), the summary JSON and the plots'
+    directory."""
+    outputs: OutputSet
+    record: Path | None
+    summary: Path
+    plots: Path
 
-    scenario = load_scenario(args)
+
+def PlanSimulateOutputs(args: argparse.Namespace, outputs: OutputSet) -> SimulateOutputs:
+    """Checks --duration, --record/--no-record, --summary, --plots and --out
+    and registers the outputs in `outputs` before anything is built; each
+    error names its flag."""
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {args.duration}")
     if args.record and args.no_record:
         raise UsageError(f"--record '{args.record}' and --no-record contradict each other")
     name = scenario_name(args.scenario)
     out = OutputPath("--out", args.out)
-    # Every output is checked before anything is built; each error names its flag.
-    outputs = scenario_outputs(args.scenario, scenario)
     record = None if args.no_record else (
         outputs.File("--record", args.record) if args.record
         else outputs.File("--out", out / f"{name}.html"))
-    summary_path = (outputs.File("--summary", args.summary) if args.summary
-                    else outputs.File("--out", out / f"{name}.summary.json"))
-    plots_dir = (outputs.Directory("--plots", args.plots) if args.plots
-                 else outputs.Directory("--out", out))
-    # Built once headless first, so that an error of the diagram (initial_q outside
-    # the joint limits, a bad controller setting) comes before Meshcat and folders.
-    warnings = ScenarioWarnings(scenario, MakeSimulationDiagram(scenario).scene)
-    for warning in warnings:
-        print(f"warning: {warning}", file=sys.stderr)
-    meshcat = MakeMeshcat(args.meshcat_host) if (args.meshcat or record) else None
+    summary = (outputs.File("--summary", args.summary) if args.summary
+               else outputs.File("--out", out / f"{name}.summary.json"))
+    plots = (outputs.Directory("--plots", args.plots) if args.plots
+             else outputs.Directory("--out", out))
+    return SimulateOutputs(outputs=outputs, record=record, summary=summary, plots=plots)
+
+
+def StartMeshcat(args: argparse.Namespace, paths: SimulateOutputs):
+    """The Meshcat server the run needs (live with --meshcat, or to record the
+    replay), else None; prints the live URL."""
+    meshcat = MakeMeshcat(args.meshcat_host) if (args.meshcat or paths.record) else None
     if args.meshcat:
         print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
-    with outputs.Writing() as staged:
-        print(f"Simulating {args.scenario} ...", file=sys.stderr)
-        result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration,
-                               record=record is not None)
-        report = AnalyzeImpact(result)
-        summary = Summarize(result, report, warnings)
-        if record is not None:
-            staged.WriteText(record, meshcat.StaticHtml())
-        staged.WriteJson(summary_path, summary)
-        with staged.Directory(plots_dir) as staging:
-            plots = [plots_dir / path.name for path in
-                     WriteSimulationPlots(result, staging, name, report, summary)]
-    print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
-          f"{summary['impact_detected']}; impulse_W "
-          f"{[round(x, 4) for x in summary['impulse_W']]} N s; "
-          f"impact duration {summary['impact_duration'] * 1e3:.1f} ms; "
-          f"peak force {summary['peak_contact_force']:.1f} N")
-    if record is not None:
-        print(f"Meshcat replay: {record}")
-    print(f"Summary:        {summary_path}")
+    return meshcat
+
+
+def PrintOutputsAndServe(args: argparse.Namespace, paths: SimulateOutputs, plots: list,
+                         meshcat) -> None:
+    """Prints where the outputs went; with --meshcat keeps serving until Ctrl-C."""
+    if paths.record is not None:
+        print(f"Meshcat replay: {paths.record}")
+    print(f"Summary:        {paths.summary}")
     for plot in plots:
         print(f"Plot:           {plot}")
     if args.meshcat:
@@ -94,4 +92,44 @@ def run(args):
                 time.sleep(1.0)
         except KeyboardInterrupt:
             pass
+
+
+def run(args):
+    from impact_drake.diagram import MakeSimulationDiagram
+    from impact_drake.dual_arm.scenario import IsDualArmScenarioFile
+    from impact_drake.impact_report import AnalyzeImpact
+    from impact_drake.plots import WriteSimulationPlots
+    from impact_drake.scenario import ScenarioWarnings
+    from impact_drake.simulation import RunSimulation, Summarize
+
+    if IsDualArmScenarioFile(args.scenario):  # Experiment 2: two arms (dual_arm/)
+        from impact_drake.dual_arm.command import run as run_dual_arm
+        return run_dual_arm(args)
+    scenario = load_scenario(args)
+    name = scenario_name(args.scenario)
+    paths = PlanSimulateOutputs(args, scenario_outputs(args.scenario, scenario))
+    # Built once headless first, so that an error of the diagram (initial_q outside
+    # the joint limits, a bad controller setting) comes before Meshcat and folders.
+    warnings = ScenarioWarnings(scenario, MakeSimulationDiagram(scenario).scene)
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    meshcat = StartMeshcat(args, paths)
+    with paths.outputs.Writing() as staged:
+        print(f"Simulating {args.scenario} ...", file=sys.stderr)
+        result = RunSimulation(scenario, meshcat=meshcat, duration=args.duration,
+                               record=paths.record is not None)
+        report = AnalyzeImpact(result)
+        summary = Summarize(result, report, warnings)
+        if paths.record is not None:
+            staged.WriteText(paths.record, meshcat.StaticHtml())
+        staged.WriteJson(paths.summary, summary)
+        with staged.Directory(paths.plots) as staging:
+            plots = [paths.plots / path.name for path in
+                     WriteSimulationPlots(result, staging, name, report, summary)]
+    print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
+          f"{summary['impact_detected']}; impulse_W "
+          f"{[round(x, 4) for x in summary['impulse_W']]} N s; "
+          f"impact duration {summary['impact_duration'] * 1e3:.1f} ms; "
+          f"peak force {summary['peak_contact_force']:.1f} N")
+    PrintOutputsAndServe(args, paths, plots, meshcat)
     return 0

@@ -134,7 +134,7 @@ def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
     x, y, z = np.asarray(r, float).tolist()
     # T = P r^ (r^ = skew(r)), then W_ij = delta_ij / m + (r^T^ T)_ij.
     (p00, p01, p02), (_, p11, p12), (_, _, p22) = P
-    t00, t01, t02 = p01 * z - p02 * y, p02 * x - p00 * z, p00 * y - p01 * x
+    t01, t02 = p02 * x - p00 * z, p00 * y - p01 * x  # t00 is not needed (W symmetric)
     t10, t11, t12 = p11 * z - p12 * y, p12 * x - p01 * z, p01 * y - p11 * x
     t20, t21, t22 = p12 * z - p22 * y, p22 * x - p02 * z, p02 * y - p12 * x
     inverse_mass = 1.0 / mass

@@ -1,0 +1,44 @@
+"""`impact-drake simulate` for a dual-arm scenario (a file with `dual_arm:`):
+the same flags and the same all-or-nothing outputs as commands/simulate.py."""
+
+import sys
+
+from impact_drake.commands.common import UsageError
+from impact_drake.commands.simulate import (
+    PlanSimulateOutputs, PrintOutputsAndServe, StartMeshcat)
+from impact_drake.output import OutputSet
+from impact_drake.scenario import ScenarioFiles, scenario_name
+
+
+def run(args) -> int:
+    from impact_drake.dual_arm.plots import WriteDualArmPlots
+    from impact_drake.dual_arm.scenario import LoadDualArmScenario
+    from impact_drake.dual_arm.simulation import RunDualArmSimulation
+    from impact_drake.dual_arm.summary import SummarizeDualArm
+
+    if getattr(args, "overrides", None):
+        raise UsageError("--set is not supported for dual-arm scenarios; write an overlay "
+                         "file with `base:` instead")
+    scenario = LoadDualArmScenario(args.scenario)
+    name = scenario_name(args.scenario)
+    paths = PlanSimulateOutputs(args, OutputSet(inputs=ScenarioFiles(args.scenario)))
+    meshcat = StartMeshcat(args, paths)
+    with paths.outputs.Writing() as staged:
+        print(f"Simulating {args.scenario} (dual arm) ...", file=sys.stderr)
+        result = RunDualArmSimulation(scenario, meshcat=meshcat, duration=args.duration,
+                                      record=paths.record is not None)
+        summary = SummarizeDualArm(result)
+        if paths.record is not None:
+            staged.WriteText(paths.record, meshcat.StaticHtml())
+        staged.WriteJson(paths.summary, summary)
+        with staged.Directory(paths.plots) as staging:
+            plots = [paths.plots / path.name
+                     for path in WriteDualArmPlots(result, staging, name, summary)]
+    for contact in summary["contacts"]:
+        print(f"{contact['name']}: impact at {contact['impact_time']} s, approach speed "
+              f"{contact.get('approach_speed_at_impact')} m/s, impulse {contact['impulse_W']} "
+              f"N s, inside polyhedron: {contact['impulse_inside_polyhedron']}")
+    print(f"impact time difference {summary['impact_time_difference']} s; box lifted "
+          f"{summary['box_lift_height']:.3f} m, held: {summary['box_held']}")
+    PrintOutputsAndServe(args, paths, plots, meshcat)
+    return 0
