@@ -305,7 +305,8 @@ _SET_SUMMARY = {
     "model_errors_against_command": dict.fromkeys(_ALL_MODELS)}
 MINI_RESULTS_KEYS = {
     "benchmark": {
-        "scenario": None, "configurations": [{"name": None, "initial_q": None}],
+        "scenario": None, "scenario_overrides": None,
+        "configurations": [{"name": None, "initial_q": None}],
         "normal_velocities": None, "repetitions": None, "seed": None,
         "tangential": dict.fromkeys(["configuration", "normal_velocity",
                                      "tangential_velocities", "tangential_direction_W"]),
@@ -366,8 +367,10 @@ sweep became a package with typed records."""
 def test_results_json_keys_are_unchanged(mini):
     _, out = mini
     results = json.loads((out / "results.json").read_text())
-    assert _key_tree(results) == {**MINI_RESULTS_KEYS,
-                                  "inside_polyhedron_fraction": {"crb": None, "gm": None}}
+    assert _key_tree(results) == {
+        **MINI_RESULTS_KEYS, "inside_polyhedron_fraction": {"crb": None, "gm": None},
+        "models": dict.fromkeys(["plant_drive_model", "reflected_inertia", "controller_model",
+                                 "controller_reflected_inertia"])}
 
 
 def test_inside_polyhedron_fraction_recounts_the_impacts(mini, mini_in_process):
@@ -382,7 +385,7 @@ def test_inside_polyhedron_fraction_recounts_the_impacts(mini, mini_in_process):
     p = benchmark.prediction
     count = {"crb": 0, "gm": 0}
     for r in records:
-        k = scene_kinematics(benchmark.scenario, np.asarray(r.pre_impact.q),
+        k = scene_kinematics(*benchmark.scenario_source(), np.asarray(r.pre_impact.q),
                              np.asarray(r.pre_impact.v))
         r_c = k.contact_point_W - k.com_W
         skew = np.array([[0, -r_c[2], r_c[1]], [r_c[2], 0, -r_c[0]], [-r_c[1], r_c[0], 0]])
@@ -403,3 +406,47 @@ def test_inside_polyhedron_fraction_recounts_the_impacts(mini, mini_in_process):
         assert 0.0 <= fraction[w] <= 1.0
         assert fraction[w] == count[w] / len(records)
     assert "Impact-window impulse in the impulse polyhedron" in (out / "table.md").read_text()
+
+
+# --- --set: the sweep per drive model and controller model -----------------
+
+def test_set_overrides_the_base_scenario_and_is_recorded(tmp_path, capsys):
+    """`--set` reaches every impact's scenario: a rigid plant and the CAD
+    controller model are what results.json records, and the pre-impact
+    cond(M) is the CAD model's at the recorded pre-impact q."""
+    path = _mini_benchmark_file(tmp_path)
+    path.write_text(path.read_text().replace("tangential_velocities: [0.06]",
+                                             "tangential_velocities: []"))
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(path), "--out", str(out), "--jobs", "1",
+                     "--set", "plant_drive_model=rigid", "--set", "controller_model=cad"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["benchmark"]["scenario_overrides"] == ["plant_drive_model=rigid",
+                                                          "controller_model=cad"]
+    assert results["models"]["plant_drive_model"] == "rigid"
+    assert results["models"]["reflected_inertia"] == [0.0] * 7
+    assert results["models"]["controller_model"] == "cad"
+    from impact_drake.scene import MakeControllerModel
+    from impact_drake.impact.metrics import condition_number
+    cad = MakeControllerModel(base_scenario(str(DIAGRAMS_DIR / "reference_impact.yaml")), "cad")
+    impact = results["impacts"][0]
+    k = cad.impact_model.Calc(np.asarray(impact["pre_impact"]["q"]), np.zeros(7))
+    assert impact["predictions"]["condition_number_M"] == pytest.approx(condition_number(k.M))
+    table = (out / "table.md").read_text()
+    assert "`plant_drive_model=rigid`" in table and "controller model `cad`" in table
+
+
+@pytest.mark.parametrize("override, words", [
+    ("plant_drive_model=elastic", ["--set", "plant_drive_model", "elastic"]),
+    ("no_such_key=1", ["--set", "no_such_key"]),
+    ("controller_model", ["--set", "dotted.key=VALUE"]),
+])
+def test_bad_set_exits_2_before_writing(tmp_path, capsys, override, words):
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(_mini_benchmark_file(tmp_path)), "--out", str(out),
+                     "--set", override]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
+    for word in words:
+        assert word in err
+    assert not out.exists()

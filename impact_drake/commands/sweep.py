@@ -4,7 +4,8 @@ import dataclasses
 import os
 import sys
 
-from impact_drake.commands.common import UsageError, make_output_directory, write_json
+from impact_drake.commands.common import (
+    UsageError, add_set_argument, make_output_directory, write_json)
 
 
 def add_parser(sub):
@@ -21,11 +22,14 @@ def add_parser(sub):
                        help="worker processes (default: all cores)")
     sweep.add_argument("--repetitions", type=int, default=None,
                        help="repetitions per cell (default: the benchmark's)")
+    add_set_argument(sweep)
     sweep.set_defaults(func=run)
 
 
 def run(args):
+    from impact_drake.scenario import ScenarioError
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
+    from impact_drake.sweep.config import ApplyScenarioOverrides
     from impact_drake.sweep.plots import WriteSweepPlots
 
     if args.jobs is not None and args.jobs < 1:
@@ -33,6 +37,10 @@ def run(args):
     if args.repetitions is not None and args.repetitions < 1:
         raise UsageError(f"--repetitions must be >= 1, got {args.repetitions}")
     benchmark = LoadBenchmark(args.benchmark)
+    try:  # --set applies to the benchmark's base scenario
+        benchmark = ApplyScenarioOverrides(benchmark, args.overrides)
+    except ScenarioError as error:
+        raise UsageError(f"--set {error}") from None
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
     jobs = args.jobs or os.cpu_count() or 1

@@ -32,8 +32,9 @@ def Aggregate(benchmark: Benchmark, records: list[ImpactRecord]) -> list[CellRec
     pre-impact state q°, q̇° of its repetitions against the mean measured dq°,
     with the mean measured impulse (Sec. V), and statistics of the per-impact
     results."""
-    friction = base_scenario(benchmark.scenario).wall.friction
-    n = base_scene(benchmark.scenario).wall_normal_W
+    source = benchmark.scenario_source()
+    friction = base_scenario(*source).wall.friction
+    n = base_scene(*source).wall_normal_W
     cells = []
     for cell in BenchmarkCells(benchmark):
         group = [r for r in records if r.set == cell.set and
@@ -45,7 +46,7 @@ def Aggregate(benchmark: Benchmark, records: list[ImpactRecord]) -> list[CellRec
         dq = np.array([r.measured.dq for r in group])
         commanded = np.array([r.commanded_change.dq for r in group]).mean(axis=0)
         impulse = np.array([r.contact.impulse_W for r in group]).mean(axis=0)
-        kinematics = scene_kinematics(benchmark.scenario, q.mean(axis=0), v.mean(axis=0))
+        kinematics = scene_kinematics(*source, q.mean(axis=0), v.mean(axis=0))
         v_minus = kinematics.contact_velocity_W
         predictions = EvaluatePredictions(kinematics, n, dq.mean(axis=0), impulse, friction,
                                           benchmark.prediction)
@@ -118,7 +119,7 @@ def SummarizeSweep(benchmark: Benchmark, cells: list[CellRecord],
     all_cells = {m: float(np.mean([c.predictions.calculated_impulse[m].average_error
                                    for c in cells])) for m in TABLE_MODELS}
     n_meas = np.array([c.measured_impulse_mean_W for c in cells])
-    normal = base_scene(benchmark.scenario).wall_normal_W
+    normal = base_scene(*benchmark.scenario_source()).wall_normal_W
     iota_n = {m: np.array([normal @ c.predictions.calculated_impulse[m].impulse_W
                            for c in cells]) for m in ("crb", "gm", "classical")}
     measured_n = n_meas @ normal

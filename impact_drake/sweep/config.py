@@ -14,7 +14,8 @@ from pydrake.common.yaml import yaml_load_typed
 
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
-from impact_drake.scenario import NUM_JOINTS, yaml_error_message
+from impact_drake.scenario import NUM_JOINTS, ScenarioError, yaml_error_message
+from impact_drake.sweep.base_scene import base_scenario
 from impact_drake.sweep.paper import PAPER_VELOCITIES
 
 
@@ -75,8 +76,11 @@ class PredictionConfig:
 
 @dataclasses.dataclass
 class Benchmark:
-    """The benchmark protocol. `scenario` is relative to the benchmark file."""
+    """The benchmark protocol. `scenario` is relative to the benchmark file;
+    `scenario_overrides` ("dotted.key=VALUE", scenario.ApplyOverrides) are
+    applied to it in order, e.g. by `impact-drake sweep --set`."""
     scenario: str = "reference_impact.yaml"
+    scenario_overrides: typing.List[str] = dataclasses.field(default_factory=list)
     configurations: typing.List[ImpactConfiguration] = dataclasses.field(default_factory=list)
     normal_velocities: typing.List[float] = dataclasses.field(
         default_factory=lambda: list(PAPER_VELOCITIES))
@@ -86,6 +90,10 @@ class Benchmark:
     perturbation: PerturbationConfig = dataclasses.field(default_factory=PerturbationConfig)
     measurement: MeasurementConfig = dataclasses.field(default_factory=MeasurementConfig)
     prediction: PredictionConfig = dataclasses.field(default_factory=PredictionConfig)
+
+    def scenario_source(self) -> tuple[str, tuple[str, ...]]:
+        """(scenario path, overrides): the arguments of base_scene.base_scenario."""
+        return self.scenario, tuple(self.scenario_overrides)
 
 
 def _finite(name: str, value: float, positive: bool = False,
@@ -176,4 +184,19 @@ def LoadBenchmark(filename: str | Path) -> Benchmark:
         raise BenchmarkError(f"'scenario': file '{benchmark.scenario}' not found "
                              f"(looked at {scenario_path})")
     benchmark.scenario = str(scenario_path)
-    return ValidateBenchmark(benchmark)
+    benchmark = ValidateBenchmark(benchmark)
+    base_scenario(benchmark.scenario)  # a bad scenario file raises its own ScenarioError
+    try:
+        return ApplyScenarioOverrides(benchmark, ())
+    except ScenarioError as error:
+        raise BenchmarkError(f"'{filename}': 'scenario_overrides': {error}") from None
+
+
+def ApplyScenarioOverrides(benchmark: Benchmark, overrides: typing.Iterable[str]) -> Benchmark:
+    """`benchmark` with `overrides` appended to its scenario_overrides, all
+    checked by applying them to the base scenario (scenario.ApplyOverrides);
+    ScenarioError "KEY=VALUE: why" for a bad override."""
+    benchmark = dataclasses.replace(
+        benchmark, scenario_overrides=list(benchmark.scenario_overrides) + list(overrides))
+    base_scenario(*benchmark.scenario_source())
+    return benchmark

@@ -30,6 +30,7 @@ class ImpactJob:
     normal_velocity: float    # reference, m/s
     tangential_velocity: float
     scenario: str             # absolute path of the base scenario
+    scenario_overrides: tuple  # applied to it (Benchmark.scenario_overrides)
     initial_q: tuple
     initial_v: tuple
     approach_speed: float
@@ -53,7 +54,8 @@ def BenchmarkCells(benchmark: Benchmark) -> list[Cell]:
 def _tip_gaps(benchmark: Benchmark) -> dict[str, float]:
     """Per configuration, the tool tip's height above the wall face (m);
     BenchmarkError for a posture outside the joint limits or behind the wall."""
-    scene = base_scene(benchmark.scenario)
+    source = benchmark.scenario_source()
+    scene = base_scene(*source)
     n = scene.wall_normal_W
     gap = {}
     for c in benchmark.configurations:
@@ -62,7 +64,7 @@ def _tip_gaps(benchmark: Benchmark) -> dict[str, float]:
         if outside:
             raise BenchmarkError(f"configuration '{c.name}': initial_q is outside the joint "
                                  f"limits: {describe_limit_violations(outside)}")
-        tip = scene_kinematics(benchmark.scenario, q, np.zeros(len(q))).contact_point_W
+        tip = scene_kinematics(*source, q, np.zeros(len(q))).contact_point_W
         gap[c.name] = float(n @ (tip - scene.wall_point_W))
         if gap[c.name] <= 0:
             raise BenchmarkError(f"configuration '{c.name}': the tool tip is "
@@ -73,11 +75,12 @@ def _tip_gaps(benchmark: Benchmark) -> dict[str, float]:
 def MakeImpactJobs(benchmark: Benchmark) -> list[ImpactJob]:
     """One ImpactJob per impact. Impact k draws its initial-state perturbation
     from numpy.random.default_rng(seed + k): q noise first, then v noise."""
-    scenario = base_scenario(benchmark.scenario)
+    source = benchmark.scenario_source()
+    scenario = base_scenario(*source)
     if not isinstance(scenario.controller, ReferenceControllerConfig):
         raise BenchmarkError(f"'scenario' {benchmark.scenario} must use the reference "
                              "controller (!ReferenceControllerConfig)")
-    n = base_scene(benchmark.scenario).wall_normal_W
+    n = base_scene(*source).wall_normal_W
     t_dir = np.asarray(benchmark.tangential.tangential_direction_W, float)
     if abs(t_dir @ n) > 1e-9:
         raise BenchmarkError(f"'tangential.tangential_direction_W' {t_dir.tolist()} is not "
@@ -99,7 +102,7 @@ def MakeImpactJobs(benchmark: Benchmark) -> list[ImpactJob]:
             jobs.append(ImpactJob(
                 index=index, set=cell.set, configuration=cell.configuration, repetition=rep,
                 normal_velocity=v_n, tangential_velocity=cell.tangential_velocity,
-                scenario=benchmark.scenario,
+                scenario=benchmark.scenario, scenario_overrides=source[1],
                 initial_q=tuple((q_of[cell.configuration] + dq0).tolist()),
                 initial_v=tuple(dv0.tolist()),
                 approach_speed=speed, approach_direction_W=tuple((velocity / speed).tolist()),

@@ -103,7 +103,7 @@ def RunImpact(job: ImpactJob) -> ImpactRecord:
     """Simulates one impact and measures it (the worker of RunSweep)."""
     from impact_drake.simulation import RunSimulation
 
-    base = base_scenario(job.scenario)
+    base = base_scenario(job.scenario, job.scenario_overrides)
     scenario = dataclasses.replace(
         base, initial_q=list(job.initial_q),
         controller=dataclasses.replace(base.controller, approach_speed=job.approach_speed,

@@ -272,6 +272,17 @@ class RunInfo:
 
 
 @dataclasses.dataclass(frozen=True)
+class Models:
+    """The robot models of a sweep's base scenario (after its overrides): the
+    simulated plant's drive model and reflected inertia (kg m^2 per joint),
+    and the controller model with the reflected inertia it includes."""
+    plant_drive_model: str
+    reflected_inertia: Vector
+    controller_model: str
+    controller_reflected_inertia: Vector
+
+
+@dataclasses.dataclass(frozen=True)
 class SweepResults:
     """Everything results.json holds."""
     benchmark: Benchmark
@@ -281,3 +292,4 @@ class SweepResults:
     impacts: tuple[ImpactRecord, ...]
     run: RunInfo
     inside_polyhedron_fraction: dict[str, float]
+    models: Models

@@ -100,7 +100,13 @@ def FormatTable(results: dict[str, Any]) -> str:
         f"{len(b['tangential']['tangential_velocities'])} tangential velocities, "
         f"{b['repetitions']} repetitions each, seed {b['seed']}; wall time "
         f"{run['wall_time']:.1f} s on {run['jobs']} processes. Base scenario "
-        f"`{Path(b['scenario']).name}`.", "",
+        f"`{Path(b['scenario']).name}`" + (
+            " with " + ", ".join(f"`{o}`" for o in b["scenario_overrides"])
+            if b["scenario_overrides"] else "") + ".", "",
+        f"Simulated plant: drive model `{results['models']['plant_drive_model']}` "
+        "(reflected inertia " + ", ".join(
+            f"{x:.3f}" for x in results["models"]["reflected_inertia"]) + " kg m²); "
+        f"controller model `{results['models']['controller_model']}`.", "",
         f"Measured dq°: {results['extremum_rule']}, with before = "
         f"{1e3 * b['measurement']['window_before']:g} ms, after = "
         f"{1e3 * b['measurement']['window_after']:g} ms. Each cell compares the predictions "

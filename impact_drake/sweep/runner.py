@@ -9,11 +9,12 @@ import sys
 import time
 from typing import Any
 
+from impact_drake.sweep.base_scene import base_scene
 from impact_drake.sweep.aggregate import Aggregate, InsidePolyhedronFraction, SummarizeSweep
 from impact_drake.sweep.config import Benchmark
 from impact_drake.sweep.jobs import ImpactJob, MakeImpactJobs
-from impact_drake.sweep.measure import EXTREMUM_RULE, RunImpact
-from impact_drake.sweep.records import ImpactRecord, RunInfo, SweepResults, to_json
+from impact_drake.sweep.measure import EXTREMUM_RULE, RunImpact, vector
+from impact_drake.sweep.records import ImpactRecord, Models, RunInfo, SweepResults, to_json
 
 
 def _progress(done: int, total: int, start: float) -> None:
@@ -66,13 +67,20 @@ def RunImpacts(jobs: list[ImpactJob], num_jobs: int | None = None,
 
 def CollectSweepResults(benchmark: Benchmark, records: list[ImpactRecord],
                         run: RunInfo) -> SweepResults:
-    """The cells, the summary and the polyhedron fractions of `records`."""
+    """The cells, the summary and the polyhedron fractions of `records`, and
+    the models of the base scenario."""
     cells = Aggregate(benchmark, records)
+    scene = base_scene(*benchmark.scenario_source())
     return SweepResults(
         benchmark=benchmark, extremum_rule=EXTREMUM_RULE,
         summary=SummarizeSweep(benchmark, cells, records), cells=tuple(cells),
         impacts=tuple(records), run=run,
-        inside_polyhedron_fraction=InsidePolyhedronFraction(records))
+        inside_polyhedron_fraction=InsidePolyhedronFraction(records),
+        models=Models(plant_drive_model=scene.drive_model,
+                      reflected_inertia=vector(scene.reflected_inertia),
+                      controller_model=scene.controller_model.name,
+                      controller_reflected_inertia=vector(
+                          scene.controller_model.reflected_inertia)))
 
 
 def RunSweep(benchmark: Benchmark, num_jobs: int | None = None,
