@@ -59,9 +59,10 @@ def test_force_only_detector_ignores_torques_but_times_the_torque_rule():
     context = detector.CreateDefaultContext()
     assert _step(detector, context, 0.001, tau=np.full(7, 100.0))[0] == 0.0
     assert detector.GetRuleTimes(context) == {
-        "force": None, "torque": 0.001, "detection_rule": None}
+        "force": None, "torque": 0.001, "contact": None, "torque_in_contact": None,
+        "detection_rule": None}
     np.testing.assert_array_equal(detector.GetOutputPort("impact_state").Eval(context),
-                                  [0.0, -1.0, -1.0, 0.001, 0.0])
+                                  [0.0, -1.0, -1.0, 0.001, 0.0, -1.0, -1.0])
 
 
 def test_unconnected_torque_ports_leave_the_torque_rule_unevaluated():
@@ -72,7 +73,8 @@ def test_unconnected_torque_ports_leave_the_torque_rule_unevaluated():
     context.SetDiscreteState(
         detector.EvalUniquePeriodicDiscreteUpdate(context).get_vector().get_value())
     assert detector.GetRuleTimes(context) == {
-        "force": 0.004, "torque": None, "detection_rule": "force"}
+        "force": 0.004, "torque": None, "contact": 0.004, "torque_in_contact": None,
+        "detection_rule": "force"}
 
 
 def _signal(breaks, values):
@@ -114,7 +116,7 @@ def _simulate(rules, duration, force=None, joint_torque=None):
 def test_torque_rule_fires_on_a_joint_torque_step():
     # 3 N m on joint 6 from t = 12.5 ms: the first 1 kHz tick after is 13 ms.
     state, times = _simulate(["torque"], 0.03, joint_torque=_torque_step(0.0125, 3.0))
-    np.testing.assert_allclose(state, [1.0, 0.013, -1.0, 0.013, 2.0], atol=1e-12)
+    np.testing.assert_allclose(state, [1.0, 0.013, -1.0, 0.013, 2.0, -1.0, -1.0], atol=1e-12)
     assert times["torque"] == pytest.approx(0.013, abs=1e-12)
     assert times["force"] is None and times["detection_rule"] == "torque"
 
@@ -124,18 +126,19 @@ def test_torque_rule_ignores_a_slow_ramp_under_the_threshold():
     ramp = PiecewisePolynomial.FirstOrderHold([0.0, 0.1], np.column_stack(
         [REFERENCE_TORQUE, REFERENCE_TORQUE + [0, 0, 0, 0, 1.2, -1.2, 0]]))
     state, times = _simulate(["torque"], 0.1, joint_torque=ramp)
-    np.testing.assert_array_equal(state, [0.0, -1.0, -1.0, -1.0, 0.0])
+    np.testing.assert_array_equal(state, [0.0, -1.0, -1.0, -1.0, 0.0, -1.0, -1.0])
     # The same ramp continued: 24 t N m passes 2.5 at t = 104.17 ms.
     longer = PiecewisePolynomial.FirstOrderHold([0.0, 0.12], np.column_stack(
         [REFERENCE_TORQUE, REFERENCE_TORQUE + [0, 0, 0, 0, 1.44, -1.44, 0]]))
     state, _ = _simulate(["torque"], 0.12, joint_torque=longer)
-    np.testing.assert_allclose(state, [1.0, 0.105, -1.0, 0.105, 2.0], atol=1e-12)
+    np.testing.assert_allclose(state, [1.0, 0.105, -1.0, 0.105, 2.0, -1.0, -1.0], atol=1e-12)
 
 
 def test_force_detection_still_times_the_later_torque_rule():
     state, times = _simulate(["force"], 0.03, force=_force_step(0.0105, 30.0),
                              joint_torque=_torque_step(0.0145, 3.0))
-    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.015, 1.0], atol=1e-12)
+    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.015, 1.0, 0.011, 0.015],
+                               atol=1e-12)
     assert times["detection_rule"] == "force"
     assert times["torque"] == pytest.approx(0.015, abs=1e-12)
 
@@ -148,22 +151,55 @@ def test_detection_rule_is_the_first_active_rule_to_fire(
         rules, detection_time, rule_code, rule):
     state, times = _simulate(rules, 0.03, force=_force_step(0.0105, 30.0),
                              joint_torque=_torque_step(0.0075, -3.0))
-    np.testing.assert_allclose(state, [1.0, detection_time, 0.011, 0.008, rule_code],
-                               atol=1e-12)
+    # The torque rule fired before the contact: no firing in contact afterwards.
+    np.testing.assert_allclose(
+        state, [1.0, detection_time, 0.011, 0.008, rule_code, 0.011, 0.011], atol=1e-12)
     assert times["detection_rule"] == rule
 
 
 def test_both_rules_on_the_same_tick_report_force():
     state, _ = _simulate(["force", "torque"], 0.03, force=_force_step(0.0105, 30.0),
                          joint_torque=_torque_step(0.0105, 3.0))
-    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.011, 1.0], atol=1e-12)
+    np.testing.assert_allclose(state, [1.0, 0.011, 0.011, 0.011, 1.0, 0.011, 0.011],
+                               atol=1e-12)
 
 
 def test_rule_times_read_a_logged_state():
-    assert ImpactDetector.RuleTimes(np.array([1.0, 0.02, 0.03, 0.02, 2.0])) == {
-        "force": 0.03, "torque": 0.02, "detection_rule": "torque"}
-    assert ImpactDetector.RuleTimes(np.array([0.0, -1.0, -1.0, -1.0, 0.0])) == {
-        "force": None, "torque": None, "detection_rule": None}
+    assert ImpactDetector.RuleTimes(
+            np.array([1.0, 0.02, 0.03, 0.02, 2.0, 0.025, 0.027])) == {
+        "force": 0.03, "torque": 0.02, "contact": 0.025, "torque_in_contact": 0.027,
+        "detection_rule": "torque"}
+    assert ImpactDetector.RuleTimes(np.array([0.0, -1.0, -1.0, -1.0, 0.0, -1.0, -1.0])) == {
+        "force": None, "torque": None, "contact": None, "torque_in_contact": None,
+        "detection_rule": None}
+
+
+def _torque_pulse(start, end, joint_6_error, later, duration=0.1):
+    """joint_6_error on joint 6 over [start, end), then again from `later`."""
+    error = REFERENCE_TORQUE + joint_6_error * np.eye(7)[5]
+    return _signal([0.0, start, end, later, duration],
+                   [REFERENCE_TORQUE, error, REFERENCE_TORQUE, error, error])
+
+
+def test_torque_rule_times_its_first_firing_in_contact_after_a_start_up_firing():
+    """A start-up error (1-4 ms) fires the rule; the contact (1 N) begins at
+    10.5 ms and the error returns at 14.5 ms: the rule's first time stays at
+    1 ms, its first time in contact is the 15 ms tick, 4 ms after the 11 ms
+    contact tick."""
+    contact = _signal([0.0, 0.0105, 0.1], [[0, 0, 0], [0, 0, 1.5], [0, 0, 1.5]])
+    state, times = _simulate(["force"], 0.03, force=contact,
+                             joint_torque=_torque_pulse(0.0005, 0.0045, 3.0, 0.0145))
+    np.testing.assert_allclose(state, [0.0, -1.0, -1.0, 0.001, 0.0, 0.011, 0.015],
+                               atol=1e-12)
+    assert times["torque_in_contact"] - times["contact"] == pytest.approx(0.004)
+
+
+def test_a_force_under_the_contact_threshold_is_no_contact():
+    contact = _signal([0.0, 0.0105, 0.1], [[0, 0, 0], [0, 0, 0.9], [0, 0, 0.9]])
+    _, times = _simulate(["force"], 0.03, force=contact,
+                         joint_torque=_torque_pulse(0.0005, 0.0045, 3.0, 0.0145))
+    assert times["contact"] is None and times["torque_in_contact"] is None
+    assert times["torque"] == pytest.approx(0.001)
 
 
 @pytest.mark.parametrize("kwargs, word", [

@@ -19,19 +19,26 @@ class ImpactDetector(LeafSystem):
     Every tick evaluates each rule that is active (in `rules`) or whose inputs
     are connected, and records the rule's first firing time, also after the
     detection and also for an inactive rule. Only the active rules latch the
-    detection.
+    detection. It also records the first tick in contact (||f|| >
+    contact_threshold, 1 N as analysis.CONTACT_FORCE_THRESHOLD) and the torque
+    rule's first firing at or after it: the rule's delay after the contact
+    began, even when it already fired before (the QP's start-up: from rest it
+    commands the acceleration limit, which the PD-tracked arm reaches only
+    after a few ms, so |tau - tau^ref| exceeds 2.5 N m for the first ticks).
 
     Input ports: `contact_force_W` (3,), `joint_torque` (n,),
     `reference_torque` (n,). The ports of an inactive rule may stay unconnected.
-    Output ports: `impact_state` (5,: [detected, detection time, force rule
+    Output ports: `impact_state` (7,: [detected, detection time, force rule
     first time, torque rule first time, detection rule (0 none, 1 force,
-    2 torque)], the discrete state; times are -1 until reached),
+    2 torque), first contact time, torque rule first time in contact], the
+    discrete state; times are -1 until reached),
     `impact_detected` (1,: 0 or 1), `impact_time` (1,: seconds, -1 until an
     impact is detected).
     """
 
     # Rows of the `impact_state` vector.
-    _DETECTED, _DETECTION_TIME, _FORCE_TIME, _TORQUE_TIME, _DETECTION_RULE = range(5)
+    (_DETECTED, _DETECTION_TIME, _FORCE_TIME, _TORQUE_TIME, _DETECTION_RULE, _CONTACT_TIME,
+     _TORQUE_IN_CONTACT_TIME) = range(7)
     # The order breaks ties: when both active rules first fire on the same
     # tick, the detection is reported as "force".
     _RULE_CODES = {"force": 1.0, "torque": 2.0}
@@ -39,7 +46,8 @@ class ImpactDetector(LeafSystem):
 
     def __init__(self, num_joints: int, rules: Sequence[str] = ("force",),
                  force_threshold: float = 20.0, torque_threshold: float = 2.5,
-                 torque_joints: Sequence[int] = (5, 6), period: float = 0.001):
+                 torque_joints: Sequence[int] = (5, 6), period: float = 0.001,
+                 contact_threshold: float = 1.0):
         super().__init__()
         unknown = set(rules) - set(self._RULE_CODES)
         if unknown or not rules:
@@ -48,13 +56,15 @@ class ImpactDetector(LeafSystem):
         self._rules = tuple(rules)
         self._force_threshold = float(force_threshold)
         self._torque_threshold = float(torque_threshold)
+        self._contact_threshold = float(contact_threshold)
         self._torque_joints = np.asarray(torque_joints, int) - 1
         if np.any(self._torque_joints < 0) or np.any(self._torque_joints >= num_joints):
             raise ValueError(f"torque_joints {list(torque_joints)} are not joints 1..{num_joints}")
         self._force_port = self.DeclareVectorInputPort("contact_force_W", 3)
         self._torque_port = self.DeclareVectorInputPort("joint_torque", num_joints)
         self._reference_port = self.DeclareVectorInputPort("reference_torque", num_joints)
-        self._state = self.DeclareDiscreteState(BasicVector([0.0, -1.0, -1.0, -1.0, 0.0]))
+        self._state = self.DeclareDiscreteState(
+            BasicVector([0.0, -1.0, -1.0, -1.0, 0.0, -1.0, -1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("impact_state", self._state)
         self.DeclareVectorOutputPort("impact_detected", 1, self._calc_detected,
@@ -69,25 +79,32 @@ class ImpactDetector(LeafSystem):
         return float(np.sum(np.abs(tau[self._torque_joints] - tau_ref[self._torque_joints])))
 
     def _firing_rules(self, context):
-        """The rules, active or with connected inputs, that fire at the current inputs."""
+        """The rules, active or with connected inputs, that fire at the current
+        inputs, and whether the tool is in contact (||f|| > contact_threshold)."""
         firing = set()
-        if ("force" in self._rules or self._force_port.HasValue(context)) and \
-                np.linalg.norm(self._force_port.Eval(context)) > self._force_threshold:
+        force_read = "force" in self._rules or self._force_port.HasValue(context)
+        force = np.linalg.norm(self._force_port.Eval(context)) if force_read else 0.0
+        if force > self._force_threshold:
             firing.add("force")
         torque_connected = (self._torque_port.HasValue(context)
                             and self._reference_port.HasValue(context))
         if ("torque" in self._rules or torque_connected) and \
                 self.torque_error(context) > self._torque_threshold:
             firing.add("torque")
-        return firing
+        return firing, force > self._contact_threshold
 
     def _update(self, context, discrete_state):
         state = context.get_discrete_state(self._state).get_value().copy()
         time = context.get_time()
-        firing = self._firing_rules(context)
+        firing, in_contact = self._firing_rules(context)
+        if in_contact and state[self._CONTACT_TIME] < 0:
+            state[self._CONTACT_TIME] = time
         for rule in firing:
             if state[self._RULE_TIME_ROWS[rule]] < 0:
                 state[self._RULE_TIME_ROWS[rule]] = time
+        if "torque" in firing and state[self._CONTACT_TIME] >= 0 and \
+                state[self._TORQUE_IN_CONTACT_TIME] < 0:
+            state[self._TORQUE_IN_CONTACT_TIME] = time
         if state[self._DETECTED] < 0.5:
             for rule in self._RULE_CODES:
                 if rule in self._rules and rule in firing:
@@ -98,11 +115,14 @@ class ImpactDetector(LeafSystem):
 
     @classmethod
     def RuleTimes(cls, impact_state: np.ndarray) -> dict:
-        """{"force": t or None, "torque": t or None, "detection_rule": "force",
-        "torque" or None} from an `impact_state` vector (e.g. a log's last column)."""
+        """{"force": t or None, "torque": t or None, "contact": t or None,
+        "torque_in_contact": t or None, "detection_rule": "force", "torque" or
+        None} from an `impact_state` vector (e.g. a log's last column)."""
         code = round(float(impact_state[cls._DETECTION_RULE]))
+        rows = {**cls._RULE_TIME_ROWS, "contact": cls._CONTACT_TIME,
+                "torque_in_contact": cls._TORQUE_IN_CONTACT_TIME}
         times = {rule: (float(impact_state[row]) if impact_state[row] >= 0 else None)
-                 for rule, row in cls._RULE_TIME_ROWS.items()}
+                 for rule, row in rows.items()}
         times["detection_rule"] = next(
             (rule for rule, rule_code in cls._RULE_CODES.items() if rule_code == code), None)
         return times
