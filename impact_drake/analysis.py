@@ -71,3 +71,71 @@ def measured_velocity_jump(times, velocities, detection_time, before=0.005, afte
     change = velocities[:, window] - v_pre[:, None]
     extremum = np.argmax(np.abs(change), axis=1)
     return change[np.arange(change.shape[0]), extremum], v_pre
+
+
+# --- The robot models at given postures (docs/testbed.md) ------------------
+
+def CalcMassMatrixConditionNumbers(impact_model, postures: dict) -> dict:
+    """cond_2(M(q)) (the jump paper's eq. 9 figure) of `impact_model`'s plant
+    (a robot.RobotImpactModel) at each posture {name: q}."""
+    from impact_drake.impact.metrics import condition_number
+    return {name: condition_number(impact_model.Calc(np.asarray(q, float),
+                                                     np.zeros(len(q))).M)
+            for name, q in postures.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class CrbInertiaSensitivity:
+    """n^T W_crb n (m/s per N s) and m_eff = 1 / n^T W_crb n (kg) at one
+    posture when a body's central moments I_xx, I_yy are scaled by each of
+    `scales` (its other inertia terms, mass and COM kept)."""
+    scales: tuple
+    n_W_n: tuple
+    effective_mass: tuple
+
+    def change_percent(self) -> tuple:
+        """m_eff at each scale relative to the published one (scale 1), %."""
+        nominal = self.effective_mass[self.scales.index(1.0)]
+        return tuple(100.0 * (m / nominal - 1.0) for m in self.effective_mass)
+
+
+def ScaledCentralMoments(body, scale: float):
+    """`body`'s default SpatialInertia (about Bo, in B) with its central
+    moments I_xx, I_yy (about its COM, in B) both scaled by `scale`; products,
+    I_zz, mass and COM kept. ValueError when the result is not physically
+    valid (the triangle inequality of the principal moments: for Panda link 1,
+    0.70337 s + 0.009117 >= 0.70661 s needs s <= 2.8)."""
+    from pydrake.multibody.tree import RotationalInertia, SpatialInertia
+    M_BBo_B = body.default_spatial_inertia()
+    p_BoBcm_B = M_BBo_B.get_com()
+    I_BBcm_B = M_BBo_B.Shift(p_BoBcm_B).CalcRotationalInertia()
+    (ixx, iyy, izz), (ixy, ixz, iyz) = I_BBcm_B.get_moments(), I_BBcm_B.get_products()
+    scaled = RotationalInertia(scale * ixx, scale * iyy, izz, ixy, ixz, iyz)
+    if not scaled.CouldBePhysicallyValid():
+        raise ValueError(f"{body.name()}: I_xx, I_yy x {scale:g} is not a physically "
+                         "valid inertia")
+    return SpatialInertia.MakeFromCentralInertia(M_BBo_B.get_mass(), p_BoBcm_B, scaled)
+
+
+def CalcCrbInertiaSensitivity(impact_model, body_name: str, q, normal_W,
+                              scales=(0.5, 0.75, 1.0, 1.5, 2.0)) -> CrbInertiaSensitivity:
+    """How W_crb (jump paper eq. 20) along the unit `normal_W` moves at
+    posture q when body `body_name`'s central I_xx and I_yy are both scaled
+    by each of `scales` (1.0 is added if missing): for link 1 of a fixed-base
+    arm they cannot be identified (joint 1 turns it about z only), yet the
+    composite rigid body includes them. Evaluated in a fresh context of the
+    model's plant, so the model itself keeps its published values."""
+    from impact_drake.impact_point import CalcInverseInertia
+    plant = impact_model.plant
+    body = plant.GetBodyByName(body_name)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, float))
+    n = np.asarray(normal_W, float)
+    scales = tuple(sorted(set(float(s) for s in scales) | {1.0}))
+    n_W_n = []
+    for scale in scales:
+        body.SetSpatialInertiaInBodyFrame(context, ScaledCentralMoments(body, scale))
+        W = CalcInverseInertia(impact_model.CalcFromContext(context), "crb")
+        n_W_n.append(float(n @ W @ n))
+    return CrbInertiaSensitivity(scales=scales, n_W_n=tuple(n_W_n),
+                                 effective_mass=tuple(1.0 / x for x in n_W_n))

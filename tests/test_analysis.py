@@ -39,3 +39,76 @@ def test_no_contact_and_contact_until_the_end():
     pressing[2, times >= 0.03] = 10.0
     interval = first_impact_interval(times, pressing)
     assert interval.start == pytest.approx(0.03) and interval.end == times[-1]
+
+
+# --- the robot models at given postures ------------------------------------
+
+from impact_drake.analysis import (  # noqa: E402
+    CalcCrbInertiaSensitivity, CalcMassMatrixConditionNumbers, ScaledCentralMoments)
+
+POSTURE_A = [0.0, -0.101, 0.0, -2.537, 0.0, 2.436, 0.785]   # diagrams/benchmark.yaml (a)
+# Franka's FR3 dynamics.yaml: rotor inertia x gear ratio^2 (models/panda_arm.urdf).
+FR3_REFLECTED = np.array([4.206399e-5 * 120**2] * 2 + [3.211626e-5 * 120**2] * 2
+                         + [3.211626e-5 * 80**2] * 3)
+
+
+@pytest.fixture(scope="module")
+def models():
+    from impact_drake.paths import DIAGRAMS_DIR
+    from impact_drake.scenario import LoadScenario
+    from impact_drake.scene import MakeControllerModel
+    scenario = LoadScenario(DIAGRAMS_DIR / "reference_impact.yaml")
+    return {name: MakeControllerModel(scenario, name) for name in ("gaz", "gaz_reflected")}
+
+
+def test_condition_numbers_see_the_drive_inertia(models):
+    postures = {"a": POSTURE_A}
+    gaz = CalcMassMatrixConditionNumbers(models["gaz"].impact_model, postures)["a"]
+    reflected = CalcMassMatrixConditionNumbers(models["gaz_reflected"].impact_model,
+                                               postures)["a"]
+    M = models["gaz"].impact_model.Calc(np.asarray(POSTURE_A), np.zeros(7)).M
+    assert gaz == pytest.approx(np.linalg.cond(M))
+    assert reflected == pytest.approx(np.linalg.cond(M + np.diag(FR3_REFLECTED)))
+    assert reflected < gaz / 10    # B >= 0.2 kg m^2 on every joint fills M's small end
+
+
+def test_scaled_central_moments_keep_mass_com_products_and_izz(models):
+    body = models["gaz"].plant.GetBodyByName("panda_link1")
+    M = ScaledCentralMoments(body, 2.0)
+    I = M.Shift(M.get_com()).CalcRotationalInertia()
+    np.testing.assert_allclose(I.get_moments(), [2.0 * 0.70337, 2.0 * 0.70661, 0.009117],
+                               rtol=1e-9)   # models/panda_arm.urdf, link 1 (Gaz et al.)
+    np.testing.assert_allclose(I.get_products(), [-0.000139, 0.006772, 0.019169], rtol=1e-9)
+    assert M.get_mass() == pytest.approx(4.970684)
+    np.testing.assert_allclose(M.get_com(), [0.003875, 0.002081, -0.04762], rtol=1e-9)
+    with pytest.raises(ValueError, match="panda_link1"):
+        ScaledCentralMoments(body, 3.0)   # I_yy > I_xx + I_zz: no such body
+
+
+def test_link1_moments_move_w_crb_as_the_composite_inertia_says(models):
+    """Scaling link 1's central I_xx, I_yy by s adds R diag((s-1) I_xx,
+    (s-1) I_yy, 0) R^T (R: link 1's orientation) to the composite rigid
+    body's central inertia and nothing else, so W_crb (eq. 20) follows; M
+    does not change (joint 1 turns link 1 about z only)."""
+    from impact_drake.impact.inverse_inertia import inverse_inertia_crb
+    model = models["gaz"]
+    plant, n = model.plant, np.array([0.0, 0.0, 1.0])
+    result = CalcCrbInertiaSensitivity(model.impact_model, "panda_link1", POSTURE_A, n,
+                                       scales=(0.5, 2.0))
+    assert result.scales == (0.5, 1.0, 2.0)
+    nominal = model.impact_model.Calc(np.asarray(POSTURE_A), np.zeros(7))
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(POSTURE_A))
+    R = plant.GetBodyByName("panda_link1").EvalPoseInWorld(context).rotation().matrix()
+    for s, n_W_n in zip(result.scales, result.n_W_n):
+        I = nominal.inertia_com_W + R @ np.diag([(s - 1) * 0.70337, (s - 1) * 0.70661, 0]) @ R.T
+        W = inverse_inertia_crb(nominal.mass, nominal.com_W, I, nominal.contact_point_W)
+        assert n_W_n == pytest.approx(n @ W @ n, rel=1e-9)
+    assert result.effective_mass[0] < result.effective_mass[1] < result.effective_mass[2]
+    body = plant.GetBodyByName("panda_link1")
+    body.SetSpatialInertiaInBodyFrame(context, ScaledCentralMoments(body, 2.0))
+    np.testing.assert_allclose(plant.CalcMassMatrix(context), nominal.M, rtol=1e-12, atol=1e-12)
+    assert result.change_percent()[1] == 0.0
+    # The model itself keeps the published values.
+    again = model.impact_model.Calc(np.asarray(POSTURE_A), np.zeros(7))
+    np.testing.assert_array_equal(again.inertia_com_W, nominal.inertia_com_W)
