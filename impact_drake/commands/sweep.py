@@ -4,7 +4,8 @@ import dataclasses
 import sys
 
 from impact_drake.commands.common import (
-    add_batch_arguments, check_batch_arguments, scenario_outputs)
+    UsageError, add_batch_arguments, add_set_argument, check_batch_arguments,
+    scenario_outputs)
 from impact_drake.output import OutputPath
 
 
@@ -19,16 +20,23 @@ def add_parser(sub):
                        help="output directory for results.json, table.md and the PNGs "
                             "(default: out/sweep)")
     add_batch_arguments(sweep, "repetitions per cell (default: the benchmark's)")
+    add_set_argument(sweep)
     sweep.set_defaults(func=run)
 
 
 def run(args):
+    from impact_drake.scenario import ScenarioError
     from impact_drake.sweep.base_scene import base_scenario
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
+    from impact_drake.sweep.config import ApplyScenarioOverrides
     from impact_drake.sweep.plots import WriteSweepPlots
 
     jobs = check_batch_arguments(args)
     benchmark = LoadBenchmark(args.benchmark)
+    try:  # --set applies to the benchmark's base scenario
+        benchmark = ApplyScenarioOverrides(benchmark, args.overrides)
+    except ScenarioError as error:
+        raise UsageError(f"--set {error}") from None
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
     out = OutputPath("--out", args.out)

@@ -16,6 +16,7 @@ from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
 from impact_drake.scenario import (
     NUM_JOINTS, ScenarioError, compose_yaml, read_yaml_text, yaml_error_message)
+from impact_drake.sweep.base_scene import base_scenario
 from impact_drake.sweep.paper import PAPER_VELOCITIES
 
 
@@ -76,8 +77,11 @@ class PredictionConfig:
 
 @dataclasses.dataclass
 class Benchmark:
-    """The benchmark protocol. `scenario` is relative to the benchmark file."""
+    """The benchmark protocol. `scenario` is relative to the benchmark file;
+    `scenario_overrides` ("dotted.key=VALUE", scenario.ApplyOverrides) are
+    applied to it in order, e.g. by `impact-drake sweep --set`."""
     scenario: str = "reference_impact.yaml"
+    scenario_overrides: typing.List[str] = dataclasses.field(default_factory=list)
     configurations: typing.List[ImpactConfiguration] = dataclasses.field(default_factory=list)
     normal_velocities: typing.List[float] = dataclasses.field(
         default_factory=lambda: list(PAPER_VELOCITIES))
@@ -87,6 +91,10 @@ class Benchmark:
     perturbation: PerturbationConfig = dataclasses.field(default_factory=PerturbationConfig)
     measurement: MeasurementConfig = dataclasses.field(default_factory=MeasurementConfig)
     prediction: PredictionConfig = dataclasses.field(default_factory=PredictionConfig)
+
+    def scenario_source(self) -> tuple[str, tuple[str, ...]]:
+        """(scenario path, overrides): the arguments of base_scene.base_scenario."""
+        return self.scenario, tuple(self.scenario_overrides)
 
 
 def _finite(name: str, value: float, positive: bool = False,
@@ -177,7 +185,7 @@ def CheckBenchmarkVelocities(benchmark: Benchmark) -> Benchmark:
     from impact_drake.robot import joint_velocity_limits
     from impact_drake.sweep.base_scene import base_scene, scene_kinematics
 
-    scene = base_scene(benchmark.scenario)
+    scene = base_scene(*benchmark.scenario_source())
     n = scene.wall_normal_W
     tangent = np.asarray(benchmark.tangential.tangential_direction_W, float)
     _, v_max = joint_velocity_limits(scene.controller_model.plant,
@@ -191,7 +199,7 @@ def CheckBenchmarkVelocities(benchmark: Benchmark) -> Benchmark:
                  t.normal_velocity, v_t) for i, v_t in enumerate(t.tangential_velocities)]
     for entry, name, v_n, v_t in entries:
         q = q_of[name]
-        kinematics = scene_kinematics(benchmark.scenario, q, np.zeros(len(q)))
+        kinematics = scene_kinematics(*benchmark.scenario_source(), q, np.zeros(len(q)))
         gap = float(n @ (kinematics.contact_point_W - scene.wall_point_W))
         if gap > 0 and gap / v_n > MAX_APPROACH_TIME:
             raise BenchmarkError(
@@ -236,4 +244,20 @@ def LoadBenchmark(filename: str | Path) -> Benchmark:
         raise BenchmarkError(f"'scenario': file '{benchmark.scenario}' not found "
                              f"(looked at {scenario_path})")
     benchmark.scenario = str(scenario_path)
-    return CheckBenchmarkVelocities(ValidateBenchmark(benchmark))
+    benchmark = ValidateBenchmark(benchmark)
+    base_scenario(benchmark.scenario)  # a bad scenario file raises its own ScenarioError
+    try:
+        return ApplyScenarioOverrides(benchmark, ())
+    except ScenarioError as error:
+        raise BenchmarkError(f"'{filename}': 'scenario_overrides': {error}") from None
+
+
+def ApplyScenarioOverrides(benchmark: Benchmark, overrides: typing.Iterable[str]) -> Benchmark:
+    """`benchmark` with `overrides` appended to its scenario_overrides, all
+    checked by applying them to the base scenario (scenario.ApplyOverrides),
+    and its velocities checked on the scene they give (CheckBenchmarkVelocities);
+    ScenarioError "KEY=VALUE: why" for a bad override."""
+    benchmark = dataclasses.replace(
+        benchmark, scenario_overrides=list(benchmark.scenario_overrides) + list(overrides))
+    base_scenario(*benchmark.scenario_source())
+    return CheckBenchmarkVelocities(benchmark)
