@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
+import typing
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -16,6 +17,9 @@ from impact_drake.errors import ImpactDrakeError
 from impact_drake.impact.metrics import condition_number
 from impact_drake.scenario import ReferenceControllerConfig, Scenario
 from impact_drake.systems.impact_detector import ImpactDetector
+
+if typing.TYPE_CHECKING:  # impact_report imports this module
+    from impact_drake.impact_report import ImpactReport
 
 
 class ControllerFailedError(ImpactDrakeError):
@@ -180,7 +184,8 @@ def _list(array):
     return None if array is None else np.asarray(array, float).tolist()
 
 
-def Summarize(result, report=None, warnings=()):
+def Summarize(result: SimulationResult, report: ImpactReport | None = None,
+              warnings: typing.Iterable[str] = ()) -> dict:
     """The summary dictionary written to `<scenario>.summary.json` (SI units).
 
     `report` is the run's ImpactReport (computed when None). Impact keys are
@@ -214,7 +219,12 @@ def Summarize(result, report=None, warnings=()):
     rule_times = ImpactDetector.RuleTimes(result.impact_state[:, -1])
     summary.update({"force_rule_time": rule_times["force"],
                     "torque_rule_time": rule_times["torque"],
-                    "detection_rule": rule_times["detection_rule"]})
+                    "detection_rule": rule_times["detection_rule"],
+                    # the detector's first tick with ||f|| > 1 N, and the torque
+                    # rule's first firing at or after it (a firing at the QP's
+                    # start-up, from rest, is not a detection of this contact)
+                    "detector_contact_time": rule_times["contact"],
+                    "torque_rule_time_in_contact": rule_times["torque_in_contact"]})
     summary.update(_controller_fields(result))
     summary["warnings"] = list(warnings)
     if summary["qp_failures"]:

@@ -110,3 +110,19 @@ def test_reference_run_has_no_qp_figures(reference_scenario):
     assert summary["controller"] == "reference"
     assert summary["qp_failures"] is None and summary["predicted_impulsive_torque_bound"] is None
     assert summary["contact_velocity_at_impact"] == pytest.approx(0.15, rel=0.05)
+
+
+def test_detector_contact_time_is_the_first_logged_contact_force(unaware):
+    """detector_contact_time against the logged force: the detector sees the
+    force of the plant step before the log's first sample above 1 N (the log
+    is stamped one plant step after the value the 1 kHz systems read), and
+    the force rule cannot fire before it."""
+    result, _, summary = unaware
+    force = np.linalg.norm(result.contact_force_W, axis=0)
+    first_logged = result.times[np.argmax(force > 1.0)]
+    step = result.scenario.plant_config.time_step
+    contact = summary["detector_contact_time"]
+    assert first_logged - 2 * step - 1e-9 <= contact <= first_logged + 1e-9
+    assert summary["force_rule_time"] >= contact
+    torque_in_contact = summary["torque_rule_time_in_contact"]
+    assert torque_in_contact is None or torque_in_contact >= contact
