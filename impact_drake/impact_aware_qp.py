@@ -37,9 +37,18 @@ SLACK_COST = 1.0e4
 #: makes the dual's 1e4, so the update drives rho up to where ADMM stalls, and
 #: about 10 % of experiment1's aware ticks ended at max_iter (status 7). With
 #: rho fixed at 1e-3 none do. max_iter bounds a tick; polishing off: OSQP 1.0
-#: prints "Polishing not needed" whenever no row is active, and eps 1e-5 suffices.
-OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000), ("rho", 1e-3),
-                 ("adaptive_rho", 0), ("polishing", 0))
+#: prints "Polishing not needed" whenever no row is active.
+#: check_dualgap off: OSQP 1.x also stops only once the duality gap is within
+#: eps; on the aware ticks it kept iterating long after both residuals were
+#: 1e-9 / 3e-7 (every aware tick of the recorded run took 750 iterations).
+#: The residual tests alone, at eps 3e-6, take 550 (median; max 800) there and
+#: end closer to DAQP's exact solution than eps 1e-5 with the gap test did
+#: (q_ddot 4.9e-4 vs 8.6e-4, v_n 9.4e-8 vs 1.7e-7 m/s; tests/
+#: test_impact_aware_qp_recorded.py). Drake's OsqpSolver warm-starts x from
+#: the initial guess but not the duals (osqp_warm_start(solver, x, nullptr) in
+#: solvers/osqp_solver.cc), and sets OSQP up anew on every Solve.
+OSQP_SETTINGS = (("eps_abs", 3e-6), ("eps_rel", 3e-6), ("max_iter", 4000), ("rho", 1e-3),
+                 ("adaptive_rho", 0), ("polishing", 0), ("check_dualgap", 0))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from impact_drake import impact_aware_qp
 from impact_drake.impact_aware_qp import ImpactAwareQp
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.scenario import LoadScenario, ResolvePolyhedronParameters
@@ -24,6 +25,11 @@ CASES = [f"{form}_{solver}" for form in FORMS for solver in ("osqp", "daqp")]
 #: sigma / dt reaches ~400, where 1e-9 absolute would be 2.5e-12 relative,
 #: below what a change of rounding in the coefficients keeps).
 ATOL = RTOL = 1e-9
+#: impact_aware_qp.OSQP_SETTINGS when the ticks were recorded: an iterative
+#: solver's output to 1e-9 needs its exact settings. The present settings are
+#: checked against DAQP's exact solution below.
+RECORDED_OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000),
+                          ("rho", 1e-3), ("adaptive_rho", 0), ("polishing", 0))
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +72,9 @@ def ticks(recorded, case):
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_the_program_gives_the_recorded_ticks(scene, recorded, case):
+def test_the_program_gives_the_recorded_ticks(scene, recorded, case, monkeypatch):
     form, solver = case.split("_")
+    monkeypatch.setattr(impact_aware_qp, "OSQP_SETTINGS", RECORDED_OSQP_SETTINGS)
     qp = make_qp(scene, form, solver)
     recorded_ticks = ticks(recorded, case)
     assert any(t["aware"] for t in recorded_ticks)
