@@ -218,12 +218,31 @@ class ControllerModel:
     reflected_inertia: np.ndarray   # kg m^2 per joint that the model includes
 
 
+#: The controller models built in this process, by what they are built from
+#: (see MakeControllerModel).
+_BUILT_CONTROLLER_MODELS: dict[tuple, ControllerModel] = {}
+
+
 def MakeControllerModel(scenario: Scenario, name: str = None) -> ControllerModel:
-    """The controller model `name` (default: the scenario's `controller_model`)."""
+    """The controller model `name` (default: the scenario's `controller_model`).
+
+    Built once per process for each (name, controller mass scale, robot model,
+    tool-tip frame, contact body), the only scenario values it depends on, and
+    shared afterwards: the plant is finalized and never simulated, and every
+    system that reads it keeps its own plant context. (Parsing its SDF tool is
+    most of the cost: about 60 ms a model.)"""
     name = scenario.controller_model if name is None else name
     if name not in CONTROLLER_MODELS:
         raise ScenarioError(f"'controller_model' must be one of {list(CONTROLLER_MODELS)}, "
                             f"got '{name}'")
+    key = (name, scenario.faults.controller_mass_scale, scenario.robot_model,
+           scenario.tool_tip_frame, scenario.contact_body)
+    if key not in _BUILT_CONTROLLER_MODELS:
+        _BUILT_CONTROLLER_MODELS[key] = _build_controller_model(scenario, name)
+    return _BUILT_CONTROLLER_MODELS[key]
+
+
+def _build_controller_model(scenario, name):
     spec = CONTROLLER_MODELS[name]
     plant = MultibodyPlant(time_step=0.0)
     mass_scale = scenario.faults.controller_mass_scale

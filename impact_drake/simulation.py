@@ -61,12 +61,18 @@ class SimulationResult:
 
 
 def _tool_kinematics(built, q, v):
-    model = built.controller_model.impact_model
+    """The tool tip's position p_WT and velocity v_WT (= J v, eq. 1) in world at
+    every logged sample, (3, N) each, on the controller model's plant: the
+    tool-tip frame's pose and spatial velocity only (forward kinematics, no
+    mass matrix or Jacobian), one context for the whole log."""
+    model = built.controller_model
+    plant, frame = model.plant, model.tool_frame
+    context = plant.CreateDefaultContext()
     positions, velocities = np.empty((3, q.shape[1])), np.empty((3, q.shape[1]))
     for k in range(q.shape[1]):
-        kinematics = model.Calc(q[:, k], v[:, k])
-        positions[:, k] = kinematics.contact_point_W
-        velocities[:, k] = kinematics.contact_velocity_W
+        plant.SetPositionsAndVelocities(context, np.concatenate([q[:, k], v[:, k]]))
+        positions[:, k] = frame.CalcPoseInWorld(context).translation()
+        velocities[:, k] = frame.CalcSpatialVelocityInWorld(context).translational()
     return positions, velocities
 
 
