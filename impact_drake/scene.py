@@ -168,18 +168,21 @@ def _add_models_from_text(directives, plant, parser) -> bool:
             steps.append((None, weld))
         else:
             return False
-    for name, step in steps:
+    for index, (name, step) in enumerate(steps):
         if name is None:
             X_PC = RigidTransform() if step.X_PC is None else step.X_PC.GetDeterministicValue()
             plant.WeldFrames(_scoped_frame(plant, step.parent),
                              _scoped_frame(plant, step.child), X_PC)
             continue
-        instances = parser.AddModelsFromString(*step)
+        # Parsed under a prefix of its own, then named as the directive says,
+        # so that the file's model name never meets an instance already added.
+        model_parser = Parser(plant, f"impact_drake_directive_{index}")
+        model_parser.package_map().AddMap(parser.package_map())
+        instances = model_parser.AddModelsFromString(*step)
         if len(instances) != 1:
             raise RuntimeError(f"model '{name}' must hold exactly one model, "
                                f"found {len(instances)}")
-        if plant.GetModelInstanceName(instances[0]) != name:
-            plant.RenameModelInstance(instances[0], name)
+        plant.RenameModelInstance(instances[0], name)
     return True
 
 

@@ -13,8 +13,10 @@ from pydrake.systems.framework import DiagramBuilder
 from impact_drake import scene
 from impact_drake.paths import MODELS_DIR, PACKAGE_XML
 
-DIRECTIVES = ["panda_wall.dmd.yaml", "panda_vertical_wall.dmd.yaml",
-              "panda_controller.dmd.yaml", "panda_cad_controller.dmd.yaml"]
+DIRECTIVES = sorted(path.name for path in MODELS_DIR.glob("*.dmd.yaml"))
+#: The shipped directives of only add_model and add_weld, which load from text.
+FROM_TEXT = ["panda_wall.dmd.yaml", "panda_vertical_wall.dmd.yaml",
+             "panda_controller.dmd.yaml", "panda_cad_controller.dmd.yaml"]
 
 
 def load(name, fast):
@@ -23,9 +25,8 @@ def load(name, fast):
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
     directives = LoadModelDirectives(str(MODELS_DIR / name))
-    if fast:
-        assert scene._add_models_from_text(directives, plant, parser)
-    else:
+    if not (fast and scene._add_models_from_text(directives, plant, parser)):
+        assert not fast or name not in FROM_TEXT
         ProcessModelDirectives(directives, plant, parser)
     plant.Finalize()
     return plant, scene_graph
@@ -88,6 +89,8 @@ def description(plant, scene_graph):
 
 @pytest.mark.parametrize("name", DIRECTIVES)
 def test_models_from_text_build_the_plant_the_directives_do(name):
+    """Every shipped directives file gives the same plant through
+    _add_models_from_text (or its fallback) as through ProcessModelDirectives."""
     fast, drake = description(*load(name, True)), description(*load(name, False))
     assert fast["instances"] == drake["instances"]
     for key in ("bodies", "joints", "frames", "actuators"):
