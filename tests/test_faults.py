@@ -167,3 +167,35 @@ def test_faults_command_bad_input_exits_2(capsys, argv, message, tmp_path):
     errors = [line for line in stderr.splitlines() if "error" in line]
     assert len(errors) == 1 and errors[0].startswith("error: ") and message in errors[0]
     assert "Traceback" not in stderr
+
+
+def test_faults_command_writes_its_outputs_all_at_once_and_never_over_an_input(
+        tmp_path, capsys):
+    """A two-impact campaign (unaware form, nominal + one friction value) run
+    by the command: results.json has one record per impact with the contract's
+    keys, table.md and the plot exist, no staging file is left; an --out that
+    would overwrite the campaign file is refused before anything runs."""
+    import json
+    campaign = _write(tmp_path, f"""
+forms: [{{name: unaware, scenario: {DIAGRAMS_DIR}/experiment1_unaware.yaml, duration: 0.65}}]
+faults: [{{name: friction, key: wall.friction, values: [0.2]}}]
+""")
+    out = tmp_path / "out"
+    assert main(["faults", str(campaign), "--jobs", "1", "--out", str(out)]) == 0
+    impacts = json.loads((out / "results.json").read_text())["impacts"]
+    assert [(r["fault"], r["form"]) for r in impacts] == [(NOMINAL, "unaware"),
+                                                          ("friction", "unaware")]
+    for record in impacts:
+        assert {"fault", "value", "form", "precondition_holds", "violations"} <= set(record)
+        assert "impulsive_torque" in record["violations"]   # unaware: 7x joint 6's bound
+    assert (out / "table.md").read_text().count("friction") >= 1
+    assert (out / "violation_margin.png").stat().st_size > 0
+    assert not list(out.glob(".impact-drake*"))
+    capsys.readouterr()
+    # A campaign file named like an output, in the --out directory.
+    named_like_output = tmp_path / "table.md"
+    named_like_output.write_text(campaign.read_text())
+    assert main(["faults", str(named_like_output), "--jobs", "1", "--out", str(tmp_path)]) == 2
+    assert "is an input of this run" in capsys.readouterr().err
+    assert named_like_output.read_text() == campaign.read_text()
+    assert not (tmp_path / "results.json").exists()
