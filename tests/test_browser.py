@@ -6,7 +6,9 @@ many pixels differ, the robot's white links and the blue tool are there.
 """
 
 import dataclasses
+import os
 import shutil
+import signal
 import subprocess
 import tempfile
 
@@ -22,16 +24,35 @@ pytestmark = pytest.mark.skipif(
     CHROMIUM is None, reason="Chromium is not installed (.ci/run installs Debian's chromium)")
 
 
+#: Headless Chromium now and then never exits after its screenshot (seen here
+#: about once in ten runs; it renders the same page in 5-15 s otherwise), so a
+#: hung attempt is killed with its whole process group and tried again.
+ATTEMPTS, ATTEMPT_TIMEOUT = 3, 60
+
+
+def _run_chromium_once(html_path, png_path, profile):
+    process = subprocess.Popen(
+        [CHROMIUM, "--headless", "--no-sandbox", "--use-gl=swiftshader",
+         "--enable-unsafe-swiftshader", "--disable-gpu", "--disable-dev-shm-usage",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={profile}", "--window-size=800,600", "--virtual-time-budget=20000",
+         f"--screenshot={png_path}", f"file://{html_path}"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        return process.wait(timeout=ATTEMPT_TIMEOUT) == 0
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+        return png_path.is_file() and png_path.stat().st_size > 0
+
+
 def screenshot(html_path, png_path):
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--use-gl=swiftshader",
-             "--enable-unsafe-swiftshader", "--disable-gpu", "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-             "--window-size=800,600", "--virtual-time-budget=20000",
-             f"--screenshot={png_path}", f"file://{html_path}"],
-            check=True, capture_output=True, timeout=180)
-    return imread(png_path)[..., :3]
+    for _ in range(ATTEMPTS):
+        with tempfile.TemporaryDirectory() as profile:
+            if _run_chromium_once(html_path, png_path, profile):
+                return imread(png_path)[..., :3]
+    pytest.fail(f"Chromium gave no screenshot of {html_path.name} in {ATTEMPTS} attempts "
+                f"of {ATTEMPT_TIMEOUT} s")
 
 
 def test_replay_shows_robot_and_wall(tmp_path, reference_scenario):
