@@ -76,6 +76,17 @@ def StartMeshcat(args: argparse.Namespace, paths: SimulateOutputs):
     return meshcat
 
 
+def StageOutputs(staged, paths: SimulateOutputs, meshcat, summary: dict,
+                 write_plots) -> list:
+    """Stages the replay (unless --no-record), the summary and the PNGs that
+    `write_plots(directory)` draws; returns the plots' final paths."""
+    if paths.record is not None:
+        staged.WriteText(paths.record, meshcat.StaticHtml())
+    staged.WriteJson(paths.summary, summary)
+    with staged.Directory(paths.plots) as staging:
+        return [paths.plots / path.name for path in write_plots(staging)]
+
+
 def PrintOutputsAndServe(args: argparse.Namespace, paths: SimulateOutputs, plots: list,
                          meshcat) -> None:
     """Prints where the outputs went; with --meshcat keeps serving until Ctrl-C."""
@@ -120,12 +131,8 @@ def run(args):
                                record=paths.record is not None)
         report = AnalyzeImpact(result)
         summary = Summarize(result, report, warnings)
-        if paths.record is not None:
-            staged.WriteText(paths.record, meshcat.StaticHtml())
-        staged.WriteJson(paths.summary, summary)
-        with staged.Directory(paths.plots) as staging:
-            plots = [paths.plots / path.name for path in
-                     WriteSimulationPlots(result, staging, name, report, summary)]
+        plots = StageOutputs(staged, paths, meshcat, summary, lambda directory:
+                             WriteSimulationPlots(result, directory, name, report, summary))
     print(f"real-time factor {summary['real_time_factor']:.2f}; impact detected: "
           f"{summary['impact_detected']}; impulse_W "
           f"{[round(x, 4) for x in summary['impulse_W']]} N s; "

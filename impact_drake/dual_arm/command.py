@@ -5,9 +5,9 @@ import sys
 
 from impact_drake.commands.common import UsageError
 from impact_drake.commands.simulate import (
-    PlanSimulateOutputs, PrintOutputsAndServe, StartMeshcat)
+    PlanSimulateOutputs, PrintOutputsAndServe, StageOutputs, StartMeshcat)
 from impact_drake.output import OutputSet
-from impact_drake.scenario import ScenarioFiles, scenario_name
+from impact_drake.scenario import ScenarioFiles, resolve_model_path, scenario_name
 
 
 def run(args) -> int:
@@ -21,19 +21,16 @@ def run(args) -> int:
                          "file with `base:` instead")
     scenario = LoadDualArmScenario(args.scenario)
     name = scenario_name(args.scenario)
-    paths = PlanSimulateOutputs(args, OutputSet(inputs=ScenarioFiles(args.scenario)))
+    paths = PlanSimulateOutputs(args, OutputSet(inputs=[
+        *ScenarioFiles(args.scenario), resolve_model_path(scenario.directives)]))
     meshcat = StartMeshcat(args, paths)
     with paths.outputs.Writing() as staged:
         print(f"Simulating {args.scenario} (dual arm) ...", file=sys.stderr)
         result = RunDualArmSimulation(scenario, meshcat=meshcat, duration=args.duration,
                                       record=paths.record is not None)
         summary = SummarizeDualArm(result)
-        if paths.record is not None:
-            staged.WriteText(paths.record, meshcat.StaticHtml())
-        staged.WriteJson(paths.summary, summary)
-        with staged.Directory(paths.plots) as staging:
-            plots = [paths.plots / path.name
-                     for path in WriteDualArmPlots(result, staging, name, summary)]
+        plots = StageOutputs(staged, paths, meshcat, summary, lambda directory:
+                             WriteDualArmPlots(result, directory, name, summary))
     for contact in summary["contacts"]:
         print(f"{contact['name']}: impact at {contact['impact_time']} s, approach speed "
               f"{contact.get('approach_speed_at_impact')} m/s, impulse {contact['impulse_W']} "
