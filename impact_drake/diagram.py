@@ -63,7 +63,10 @@ class SimulationDiagram:
         return self.scene.controller_model
 
 
-def _add_meshcat(builder, scene, meshcat, config):
+def AddMeshcatVisualization(builder, scene, meshcat, config):
+    """The scene's illustration geometry (and its contact forces when
+    `config.show_contact_forces`) in `meshcat`, with `config`'s camera; returns
+    the MeshcatVisualizer (for recording). Shared with dual_arm/diagram.py."""
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder, scene.scene_graph, meshcat,
         MeshcatVisualizerParams(publish_period=config.publish_period, role=Role.kIllustration))
@@ -234,7 +237,7 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
 
     visualizer = None
     if meshcat is not None:
-        visualizer = _add_meshcat(builder, scene, meshcat, scenario.visualization)
+        visualizer = AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization)
         if scenario.visualization.show_polyhedron:
             _add_polyhedron_visualizer(builder, polyhedron, sensor, meshcat, scenario,
                                        parameters)

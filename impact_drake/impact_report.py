@@ -64,7 +64,7 @@ class ImpactReport:
         return self.kinematics.actuated_velocity_indices
 
 
-def _impact_window_impulse(times, forces, interval, duration):
+def impact_window_impulse(times, forces, interval, duration):
     """The force integrated over the first `duration` of `interval` (or all of it)."""
     end = min(interval.end, interval.start + duration)
     lo = max(np.searchsorted(times, interval.start) - 1, 0)
@@ -99,7 +99,7 @@ def FindPreImpactState(result: SimulationResult, threshold: float = CONTACT_FORC
     before = int(np.searchsorted(result.times, interval.start)) - 1
     k = max(before, 0)
     kinematics = built.controller_model.impact_model.Calc(result.q[:, k], result.v[:, k])
-    impulse = _impact_window_impulse(result.times, result.contact_force_W, interval,
+    impulse = impact_window_impulse(result.times, result.contact_force_W, interval,
                                      built.polyhedron_parameters.impact_duration)
     return PreImpactState(
         interval=interval, sample=k, time=float(result.times[k]), kinematics=kinematics,

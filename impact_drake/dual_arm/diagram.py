@@ -12,7 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer, DiscreteTimeIntegrator, LogVectorOutput, MatrixGain, Multiplexer)
 
-from impact_drake.diagram import _add_meshcat
+from impact_drake.diagram import AddMeshcatVisualization
 from impact_drake.dual_arm.scenario import DualArmScenario, ResolveDualArmPolyhedronParameters
 from impact_drake.dual_arm.scene import DualArmScene, MakeDualArmScene
 from impact_drake.robot import describe_limit_violations, joint_limit_violations
@@ -122,7 +122,7 @@ def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagra
 
     visualizer = None
     if meshcat is not None:
-        visualizer = _add_meshcat(builder, scene, meshcat, scenario.visualization)
+        visualizer = AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization)
         if scenario.visualization.show_polyhedron:
             for arm, sensor, polyhedron in zip(scene.arms, sensors, builders):
                 impulse = builder.AddSystem(DiscreteTimeIntegrator(3, period))

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.spatial import ConvexHull  # noqa: E402
 
-from impact_drake.dual_arm.summary import _controller_state  # noqa: E402
+from impact_drake.dual_arm.summary import controller_state  # noqa: E402
 
 
 def _shade(ax, times, mask, label):
@@ -33,7 +33,7 @@ def WriteDualArmPlots(result, directory, name, summary) -> list:
     # Fig. 13: each palm's contact velocity along its approach direction.
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i, ax in enumerate(axes):
-        speeds = [-normals[i] @ arms[i].impact_model.Calc(*_controller_state(result, k))
+        speeds = [-normals[i] @ arms[i].impact_model.Calc(*controller_state(result, k))
                   .contact_velocity_W for k in ks]
         _shade(ax, result.controller_times, phase[i] > 0.5, "aware constraints on")
         ax.plot(t, speeds, label="palm velocity along its normal")

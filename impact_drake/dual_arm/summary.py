@@ -6,7 +6,7 @@ from impact_drake.analysis import first_impact_interval
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia
 from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.impact_point import CalcInverseInertia, CalcPolyhedronSnapshot
-from impact_drake.impact_report import _impact_window_impulse
+from impact_drake.impact_report import impact_window_impulse
 from impact_drake.robot import joint_velocity_limits
 
 #: The window after the contact interval in which post-impact joint velocities
@@ -39,7 +39,7 @@ def impact_pulse_end(times, normal_force, start):
     return float(times[-1])
 
 
-def _controller_state(result, k):
+def controller_state(result, k):
     """The controller plant's (q, v) (14 each) at plant sample k."""
     (q_l, v_l), (q_r, v_r) = result.arm_state(0), result.arm_state(1)
     return np.concatenate([q_l[:, k], q_r[:, k]]), np.concatenate([v_l[:, k], v_r[:, k]])
@@ -73,7 +73,7 @@ def CompressionEnd(result, i, k_start, normal):
     compression); the last sample if it never does."""
     model = result.built.scene.controller_model.arms[i]
     for k in range(k_start, len(result.times)):
-        point = model.impact_model.Calc(*_controller_state(result, k))
+        point = model.impact_model.Calc(*controller_state(result, k))
         v_box = _box_at(result, point.contact_point_W, k)[0]
         if normal @ (point.contact_velocity_W - v_box) >= 0.0:
             return k
@@ -118,16 +118,16 @@ def ContactRecord(result, i) -> dict:
     if interval is None:
         return record
     k0 = max(int(np.searchsorted(times, interval.start)) - 1, 0)
-    kinematics = model.impact_model.Calc(*_controller_state(result, k0))
+    kinematics = model.impact_model.Calc(*controller_state(result, k0))
     v_minus = kinematics.contact_velocity_W
     # The impulse of the impact: the QP paper's dt = impact_duration window
     # (as impact_report.py for Experiment 1); the grasp's squeeze after it is
     # no part of the impact.
-    impulse = _impact_window_impulse(times, force, interval, parameters.impact_duration)
+    impulse = impact_window_impulse(times, force, interval, parameters.impact_duration)
     pulse_end = impact_pulse_end(times, normal @ force, interval.start)
     J = kinematics.J[:, model.velocity_indices]
     pre = np.flatnonzero((times >= interval.start - PRE_IMPACT_WINDOW) & (times <= times[k0]))
-    speeds = [-normal @ model.impact_model.Calc(*_controller_state(result, k)).contact_velocity_W
+    speeds = [-normal @ model.impact_model.Calc(*controller_state(result, k)).contact_velocity_W
               for k in pre]
     post = (times >= interval.start) & (times <= interval.start + parameters.impact_duration
                                         + POST_IMPACT_WINDOW)
@@ -166,7 +166,7 @@ def ContactRecord(result, i) -> dict:
         "impact_time": interval.start,
         "detection_time": float(detection) if detection >= 0 else None,
         "impact_duration": pulse_end - interval.start,
-        "impulse_of_first_pulse_W": _impact_window_impulse(
+        "impulse_of_first_pulse_W": impact_window_impulse(
             times, force, interval, pulse_end - interval.start).tolist(),
         "peak_contact_force": interval.peak_force,
         "impulse_W": impulse.tolist(),
