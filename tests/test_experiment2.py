@@ -58,6 +58,20 @@ def test_dispatch_key_and_bad_values(tmp_path):
         LoadDualArmScenario(bad)
 
 
+@pytest.mark.parametrize("text, message", [
+    ("dual_arm: {reference_velocity: -1.0}", "'dual_arm.reference_velocity' must be > 0, got -1"),
+    ("dual_arm: {reference_velocity: .nan}", "'dual_arm.reference_velocity' must be > 0, got nan"),
+    ("dual_arm: {solver: foo}", "'dual_arm.solver' must be osqp, daqp or clarabel, got foo"),
+    ("initial_q: [0, 1]", "'initial_q' must be 7 finite numbers, got [0, 1]"),
+    ("grasp: {squeeze_force: 0}", "'grasp.squeeze_force' must be > 0, got 0")])
+def test_a_bad_dual_arm_value_is_named_with_its_value(tmp_path, text, message):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"dual_arm: {{}}\n{text}\n" if not text.startswith("dual_arm") else text)
+    with pytest.raises(ScenarioError) as error:
+        LoadDualArmScenario(bad)
+    assert message in str(error.value)
+
+
 def _program(**changes):
     scenario = DualArmScenario()
     for key, value in changes.items():

@@ -6,6 +6,7 @@ file may start with `base: other.yaml` (relative to it) and override fields.
 """
 
 import dataclasses
+import math
 import typing
 
 import yaml
@@ -15,7 +16,8 @@ from impact_drake.impact.polyhedron_parameters import (
     PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.paths import PACKAGE_NAME
 from impact_drake.scenario import (
-    LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles, compose_yaml, read_yaml_text)
+    LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles, compose_yaml, describe_value,
+    read_yaml_text)
 
 #: The arms, in the controller model's joint order.
 ARMS = ("left", "right")
@@ -120,28 +122,41 @@ def LoadDualArmScenario(filename) -> DualArmScenario:
 
 
 def ValidateDualArmScenario(scenario: DualArmScenario, where: str = "scenario") -> None:
-    """ScenarioError naming the first bad field."""
+    """ScenarioError naming the first bad field, its value and what it must be."""
     c, g = scenario.dual_arm, scenario.grasp
-    checks = [("dual_arm.reference_velocity", c.reference_velocity > 0),
-              ("dual_arm.arrival_offset", abs(c.arrival_offset) <= 0.5),
-              ("dual_arm.control_period", c.control_period > 0),
-              ("dual_arm.acceleration_limit", c.acceleration_limit > 0),
-              ("dual_arm.solver", c.solver in ("osqp", "daqp", "clarabel")),
-              ("grasp.squeeze_force", g.squeeze_force > 0),
-              ("grasp.admittance_gain", g.admittance_gain > 0),
-              ("grasp.lift_speed", g.lift_speed > 0),
-              ("grasp.lift_height", g.lift_height >= 0),
-              ("grasp.hold_time", g.hold_time >= 0),
-              ("force_threshold", scenario.force_threshold > 0),
-              ("duration", scenario.duration > 0),
-              ("initial_q", len(scenario.initial_q) == 7),
-              ("expected_box_center", len(scenario.expected_box_center) == 3),
-              ("expected_box_width", scenario.expected_box_width > 0),
-              ("dual_arm.impulsive_torque_bounds",
-               len(c.impulsive_torque_bounds) == 7 and min(c.impulsive_torque_bounds) > 0)]
-    for name, ok in checks:
+
+    def finite(values):
+        return all(math.isfinite(float(x)) for x in values)
+
+    checks = [
+        ("dual_arm.reference_velocity", c.reference_velocity, c.reference_velocity > 0, "> 0"),
+        ("dual_arm.arrival_offset", c.arrival_offset, abs(c.arrival_offset) <= 0.5,
+         "within [-0.5, 0.5] s"),
+        ("dual_arm.control_period", c.control_period, c.control_period > 0, "> 0"),
+        ("dual_arm.acceleration_limit", c.acceleration_limit, c.acceleration_limit > 0, "> 0"),
+        ("dual_arm.solver", c.solver, c.solver in ("osqp", "daqp", "clarabel"),
+         "osqp, daqp or clarabel"),
+        ("grasp.squeeze_force", g.squeeze_force, g.squeeze_force > 0, "> 0"),
+        ("grasp.admittance_gain", g.admittance_gain, g.admittance_gain > 0, "> 0"),
+        ("grasp.lift_speed", g.lift_speed, g.lift_speed > 0, "> 0"),
+        ("grasp.lift_height", g.lift_height, g.lift_height >= 0, ">= 0"),
+        ("grasp.hold_time", g.hold_time, g.hold_time >= 0, ">= 0"),
+        ("force_threshold", scenario.force_threshold, scenario.force_threshold > 0, "> 0"),
+        ("duration", scenario.duration, scenario.duration > 0, "> 0"),
+        ("initial_q", scenario.initial_q,
+         len(scenario.initial_q) == 7 and finite(scenario.initial_q), "7 finite numbers"),
+        ("expected_box_center", scenario.expected_box_center,
+         len(scenario.expected_box_center) == 3 and finite(scenario.expected_box_center),
+         "3 finite numbers"),
+        ("expected_box_width", scenario.expected_box_width, scenario.expected_box_width > 0,
+         "> 0"),
+        ("dual_arm.impulsive_torque_bounds", c.impulsive_torque_bounds,
+         len(c.impulsive_torque_bounds) == 7 and min(c.impulsive_torque_bounds) > 0,
+         "7 numbers > 0")]
+    for name, value, ok, requirement in checks:
         if not ok:
-            raise ScenarioError(f"{where}: '{name}' is out of range")
+            raise ScenarioError(f"{where}: '{name}' must be {requirement}, "
+                                f"got {describe_value(value)}")
     ResolveDualArmPolyhedronParameters(scenario)
 
 
