@@ -31,6 +31,18 @@ GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 #: experiment1, so 1e4 leaves the slack zero whenever the aware rows can hold.
 SLACK_COST = 1.0e4
 
+#: The program's own unit of the slack: its variable is sigma / (dt SLACK_SCALE),
+#: with column, linear cost and regularisation scaled to match, so that the
+#: program has the same minimiser as in sigma / dt; x (QpTick.x, warm starts)
+#: keeps sigma / dt. Cause: with the slack on its bound, its tiny quadratic
+#: cost (w_r) next to SLACK_COST made the slack the ill-conditioned direction
+#: of OSQP's ADMM. On experiment1's 62 recorded aware ticks (tests/data/
+#: qp_ticks.npz) OSQP took 550 iterations (median; max 800) with scale 1,
+#: 100 (max 725) with 0.03, 75 (max 900) with 0.01 and 225 (max 650) with 0.1,
+#: all at eps 3e-6, and ended closer to DAQP's exact q_ddot with 0.03 (2.0e-4
+#: vs 4.9e-4 rad/s^2).
+SLACK_SCALE = 0.03
+
 #: OSQP settings. rho: the task costs are stiff next to the rows (hundreds of
 #: iterations instead of thousands). adaptive_rho off: OSQP rescales rho by its
 #: primal and dual residuals, each relative to its largest term; SLACK_COST
@@ -41,13 +53,13 @@ SLACK_COST = 1.0e4
 #: check_dualgap off: OSQP 1.x also stops only once the duality gap is within
 #: eps; on the aware ticks it kept iterating long after both residuals were
 #: 1e-9 / 3e-7 (every aware tick of the recorded run took 750 iterations).
-#: The residual tests alone, at eps 3e-6, take 550 (median; max 800) there and
-#: end closer to DAQP's exact solution than eps 1e-5 with the gap test did
-#: (q_ddot 4.9e-4 vs 8.6e-4, v_n 9.4e-8 vs 1.7e-7 m/s; tests/
-#: test_impact_aware_qp_recorded.py). Drake's OsqpSolver warm-starts x from
-#: the initial guess but not the duals (osqp_warm_start(solver, x, nullptr) in
+#: eps 1e-6 with the slack in SLACK_SCALE units: 100 iterations on the recorded
+#: aware ticks (median; max 800), q_ddot within 8.7e-5 of DAQP's exact
+#: solution (tests/test_impact_aware_qp_recorded.py); eps 3e-6 took as many
+#: and ended 2.0e-4 away. Drake's OsqpSolver warm-starts x from the initial
+#: guess but not the duals (osqp_warm_start(solver, x, nullptr) in
 #: solvers/osqp_solver.cc), and sets OSQP up anew on every Solve.
-OSQP_SETTINGS = (("eps_abs", 3e-6), ("eps_rel", 3e-6), ("max_iter", 4000), ("rho", 1e-3),
+OSQP_SETTINGS = (("eps_abs", 1e-6), ("eps_rel", 1e-6), ("max_iter", 4000), ("rho", 1e-3),
                  ("adaptive_rho", 0), ("polishing", 0), ("check_dualgap", 0))
 
 
@@ -241,6 +253,10 @@ class ImpactAwareQp:
             [2.0 * k["orientation"], k["contact_velocity"]], 3)
         self._q_ddot_diagonal = 2.0 * w["regularization"] + 2.0 * w["posture"]
         self._Q = 2.0 * w["regularization"] * np.eye(self._num_x)
+        self._Q[n + N:, n + N:] *= SLACK_SCALE**2
+        #: x in the program's units is x / _x_unit: sigma / dt over SLACK_SCALE.
+        self._x_unit = np.ones(self._num_x)
+        self._x_unit[n + N:] = SLACK_SCALE
         self._b = np.zeros(self._num_x)
         self._options = SolverOptions()
         if c.solver == "osqp":
@@ -337,7 +353,7 @@ class ImpactAwareQp:
         self._Q[:n, :n] = Q_qq
         b = self._b
         b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
-        b[n + self._num_lambda:] = SLACK_COST if aware else 0.0
+        b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
 
     def _aware_rows(self, plan, v):
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and
@@ -385,7 +401,7 @@ class ImpactAwareQp:
         self._A[n:, :n + N] = block.A
         self._lower[n:], self._upper[n:] = block.lower, block.upper
         if self._num_slack:
-            self._A[n:, -1] = dt * block.normal_velocity_coefficient
+            self._A[n:, -1] = (dt * SLACK_SCALE) * block.normal_velocity_coefficient
 
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
@@ -393,12 +409,12 @@ class ImpactAwareQp:
         self._box.evaluator().set_bounds(self._box_lower, self._box_upper)
         self._rows.evaluator().UpdateCoefficients(self._A, self._lower, self._upper)
         result = self._result
-        self._solver.Solve(self._prog, warm_start, self._options, result)
+        self._solver.Solve(self._prog, warm_start / self._x_unit, self._options, result)
         if self._check_osqp_status:
             success = result.get_solver_details().status_val in OSQP_SUCCESS
         else:
             success = result.is_success()
-        x = result.get_x_val()
+        x = result.get_x_val() * self._x_unit
         # A sum is finite only if every entry is (an overflowing sum rejects x too).
         return x if success and np.isfinite(x.sum()) else None
 

@@ -30,6 +30,9 @@ ATOL = RTOL = 1e-9
 #: checked against DAQP's exact solution below.
 RECORDED_OSQP_SETTINGS = (("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 4000),
                           ("rho", 1e-3), ("adaptive_rho", 0), ("polishing", 0))
+#: impact_aware_qp.SLACK_SCALE when the ticks were recorded (the slack variable
+#: was sigma / dt): OSQP's iterates depend on the variables' scaling.
+RECORDED_SLACK_SCALE = 1.0
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +78,7 @@ def ticks(recorded, case):
 def test_the_program_gives_the_recorded_ticks(scene, recorded, case, monkeypatch):
     form, solver = case.split("_")
     monkeypatch.setattr(impact_aware_qp, "OSQP_SETTINGS", RECORDED_OSQP_SETTINGS)
+    monkeypatch.setattr(impact_aware_qp, "SLACK_SCALE", RECORDED_SLACK_SCALE)
     qp = make_qp(scene, form, solver)
     recorded_ticks = ticks(recorded, case)
     assert any(t["aware"] for t in recorded_ticks)
@@ -91,6 +95,31 @@ def test_the_program_gives_the_recorded_ticks(scene, recorded, case, monkeypatch
                                                        abs=ATOL), where
         np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=RTOL,
                                    atol=ATOL, err_msg=f"predictions, {where}")
+
+
+def test_the_slack_unit_leaves_the_exact_solution_unchanged(scene, recorded):
+    """DAQP in the program's present slack unit (SLACK_SCALE) against the ticks
+    it gave in sigma / dt: the same minimiser. q_ddot, the reference and the
+    predictions to 1e-9; the slack entry sigma / dt (up to ~450) to 1e-8
+    relative, the rounding of the rescaled column (1.1e-9 relative seen)."""
+    assert impact_aware_qp.SLACK_SCALE != RECORDED_SLACK_SCALE
+    qp = make_qp(scene, "robust", "daqp")
+    slack_seen = 0
+    for t in ticks(recorded, "robust_daqp"):
+        result = qp.Step(t["q"], t["v"], float(t["now"]), float(t["retract_start"]),
+                         t["warm_start"])
+        where = f"t = {float(t['now']):.3f} s"
+        assert (result.solved, result.aware) == (bool(t["solved"]), bool(t["aware"])), where
+        np.testing.assert_allclose(result.x[:-1], t["x"][:-1], rtol=RTOL, atol=ATOL,
+                                   err_msg=where)
+        np.testing.assert_allclose(result.x[-1], t["x"][-1], rtol=1e-8, atol=ATOL,
+                                   err_msg=where)
+        np.testing.assert_allclose(result.v_next, t["v_next"], rtol=RTOL, atol=ATOL,
+                                   err_msg=where)
+        np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=1e-8,
+                                   atol=ATOL, err_msg=where)
+        slack_seen += t["x"][-1] > 1.0
+    assert slack_seen >= 3
 
 
 def test_daqp_and_osqp_agree_on_the_recorded_ticks(scene, recorded):
