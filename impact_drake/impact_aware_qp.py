@@ -229,6 +229,9 @@ class ImpactAwareQp:
         self._box_lower = np.zeros(self._num_x)  # lambda, slack >= 0
         self._box_upper = np.zeros(self._num_x)  # <= 0 while the aware rows are off
         self._aware_rows_written = False
+        # The robust form's rows are written in place (vertex_form_rows' `out`).
+        self._aware_block = rows.LinearRows(
+            self._A[n:, :n], self._lower[n:], self._upper[n:], np.empty(aware_rows))
         # The aware maps of eqs. 29-32 stacked into one template (eqs. 26-28),
         # d + d_qdd q_ddot + J_Delta iota within [lo, hi]: their constant parts.
         self._maps_d_qdd = np.zeros((2 * n + centroidal, n))
@@ -384,7 +387,8 @@ class ImpactAwareQp:
             E = J_Delta @ C
             plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
             block = rows.vertex_form_rows(d, self._maps_d_qdd, E, plan.c0, plan.g,
-                                          self._maps_lower, self._maps_upper, 0)
+                                          self._maps_lower, self._maps_upper, 0,
+                                          out=self._aware_block)
         else:
             plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
             planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
@@ -397,11 +401,11 @@ class ImpactAwareQp:
                 np.concatenate([planes.upper, template.upper]),
                 np.concatenate([planes.normal_velocity_coefficient,
                                 np.zeros(len(template.lower))]))
-        N = self._num_lambda
-        self._A[n:, :n + N] = block.A
-        self._lower[n:], self._upper[n:] = block.lower, block.upper
+            N = self._num_lambda
+            self._A[n:, :n + N] = block.A
+            self._lower[n:], self._upper[n:] = block.lower, block.upper
         if self._num_slack:
-            self._A[n:, -1] = (dt * SLACK_SCALE) * block.normal_velocity_coefficient
+            np.multiply(block.normal_velocity_coefficient, dt * SLACK_SCALE, out=self._A[n:, -1])
 
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""

@@ -40,7 +40,7 @@ from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unche
 from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
 from impact_drake.impact.predictions import task_space_jump_map
-from impact_drake.impact_aware_qp import OSQP_SETTINGS, OSQP_SUCCESS, SLACK_COST
+from impact_drake.impact_aware_qp import OSQP_SETTINGS, OSQP_SUCCESS, SLACK_COST, SLACK_SCALE
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import (
     CalcFrameKinematics, joint_effort_limits, joint_position_limits, joint_velocity_limits,
@@ -217,6 +217,7 @@ class DualArmImpactAwareQp:
         M = plant.CalcMassMatrix(ctx)
         h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
         Q = 2.0 * w["regularization"] * np.eye(self.num_x)
+        Q[n:, n:] *= SLACK_SCALE**2  # the slacks in the program's unit (SLACK_SCALE)
         b = np.zeros(self.num_x)
         # Posture: toward q0 while approaching; damping only once an arm grasps
         # (its posture then is wherever the grasp and the lift put it).
@@ -258,9 +259,9 @@ class DualArmImpactAwareQp:
                 start = n + i * self._rows_per_arm
                 stop = start + self._rows_per_arm
                 A[start:stop, idx] = block.A
-                A[start:stop, n + i] = dt * block.normal_velocity_coefficient
+                A[start:stop, n + i] = (dt * SLACK_SCALE) * block.normal_velocity_coefficient
                 lower[start:stop], upper[start:stop] = block.lower, block.upper
-                b[n + i] = SLACK_COST
+                b[n + i] = SLACK_COST * SLACK_SCALE
                 slack_box[i] = np.inf
             plans.append(plan)
         if not any(grasp.detected):  # synchronisation until the first detection
@@ -296,12 +297,18 @@ class DualArmImpactAwareQp:
         return block, E
 
     def _solve(self, warm_start):
-        self._solver.Solve(self._prog, warm_start, self._options, self._result)
+        """x = [q_ddot; sigma / dt per arm], or None on failure; the program
+        holds the slacks in units of SLACK_SCALE (see there)."""
+        n = self.n
+        program_start = np.array(warm_start, float)
+        program_start[n:] /= SLACK_SCALE
+        self._solver.Solve(self._prog, program_start, self._options, self._result)
         if self._config.solver == "osqp":
             success = self._result.get_solver_details().status_val in OSQP_SUCCESS
         else:
             success = self._result.is_success()
         x = self._result.get_x_val()
+        x[n:] *= SLACK_SCALE
         return x if success and np.all(np.isfinite(x)) else None
 
     # For tests: the last tick's program data.

@@ -166,7 +166,7 @@ def lambda_form_rows(d: np.ndarray, d_qdd: np.ndarray, jump_map_K: np.ndarray, l
 
 def vertex_form_rows(d: np.ndarray, d_qdd: np.ndarray, vertex_jumps: np.ndarray, c0: float,
                      g: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                     num_lambda: int) -> "LinearRows":
+                     num_lambda: int, out: "LinearRows" = None) -> "LinearRows":
     """The robust form: the template (eq. 28) at every vertex of the impulse
     polyhedron instead of for one chosen lambda (beyond the papers).
 
@@ -177,18 +177,28 @@ def vertex_form_rows(d: np.ndarray, d_qdd: np.ndarray, vertex_jumps: np.ndarray,
     max_j E_ij (and min_j for the lower bound): 2 m one-sided rows, linear in
     q_ddot only (lambda columns zero). A linear map takes its extremes over
     the polyhedron at vertices, so the bound holds for every impulse in it.
+
+    `out`: LinearRows of that shape (a controller's program arrays, with a
+    normal_velocity_coefficient array) to write into instead of new arrays.
     """
     E = np.asarray(vertex_jumps, float)
     m, n = E.shape[0], len(g)
     e_max, e_min = E.max(axis=1), E.min(axis=1)
-    A = np.zeros((2 * m, n + num_lambda))
-    A[:m, :n] = d_qdd - np.outer(e_max, g)
-    A[m:, :n] = d_qdd - np.outer(e_min, g)
-    lower_rows = np.full(2 * m, -np.inf)
-    upper_rows = np.full(2 * m, np.inf)
-    upper_rows[:m] = upper - d + e_max * c0
-    lower_rows[m:] = lower - d + e_min * c0
-    return LinearRows(A, lower_rows, upper_rows, -np.concatenate([e_max, e_min]))
+    if out is None:
+        out = LinearRows(np.zeros((2 * m, n + num_lambda)), np.empty(2 * m),
+                         np.empty(2 * m), np.empty(2 * m))
+    A, lower_rows, upper_rows, coefficient = (out.A, out.lower, out.upper,
+                                              out.normal_velocity_coefficient)
+    np.subtract(d_qdd, np.multiply.outer(e_max, g), out=A[:m, :n])
+    np.subtract(d_qdd, np.multiply.outer(e_min, g), out=A[m:, :n])
+    lower_rows[:m], upper_rows[m:] = -np.inf, np.inf
+    np.subtract(upper, d, out=upper_rows[:m])
+    upper_rows[:m] += e_max * c0
+    np.subtract(lower, d, out=lower_rows[m:])
+    lower_rows[m:] += e_min * c0
+    np.negative(e_max, out=coefficient[:m])
+    np.negative(e_min, out=coefficient[m:])
+    return out
 
 
 def vertex_extremes(d: np.ndarray, vertex_jumps: np.ndarray, speed: float) -> np.ndarray:
