@@ -2,6 +2,7 @@
 on plain arrays, without a Context. ImpactAwareQpController wraps it in Drake state."""
 
 import dataclasses
+import importlib.util
 
 import numpy as np
 from pydrake.solvers import (
@@ -21,6 +22,9 @@ from impact_drake.robot import (
 OSQP_SUCCESS = (1, 2)
 
 SOLVERS = ("osqp", "daqp", "clarabel")
+
+#: Whether impact_drake.impact.compiled (numba) can be imported.
+COMPILED_KERNELS_AVAILABLE = importlib.util.find_spec("numba") is not None
 TASKS = ("contact_velocity", "orientation", "posture", "regularization")
 GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 
@@ -138,6 +142,7 @@ class _Plan:
 
     def __init__(self, point, h):
         self.point, self.h = point, h
+        self.compiled = False  # the aware block came from the compiled kernel
 
 
 class ImpactAwareQp:
@@ -190,6 +195,11 @@ class ImpactAwareQp:
         return self._num_x
 
     @property
+    def uses_compiled_kernels(self) -> bool:
+        """Whether the aware ticks run impact/compiled.py's kernels."""
+        return self._kernels is not None
+
+    @property
     def num_lambda(self) -> int:
         return self._num_lambda
 
@@ -229,6 +239,7 @@ class ImpactAwareQp:
         self._box_lower = np.zeros(self._num_x)  # lambda, slack >= 0
         self._box_upper = np.zeros(self._num_x)  # <= 0 while the aware rows are off
         self._aware_rows_written = False
+        self._kernels = self._load_kernels(aware_rows)
         # The robust form's rows are written in place (vertex_form_rows' `out`).
         self._aware_block = rows.LinearRows(
             self._A[n:, :n], self._lower[n:], self._upper[n:], np.empty(aware_rows))
@@ -272,6 +283,23 @@ class ImpactAwareQp:
             self._solver = ClarabelSolver()
         self._check_osqp_status = c.solver == "osqp"
         self._result = MathematicalProgramResult()
+
+    def _load_kernels(self, aware_rows):
+        """impact_drake.impact.compiled, with the buffers its robust block
+        writes, when `compiled` asks for it, numba is installed and the tick is
+        the kernels' (robust form, W_crb, no centroidal rows); else None."""
+        c = self._config
+        if not (c.compiled and COMPILED_KERNELS_AVAILABLE and c.impact_aware and c.robust
+                and self._parameters.inverse_inertia == "crb"
+                and not c.centroidal_constraints):
+            return None
+        from impact_drake.impact import compiled  # compiles or loads numba's cache once
+        n, num_vertices = self.n, 2 * self._K.shape[1]
+        self._compiled_E = np.zeros((2 * n, num_vertices))
+        self._compiled_W = np.zeros((3, 3))
+        self._compiled_J_dq = np.zeros((n, 3))
+        self._restitution_scales = 1.0 + np.asarray(self._restitution, float)
+        return compiled
 
     # ------------------------------------------------------------------
     # One tick
@@ -363,6 +391,8 @@ class ImpactAwareQp:
         eqs. 29-32 (lambda form), or eqs. 29-32 at the polyhedron's vertices
         (robust form), with the slack's column."""
         c, n, dt, point = self._config, self.n, self.dt, plan.point
+        if self._kernels is not None and self._compiled_aware_rows(plan, v):
+            return
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)
              if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
@@ -407,6 +437,26 @@ class ImpactAwareQp:
         if self._num_slack:
             np.multiply(block.normal_velocity_coefficient, dt * SLACK_SCALE, out=self._A[n:, -1])
 
+    def _compiled_aware_rows(self, plan, v):
+        """The robust block by compiled.robust_aware_block; False (nothing
+        written that the numpy path does not rewrite) when one of its checks
+        fails, for the numpy path to raise or to decide."""
+        point, block, kernels = plan.point, self._aware_block, self._kernels
+        status = kernels.robust_aware_block(
+            point.J, point.mass, point.inertia_com_W, point.com_to_contact_W, self._normal,
+            self._K, self._restitution_scales, self._peak_force_per_impulse, v, self.dt,
+            self._maps_lower, self._maps_upper, plan.c0, plan.g,
+            block.A, block.lower, block.upper, block.normal_velocity_coefficient,
+            self._compiled_E, self._compiled_W, self._compiled_J_dq)
+        if status != kernels.OK:
+            return False
+        plan.compiled = True
+        plan.W, plan.J_dq = self._compiled_W, self._compiled_J_dq
+        plan.E_dq, plan.E_tau = self._compiled_E[:self.n], self._compiled_E[self.n:]
+        np.multiply(block.normal_velocity_coefficient, self.dt * SLACK_SCALE,
+                    out=self._A[self.n:, -1])
+        return True
+
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""
         self._cost.evaluator().UpdateCoefficients(self._Q, self._b, 0.0, is_convex=True)
@@ -431,10 +481,16 @@ class ImpactAwareQp:
                                 / (self._normal @ plan.W @ self._normal) * self._normal)
         N = self._num_lambda
         chosen = self._K @ lam[:N] if N else np.zeros(3)
+        if plan.compiled:
+            velocity_bound, torque_bound = np.empty(self.n), np.empty(self.n)
+            self._kernels.vertex_extremes_pair(self._compiled_E, v_next, speed,
+                                               velocity_bound, torque_bound)
+        else:
+            torque_bound = rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed)
+            velocity_bound = rows.vertex_extremes(v_next, plan.E_dq, speed)
         return AwarePredictions(
-            approach_speed=speed,
-            impulsive_torque_bound=rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed),
-            post_impact_velocity_bound=rows.vertex_extremes(v_next, plan.E_dq, speed),
+            approach_speed=speed, impulsive_torque_bound=torque_bound,
+            post_impact_velocity_bound=velocity_bound,
             joint_velocity_jump=jump, chosen_impulse=chosen,
             normal_velocity_slack=float(self.dt * lam[N]) if self._num_slack else 0.0)
 

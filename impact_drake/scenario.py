@@ -88,6 +88,10 @@ class ImpactAwareQpConfig:
     # The MathematicalProgram's solver: osqp (ADMM), daqp (dual active set) or
     # clarabel (interior point).
     solver: str = "osqp"
+    # The robust form's aware block and predictions by numba kernels
+    # (impact/compiled.py) when numba is installed (the `fast` extra); false,
+    # or without numba: numpy only.
+    compiled: bool = True
     centroidal_constraints: bool = False
     # Bounds of eqs. 31-32 when centroidal_constraints is on (the paper gives
     # none for a fixed base): |c_dot_xy| (m/s) and |L_c| (N m s), post-impact.

@@ -7,8 +7,9 @@ controller step time (median, p99, as a fraction of the control period), the
 polyhedron build time, the prediction time and the real-time factor. Medians:
 these machines are shared and noisy. Under the QP controller it also runs the
 same closed loop with each solver of BENCH_SOLVERS (`solvers`: step median,
-p99, QP failures) and the plant alone (`plant_only_real_time_factor`, and the
-closed loop's real-time factor over it).
+p99, QP failures), with the scenario's solver on numpy alone when the compiled
+kernels are on (`numpy_path`, `compiled_kernels`), and the plant alone
+(`plant_only_real_time_factor`, and the closed loop's real-time factor over it).
 """
 
 import dataclasses
@@ -60,6 +61,7 @@ def run(args):
                "real_time_factor": result.sim_duration / result.wall_time}
     built = result.built
     if hasattr(built.controller, "GetStatistics"):
+        figures["scenario_solver"] = scenario.controller.solver
         solver_figures = {scenario.controller.solver: _controller_figures(result)}
         for solver in BENCH_SOLVERS:
             if solver not in solver_figures:
@@ -74,6 +76,12 @@ def run(args):
         figures["controller_step_fraction_of_period_p99"] = \
             figures["controller_step_us_p99"] * 1e-6 / period
         figures["solvers"] = solver_figures
+        figures["compiled_kernels"] = built.controller.uses_compiled_kernels
+        if figures["compiled_kernels"]:
+            print("Closed loop on numpy alone (controller.compiled: false) ...", file=sys.stderr)
+            figures["numpy_path"] = _controller_figures(RunSimulation(
+                dataclasses.replace(scenario, controller=dataclasses.replace(
+                    scenario.controller, compiled=False)), duration=duration, progress=True))
     print("Plant alone ...", file=sys.stderr)
     figures["plant_only_real_time_factor"] = plant_only_real_time_factor(scenario, duration)
     figures["closed_loop_to_plant_only_ratio"] = \
@@ -134,7 +142,12 @@ def _print_table(figures):
             text = f"{value:.0f}" if unit == "us" else (
                 f"{value}" if isinstance(value, int) else f"{value:.3f}")
             print(f"  {label:44s} {text:>10s} {unit}")
-    for solver, values in figures.get("solvers", {}).items():
-        print(f"  {solver:8s} step median {values['controller_step_us_median']:8.0f} us, "
+    paths = dict(figures.get("solvers", {}))
+    if "numpy_path" in figures:
+        paths[f"{figures['scenario_solver']}, numpy"] = figures["numpy_path"]
+    for name, values in paths.items():
+        print(f"  {name:13s} step median {values['controller_step_us_median']:8.0f} us, "
               f"p99 {values['controller_step_us_p99']:8.0f} us, "
               f"QP failures {values['qp_failures']}")
+    if "compiled_kernels" in figures:
+        print(f"  compiled kernels (numba): {'on' if figures['compiled_kernels'] else 'off'}")

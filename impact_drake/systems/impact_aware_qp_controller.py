@@ -173,6 +173,11 @@ class ImpactAwareQpController(LeafSystem):
     # ------------------------------------------------------------------
     # Read-out
 
+    @property
+    def uses_compiled_kernels(self) -> bool:
+        """Whether the aware ticks run impact/compiled.py's kernels (numba)."""
+        return self._qp.uses_compiled_kernels
+
     def SetReferenceState(self, context: Context, q: np.ndarray, v: np.ndarray) -> None:
         """Sets the reference (q_d, v_d) the QP integrates from, in `context`
         (this system's), e.g. to start it moving."""

@@ -1,0 +1,154 @@
+"""Compiled (numba) twins of the robust impact-aware QP tick's numpy math.
+
+`ImpactAwareQp` (impact_drake.impact_aware_qp) uses them when numba is
+installed (the `fast` extra) and `controller.compiled` is true; the numpy
+functions named in each docstring stay the reference, and
+tests/test_compiled_kernels.py holds the two paths to 1e-12. One aware tick's
+block takes about 6 us here instead of about 160 us of numpy calls.
+
+The kernels have explicit signatures, with any-layout arrays, so they are
+compiled (or loaded from numba's cache) once, when this module is first
+imported, and never inside the control loop. Importing this module without
+numba raises ImportError (impact_aware_qp.COMPILED_KERNELS_AVAILABLE).
+"""
+
+import numba
+import numpy as np
+
+#: The largest cond(J J^T) the cheap bound tr^3 / (4 det) may show before the
+#: kernel defers to predictions.task_space_jump_map (its max_condition).
+MAX_CONDITION = 1e8
+
+#: Return codes of robust_aware_block: 0 written; otherwise nothing is
+#: guaranteed and the caller runs the numpy path (which raises or decides).
+OK, INERTIA_NOT_POSITIVE, RAY_NOT_REACHING, JACOBIAN_BOUND_EXCEEDED = 0, 1, 2, 3
+
+_F1 = numba.float64[:]
+_F2 = numba.float64[:, :]
+#: Inputs: any layout, and read-only (Context values, Drake's arrays) or not.
+_R1 = numba.types.Array(numba.float64, 1, "A", readonly=True)
+_R2 = numba.types.Array(numba.float64, 2, "A", readonly=True)
+
+
+@numba.njit(numba.types.Tuple((numba.float64[:, ::1], numba.float64))(_R2), cache=True)
+def _symmetric_3x3_inverse(A):
+    """linalg.symmetric_3x3_inverse: adj(A) / det A (zeros when det A = 0), det A."""
+    a, b, c = A[0, 0], A[0, 1], A[0, 2]
+    d, e, f = A[1, 1], A[1, 2], A[2, 2]
+    co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
+    co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * co_a + b * co_b + c * co_c
+    inverse = np.zeros((3, 3))
+    if det != 0.0:
+        inverse[0, 0], inverse[0, 1], inverse[0, 2] = co_a / det, co_b / det, co_c / det
+        inverse[1, 0], inverse[1, 1], inverse[1, 2] = co_b / det, co_d / det, co_e / det
+        inverse[2, 0], inverse[2, 1], inverse[2, 2] = co_c / det, co_e / det, co_f / det
+    return inverse, det
+
+
+@numba.njit(numba.int64(
+    _R2, numba.float64, _R2, _R1, _R1, _R2, _R1, numba.float64, _R1, numba.float64,
+    _R1, _R1, numba.float64, _R1,
+    _F2, _F1, _F1, _F1, _F2, _F2, _F2), cache=True)
+def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, peak, v, dt,
+                       lower_maps, upper_maps, c0, g,
+                       A, lower, upper, coefficient, E, W, J_dq):
+    """The robust form's aware rows of eqs. 29-30 at the polyhedron's vertices,
+    as ImpactAwareQp._aware_rows writes them with numpy (no centroidal rows):
+
+      W = inverse_inertia.rigid_body_inverse_inertia_unchecked (eq. 20),
+      C = polyhedron.vertex_coefficients (eqs. 10-12; `scales` = 1 + c_lo, 1 + c_hi),
+      J_dq = predictions.task_space_jump_map (eq. 17), E = [J_dq; J^T a / dt] C^T,
+      rows = aware_constraints.vertex_form_rows(d = [v; 0], d_qdd = [dt I; 0]).
+
+    Writes A (2 m x n), lower, upper, coefficient (2 m), E (m x 2N), W, J_dq
+    (n x 3); m = 2 n; `lower_maps`, `upper_maps` (m) the bounds of eqs. 37, 30.
+    Returns OK, or the code of the first check that fails (nothing complete).
+    """
+    n, num_generators = J.shape[1], K.shape[1]
+    P, det = _symmetric_3x3_inverse(inertia_com)
+    if not (inertia_com[0, 0] > 0.0 and inertia_com[0, 0] * inertia_com[1, 1]
+            - inertia_com[0, 1] * inertia_com[0, 1] > 0.0 and det > 0.0):
+        return INERTIA_NOT_POSITIVE
+    x, y, z = com_to_contact[0], com_to_contact[1], com_to_contact[2]
+    p00, p01, p02, p11, p12, p22 = P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2]
+    t01, t02 = p02 * x - p00 * z, p00 * y - p01 * x
+    t10, t11, t12 = p11 * z - p12 * y, p12 * x - p01 * z, p01 * y - p11 * x
+    t20, t21, t22 = p12 * z - p22 * y, p22 * x - p02 * z, p02 * y - p12 * x
+    inverse_mass = 1.0 / mass
+    W[0, 0] = inverse_mass + z * t10 - y * t20
+    W[0, 1] = W[1, 0] = z * t11 - y * t21
+    W[0, 2] = W[2, 0] = z * t12 - y * t22
+    W[1, 1] = inverse_mass + x * t21 - z * t01
+    W[1, 2] = W[2, 1] = x * t22 - z * t02
+    W[2, 2] = inverse_mass + y * t02 - x * t12
+    # C^T (3 x 2N): ray i meets n^T W iota = 1 + c at (1 + c) k_i / (n^T W k_i).
+    norm_W = 0.0
+    for r in range(3):
+        for c in range(3):
+            norm_W += W[r, c] * W[r, c]
+    norm_W = np.sqrt(norm_W)
+    C = np.empty((3, 2 * num_generators))
+    for i in range(num_generators):
+        reach, norm_k = 0.0, 0.0
+        for r in range(3):
+            reach += (W[0, r] * normal[0] + W[1, r] * normal[1] + W[2, r] * normal[2]) * K[r, i]
+            norm_k += K[r, i] * K[r, i]
+        if reach <= 1e-12 * norm_W * np.sqrt(norm_k):
+            return RAY_NOT_REACHING
+        for r in range(3):
+            per_speed = K[r, i] / reach
+            C[r, i] = scales[0] * per_speed
+            C[r, num_generators + i] = scales[1] * per_speed
+    JJt = np.zeros((3, 3))
+    for r in range(3):
+        for c in range(3):
+            for col in range(n):
+                JJt[r, c] += J[r, col] * J[c, col]
+    inverse, det = _symmetric_3x3_inverse(JJt)
+    trace = JJt[0, 0] + JJt[1, 1] + JJt[2, 2]
+    if not (det > 0.0 and trace**3 <= 4.0 * det * MAX_CONDITION):
+        return JACOBIAN_BOUND_EXCEEDED
+    inverse_W = np.zeros((3, 3))  # (J J^T)^-1 W
+    for r in range(3):
+        for c in range(3):
+            for k in range(3):
+                inverse_W[r, c] += inverse[r, k] * W[k, c]
+    for col in range(n):
+        for c in range(3):
+            J_dq[col, c] = (J[0, col] * inverse_W[0, c] + J[1, col] * inverse_W[1, c]
+                            + J[2, col] * inverse_W[2, c])
+        for j in range(2 * num_generators):
+            E[col, j] = (J_dq[col, 0] * C[0, j] + J_dq[col, 1] * C[1, j]
+                         + J_dq[col, 2] * C[2, j])
+            E[n + col, j] = (J[0, col] * peak * C[0, j] + J[1, col] * peak * C[1, j]
+                             + J[2, col] * peak * C[2, j])
+    m = 2 * n
+    for i in range(m):
+        e_max, e_min = E[i, 0], E[i, 0]
+        for j in range(1, E.shape[1]):
+            e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
+        for col in range(n):
+            d_qdd = dt if col == i else 0.0  # eq. 29's dt I (i < n); eq. 30's 0
+            A[i, col] = d_qdd - e_max * g[col]
+            A[m + i, col] = d_qdd - e_min * g[col]
+        d = v[i] if i < n else 0.0
+        lower[i], upper[m + i] = -np.inf, np.inf
+        upper[i] = upper_maps[i] - d + e_max * c0
+        lower[m + i] = lower_maps[i] - d + e_min * c0
+        coefficient[i], coefficient[m + i] = -e_max, -e_min
+    return OK
+
+
+@numba.njit(numba.void(_R2, _R1, numba.float64, _F1, _F1), cache=True)
+def vertex_extremes_pair(E, v_next, speed, velocity_bound, torque_bound):
+    """aware_constraints.vertex_extremes for E = [E_dq; E_tau] (2 n rows):
+    max_j |v_next_i + s E_dq_ij| and max_j |s E_tau_ij|, s = max(speed, 0)."""
+    n = len(v_next)
+    s = max(speed, 0.0)
+    for i in range(n):
+        velocity, torque = 0.0, 0.0
+        for j in range(E.shape[1]):
+            velocity = max(velocity, abs(v_next[i] + s * E[i, j]))
+            torque = max(torque, abs(s * E[n + i, j]))
+        velocity_bound[i], torque_bound[i] = velocity, torque

@@ -1,0 +1,180 @@
+"""The compiled (numba) path of the robust QP tick against its numpy path
+(impact_drake/impact/compiled.py): the kernel against the numpy functions it
+twins at random states, its refusals, and ImpactAwareQp with `compiled` on
+and off on the recorded closed-loop ticks (tests/data/qp_ticks.npz)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from impact_drake import impact_aware_qp
+from impact_drake.impact import aware_constraints as rows
+from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
+from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
+from impact_drake.impact.predictions import task_space_jump_map
+from impact_drake.impact_aware_qp import ImpactAwareQp
+from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.scenario import LoadScenario, ResolvePolyhedronParameters
+from impact_drake.scene import MakeScene
+
+from test_impact_aware_qp_recorded import FIXTURE, flat, ticks
+
+pytestmark = pytest.mark.skipif(
+    not impact_aware_qp.COMPILED_KERNELS_AVAILABLE,
+    reason="numba is not installed (the `fast` and `test` extras install it)")
+
+#: Same arithmetic in another order (loops instead of BLAS products).
+RTOL, ATOL = 1e-12, 1e-12
+N_JOINTS, DT, PEAK = 7, 1e-3, 3.0 / 0.018
+NORMAL = np.array([-1.0, 0.0, 0.0])
+RESTITUTION = (0.0, 0.3)
+
+
+def random_state(rng):
+    """A plausible contact: J (3 x 7), a positive-definite CRB inertia, p_cp."""
+    J = rng.normal(0.0, 0.4, (3, N_JOINTS))
+    L = rng.normal(0.0, 0.3, (3, 3))
+    inertia = L @ L.T + 0.2 * np.eye(3)
+    return J, float(rng.uniform(10.0, 20.0)), inertia, rng.normal(0.0, 0.5, 3)
+
+
+def numpy_block(J, mass, inertia, r, K, v, c0, g, lower_maps, upper_maps):
+    """The robust block exactly as ImpactAwareQp's numpy path builds it."""
+    W = rigid_body_inverse_inertia_unchecked(mass, inertia, r)
+    C = vertex_coefficients(W, NORMAL, K, RESTITUTION).T
+    J_dq = task_space_jump_map(J, W)
+    E = np.vstack([J_dq, J.T * PEAK]) @ C
+    d_qdd = np.vstack([DT * np.eye(N_JOINTS), np.zeros((N_JOINTS, N_JOINTS))])
+    d = np.concatenate([v, np.zeros(N_JOINTS)])
+    return rows.vertex_form_rows(d, d_qdd, E, c0, g, lower_maps, upper_maps, 0), E, W, J_dq
+
+
+def compiled_block(J, mass, inertia, r, K, v, c0, g, lower_maps, upper_maps):
+    from impact_drake.impact import compiled
+    m = 2 * N_JOINTS
+    out = rows.LinearRows(np.full((2 * m, N_JOINTS), np.nan), np.full(2 * m, np.nan),
+                          np.full(2 * m, np.nan), np.full(2 * m, np.nan))
+    E, W, J_dq = np.full((m, 2 * K.shape[1]), np.nan), np.full((3, 3), np.nan), \
+        np.full((N_JOINTS, 3), np.nan)
+    status = compiled.robust_aware_block(
+        J, mass, inertia, r, NORMAL, K, 1.0 + np.array(RESTITUTION), PEAK, v, DT,
+        lower_maps, upper_maps, c0, g, out.A, out.lower, out.upper,
+        out.normal_velocity_coefficient, E, W, J_dq)
+    return status, out, E, W, J_dq
+
+
+def test_the_kernel_writes_the_numpy_block_at_random_states():
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(7)
+    K = friction_cone_generators(NORMAL, None, 0.3, 8, "outer")
+    limits = np.concatenate([np.full(N_JOINTS, 2.175), [87.0] * 4 + [12.0] * 3])
+    for _ in range(200):
+        J, mass, inertia, r = random_state(rng)
+        v, g = rng.normal(0.0, 0.5, N_JOINTS), DT * (NORMAL @ J)
+        c0 = float(rng.uniform(-0.5, 0.0))
+        args = (J, mass, inertia, r, K, v, c0, g, -limits, limits)
+        expected, E, W, J_dq = numpy_block(*args)
+        status, out, E_c, W_c, J_dq_c = compiled_block(*args)
+        assert status == compiled.OK
+        for a, b in ((out.A, expected.A), (out.lower, expected.lower),
+                     (out.upper, expected.upper),
+                     (out.normal_velocity_coefficient, expected.normal_velocity_coefficient),
+                     (E_c, E), (W_c, W), (J_dq_c, J_dq)):
+            np.testing.assert_allclose(a, b, rtol=RTOL, atol=ATOL * np.abs(b[np.isfinite(b)]).max())
+
+
+def test_vertex_extremes_pair_is_vertex_extremes():
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(3)
+    E, v_next = rng.normal(size=(2 * N_JOINTS, 16)), rng.normal(size=N_JOINTS)
+    for speed in (0.0, 0.07, 0.4, -0.1):
+        velocity, torque = np.empty(N_JOINTS), np.empty(N_JOINTS)
+        compiled.vertex_extremes_pair(E, v_next, speed, velocity, torque)
+        np.testing.assert_array_equal(velocity,
+                                      rows.vertex_extremes(v_next, E[:N_JOINTS], speed))
+        np.testing.assert_array_equal(torque,
+                                      rows.vertex_extremes(np.zeros(N_JOINTS), E[N_JOINTS:],
+                                                           speed))
+
+
+def test_the_kernel_refuses_what_the_numpy_path_must_decide():
+    """Each check returns its code instead of writing a block: a
+    non-positive-definite inertia, a ray that never reaches the planes (n^T W
+    k <= 0) and a J J^T whose cheap conditioning bound exceeds 1e8."""
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(11)
+    K = friction_cone_generators(NORMAL, None, 0.3, 8, "outer")
+    J, mass, inertia, r = random_state(rng)
+    v, g, limits = np.zeros(N_JOINTS), DT * (NORMAL @ J), np.ones(2 * N_JOINTS)
+    cases = {
+        compiled.INERTIA_NOT_POSITIVE: dict(inertia=-inertia),
+        compiled.RAY_NOT_REACHING: dict(K=-K),
+        compiled.JACOBIAN_BOUND_EXCEEDED: dict(J=np.vstack([J[:2], J[1] * (1 + 1e-9)])),
+    }
+    for code, change in cases.items():
+        args = dict(J=J, mass=mass, inertia=inertia, r=r, K=K, v=v, c0=-0.1, g=g,
+                    lower_maps=-limits, upper_maps=limits)
+        args.update(change)
+        status = compiled_block(**args)[0]
+        assert status == code, change
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return MakeScene(LoadScenario(DIAGRAMS_DIR / "experiment1.yaml"))
+
+
+def make_qp(scene, compiled):
+    base = LoadScenario(DIAGRAMS_DIR / "experiment1.yaml")
+    config = dataclasses.replace(base.controller, solver="daqp", compiled=compiled)
+    normal = scene.wall_normal_W
+    return ImpactAwareQp(scene.controller_model, normal,
+                         scene.wall_point_W + config.expected_wall_offset * normal,
+                         base.initial_q, config, ResolvePolyhedronParameters(base))
+
+
+def test_the_program_is_the_same_with_and_without_the_kernels(scene):
+    """On the 104 recorded ticks (approach, aware with and without slack,
+    detection, retract): the same program (Q, b, rows, box), solution and
+    predictions; the compiled QP took the kernel's path on its aware ticks."""
+    with np.load(FIXTURE) as data:
+        recorded = {key: data[key] for key in data.files}
+    numpy_qp, compiled_qp = make_qp(scene, False), make_qp(scene, True)
+    assert not numpy_qp.uses_compiled_kernels and compiled_qp.uses_compiled_kernels
+    aware = 0
+    for t in ticks(recorded, "robust_daqp"):
+        inputs = (t["q"], t["v"], float(t["now"]), float(t["retract_start"]), t["warm_start"])
+        expected, result = numpy_qp.Step(*inputs), compiled_qp.Step(*inputs)
+        where = f"t = {float(t['now']):.3f} s"
+        assert (result.solved, result.aware) == (expected.solved, expected.aware), where
+        aware += result.aware
+        for name in ("_Q", "_b", "_A", "_lower", "_upper", "_box_lower", "_box_upper"):
+            np.testing.assert_allclose(getattr(compiled_qp, name), getattr(numpy_qp, name),
+                                       rtol=RTOL, atol=1e-10, err_msg=f"{name}, {where}")
+        np.testing.assert_allclose(result.x, expected.x, rtol=1e-9, atol=1e-9, err_msg=where)
+        np.testing.assert_allclose(flat(result.predictions), flat(expected.predictions),
+                                   rtol=1e-9, atol=1e-9, err_msg=where)
+    assert aware >= 20
+
+
+def test_a_refused_tick_is_the_numpy_paths(scene, monkeypatch):
+    """When the kernel refuses (here: every tick), the tick is planned by numpy
+    and predicted from numpy's arrays: the same as without the kernels."""
+    from impact_drake.impact import compiled
+    with np.load(FIXTURE) as data:
+        recorded = {key: data[key] for key in data.files}
+    numpy_qp, compiled_qp = make_qp(scene, False), make_qp(scene, True)
+    calls = []
+
+    def refuse(*args):
+        calls.append(args)
+        return compiled.JACOBIAN_BOUND_EXCEEDED
+
+    monkeypatch.setattr(compiled, "robust_aware_block", refuse)
+    for t in [t for t in ticks(recorded, "robust_daqp") if t["aware"]][:10]:
+        inputs = (t["q"], t["v"], float(t["now"]), float(t["retract_start"]), t["warm_start"])
+        expected, result = numpy_qp.Step(*inputs), compiled_qp.Step(*inputs)
+        np.testing.assert_array_equal(result.x, expected.x)
+        np.testing.assert_array_equal(flat(result.predictions), flat(expected.predictions))
+    assert len(calls) == 10
