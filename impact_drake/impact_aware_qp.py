@@ -196,7 +196,8 @@ class ImpactAwareQp:
 
     @property
     def uses_compiled_kernels(self) -> bool:
-        """Whether the aware ticks run impact/compiled.py's kernels."""
+        """Whether the ticks run impact/compiled.py's kernels (the task cost and
+        the acceleration box on every tick; the robust form's aware block)."""
         return self._kernels is not None
 
     @property
@@ -239,7 +240,7 @@ class ImpactAwareQp:
         self._box_lower = np.zeros(self._num_x)  # lambda, slack >= 0
         self._box_upper = np.zeros(self._num_x)  # <= 0 while the aware rows are off
         self._aware_rows_written = False
-        self._kernels = self._load_kernels(aware_rows)
+        self._kernels = self._load_kernels()
         # The robust form's rows are written in place (vertex_form_rows' `out`).
         self._aware_block = rows.LinearRows(
             self._A[n:, :n], self._lower[n:], self._upper[n:], np.empty(aware_rows))
@@ -284,16 +285,16 @@ class ImpactAwareQp:
         self._check_osqp_status = c.solver == "osqp"
         self._result = MathematicalProgramResult()
 
-    def _load_kernels(self, aware_rows):
-        """impact_drake.impact.compiled, with the buffers its robust block
-        writes, when `compiled` asks for it, numba is installed and the tick is
-        the kernels' (robust form, W_crb, no centroidal rows); else None."""
+    def _load_kernels(self):
+        """impact_drake.impact.compiled when `compiled` asks for it and numba is
+        installed, else None; with the buffers of its robust block when the
+        tick is that block's (robust form, W_crb, no centroidal rows)."""
         c = self._config
-        if not (c.compiled and COMPILED_KERNELS_AVAILABLE and c.impact_aware and c.robust
-                and self._parameters.inverse_inertia == "crb"
-                and not c.centroidal_constraints):
+        if not (c.compiled and COMPILED_KERNELS_AVAILABLE):
             return None
         from impact_drake.impact import compiled  # compiles or loads numba's cache once
+        self._compiled_block = (c.impact_aware and c.robust and not c.centroidal_constraints
+                                and self._parameters.inverse_inertia == "crb")
         n, num_vertices = self.n, 2 * self._K.shape[1]
         self._compiled_E = np.zeros((2 * n, num_vertices))
         self._compiled_W = np.zeros((3, 3))
@@ -360,7 +361,13 @@ class ImpactAwareQp:
             A[n:] = 0.0
             lower[n:], upper[n:] = -np.inf, np.inf
         self._aware_rows_written = aware
-        self._box_lower[:n], self._box_upper[:n] = self._acceleration_bounds(q, v)
+        bounds = self._acceleration_bounds
+        if self._kernels is not None:
+            self._kernels.joint_acceleration_bounds(
+                q, v, bounds.q_limit, bounds.v_limit, bounds.acceleration_limit,
+                bounds.two_a_b, bounds.dt, self._box_lower[:n], self._box_upper[:n])
+        else:
+            self._box_lower[:n], self._box_upper[:n] = bounds(q, v)
         self._box_upper[n:] = np.inf if aware else 0.0
         return plan
 
@@ -375,6 +382,14 @@ class ImpactAwareQp:
         k, n = self._config.task_gains, self.n
         J6, bias = tool.J, tool.Jdot_v
         e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
+        self._b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
+        if self._kernels is not None:
+            self._kernels.task_cost(
+                J6, bias, e_R, v_target, q, v, self.q0, self._row_weights,
+                self._row_velocity_gains, k["orientation"], k["contact_velocity"],
+                k["posture_kp"], k["posture_kd"], self._weights["posture"],
+                self._q_ddot_diagonal, self._Q[:n, :n], self._b[:n])
+            return
         targets = np.concatenate([k["orientation"]**2 * e_R,
                                   k["contact_velocity"] * v_target])
         r6 = targets - self._row_velocity_gains * (J6 @ v) - bias
@@ -384,14 +399,14 @@ class ImpactAwareQp:
         self._Q[:n, :n] = Q_qq
         b = self._b
         b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
-        b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
 
     def _aware_rows(self, plan, v):
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and
         eqs. 29-32 (lambda form), or eqs. 29-32 at the polyhedron's vertices
         (robust form), with the slack's column."""
         c, n, dt, point = self._config, self.n, self.dt, plan.point
-        if self._kernels is not None and self._compiled_aware_rows(plan, v):
+        if self._kernels is not None and self._compiled_block \
+                and self._compiled_aware_rows(plan, v):
             return
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)

@@ -159,8 +159,9 @@ def test_the_program_is_the_same_with_and_without_the_kernels(scene):
 
 
 def test_a_refused_tick_is_the_numpy_paths(scene, monkeypatch):
-    """When the kernel refuses (here: every tick), the tick is planned by numpy
-    and predicted from numpy's arrays: the same as without the kernels."""
+    """When the block's kernel refuses (here: every tick), the block is planned
+    by numpy and predicted from numpy's arrays: the tick without the kernels,
+    to the task-cost kernel's rounding."""
     from impact_drake.impact import compiled
     with np.load(FIXTURE) as data:
         recorded = {key: data[key] for key in data.files}
@@ -175,6 +176,60 @@ def test_a_refused_tick_is_the_numpy_paths(scene, monkeypatch):
     for t in [t for t in ticks(recorded, "robust_daqp") if t["aware"]][:10]:
         inputs = (t["q"], t["v"], float(t["now"]), float(t["retract_start"]), t["warm_start"])
         expected, result = numpy_qp.Step(*inputs), compiled_qp.Step(*inputs)
-        np.testing.assert_array_equal(result.x, expected.x)
-        np.testing.assert_array_equal(flat(result.predictions), flat(expected.predictions))
+        np.testing.assert_allclose(result.x, expected.x, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(flat(result.predictions), flat(expected.predictions),
+                                   rtol=1e-9, atol=1e-9)
     assert len(calls) == 10
+
+
+def test_joint_acceleration_bounds_kernel_is_the_numpy_bounds_bit_for_bit():
+    """Inside, at and beyond the position and velocity limits (crossed boxes
+    included), and with infinite limits."""
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(5)
+    q_hi = np.array([2.9, 1.76, 2.9, -0.07, 2.9, 3.75, 2.9])
+    q_lo = np.array([-2.9, -1.76, -2.9, -3.07, -2.9, -0.02, -2.9])
+    v_hi = np.array([2.175] * 4 + [2.61] * 3)
+    for limits in (((q_lo, q_hi), (-v_hi, v_hi)),
+                   ((np.full(7, -np.inf), np.full(7, np.inf)), (-v_hi, v_hi))):
+        numpy_bounds = rows.JointAccelerationBounds(*limits, 15.0, DT)
+        crossed = 0
+        for _ in range(2000):
+            q = rng.uniform(q_lo - 0.05, q_hi + 0.05)
+            v = rng.uniform(-1.2 * v_hi, 1.2 * v_hi)
+            lower, upper = np.full(7, np.nan), np.full(7, np.nan)
+            compiled.joint_acceleration_bounds(
+                q, v, numpy_bounds.q_limit, numpy_bounds.v_limit,
+                numpy_bounds.acceleration_limit, numpy_bounds.two_a_b, numpy_bounds.dt,
+                lower, upper)
+            expected = numpy_bounds(q, v)
+            np.testing.assert_array_equal(lower, expected[0])
+            np.testing.assert_array_equal(upper, expected[1])
+            crossed += int(np.sum(lower == upper))
+        assert crossed > 0 or np.isinf(limits[0][0]).all()
+
+
+def test_the_task_cost_kernel_is_eq_5_written_out():
+    """Q_qq and b_q of eq. 5 from the six task rows, written out here."""
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(9)
+    weights = {"orientation": 10.0, "contact_velocity": 100.0, "posture": 1.0,
+               "regularization": 1e-4}
+    k_o, k_v, kp, kd = 50.0, 50.0, 10.0, 6.0
+    for _ in range(50):
+        J6, bias = rng.normal(size=(6, N_JOINTS)), rng.normal(size=6)
+        e_R, v_target = rng.normal(size=3), rng.normal(size=3)
+        q, v, q0 = rng.normal(size=N_JOINTS), rng.normal(size=N_JOINTS), rng.normal(size=N_JOINTS)
+        w6 = np.repeat([weights["orientation"], weights["contact_velocity"]], 3)
+        gains = np.repeat([2.0 * k_o, k_v], 3)
+        r6 = np.concatenate([k_o**2 * e_R, k_v * v_target]) - gains * (J6 @ v) - bias
+        r_p = kp * (q0 - q) - kd * v
+        diagonal = 2.0 * (weights["regularization"] + weights["posture"])
+        # sum_i w_i ||A_i q_ddot - r_i||^2 = q^T (A^T W A) q - 2 (A^T W r)^T q + const
+        Q_expected = 2.0 * (J6.T @ np.diag(w6) @ J6) + diagonal * np.eye(N_JOINTS)
+        b_expected = -2.0 * (J6.T @ (w6 * r6)) - 2.0 * weights["posture"] * r_p
+        Q, b = np.full((N_JOINTS, N_JOINTS), np.nan), np.full(N_JOINTS, np.nan)
+        compiled.task_cost(J6, bias, e_R, v_target, q, v, q0, 2.0 * w6, gains, k_o, k_v, kp,
+                           kd, weights["posture"], diagonal, Q, b)
+        np.testing.assert_allclose(Q, Q_expected, rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(b, b_expected, rtol=1e-12, atol=1e-9)

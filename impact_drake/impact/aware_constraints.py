@@ -87,24 +87,25 @@ def joint_acceleration_bounds(q: np.ndarray, v: np.ndarray, position_limits: tup
 class JointAccelerationBounds:
     """joint_acceleration_bounds with the limits fixed, for a controller's
     every tick: the upper bound on q_ddot and the upper bound on -q_ddot are
-    one expression in the signed limits [q_hi; -q_lo], [v_hi; -v_lo], so each
-    numpy operation runs once on both rows (2 x n)."""
+    one expression in the signed limits `q_limit` = [q_hi; -q_lo], `v_limit` =
+    [v_hi; -v_lo] (2 x n), so each numpy operation runs once on both rows
+    (compiled.joint_acceleration_bounds is the same arithmetic, compiled)."""
 
     def __init__(self, position_limits, velocity_limits, acceleration_limit: float, dt: float,
                  braking_fraction: float = BRAKING_FRACTION):
         (q_lo, q_hi), (v_lo, v_hi) = position_limits, velocity_limits
         self._sign = np.array([[1.0], [-1.0]])
-        self._q_limit = np.vstack([q_hi, -np.asarray(q_lo, float)])
-        self._v_limit = np.vstack([v_hi, -np.asarray(v_lo, float)])
-        self._a = float(acceleration_limit)
-        self._two_a_b = 2.0 * braking_fraction * self._a
-        self._dt = float(dt)
+        self.q_limit = np.vstack([q_hi, -np.asarray(q_lo, float)])
+        self.v_limit = np.vstack([v_hi, -np.asarray(v_lo, float)])
+        self.acceleration_limit = float(acceleration_limit)
+        self.two_a_b = 2.0 * braking_fraction * self.acceleration_limit  # 2 a_b
+        self.dt = float(dt)
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lb, ub) on q_ddot at (q, v)."""
-        a, dt, sign = self._a, self._dt, self._sign
-        room = self._q_limit - sign * (q + v * dt)  # [q_hi - q+; q+ - q_lo], q+ without q_ddot
-        speed = np.minimum(self._v_limit, np.sqrt(self._two_a_b * np.maximum(room, 0.0)))
+        a, dt, sign = self.acceleration_limit, self.dt, self._sign
+        room = self.q_limit - sign * (q + v * dt)  # [q_hi - q+; q+ - q_lo], q+ without q_ddot
+        speed = np.minimum(self.v_limit, np.sqrt(self.two_a_b * np.maximum(room, 0.0)))
         bound = np.maximum(np.minimum(np.minimum((speed - sign * v) / dt, room / dt**2), a), -a)
         ub, lb = bound[0], -bound[1]
         middle = 0.5 * (lb + ub)

@@ -152,3 +152,56 @@ def vertex_extremes_pair(E, v_next, speed, velocity_bound, torque_bound):
             velocity = max(velocity, abs(v_next[i] + s * E[i, j]))
             torque = max(torque, abs(s * E[n + i, j]))
         velocity_bound[i], torque_bound[i] = velocity, torque
+
+
+@numba.njit(numba.void(_R1, _R1, _R2, _R2, numba.float64, numba.float64, numba.float64,
+                       _F1, _F1), cache=True)
+def joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_b, dt,
+                              lower, upper):
+    """aware_constraints.JointAccelerationBounds.__call__, operation for
+    operation: writes (lb, ub) on q_ddot at (q, v). `q_limit` = [q_hi; -q_lo]
+    and `v_limit` = [v_hi; -v_lo] (2 x n), `two_a_b` = 2 braking_fraction a_max."""
+    a = acceleration_limit
+    for i in range(len(q)):
+        reach = q[i] + v[i] * dt
+        bounds = np.empty(2)
+        for row in range(2):
+            sign = 1.0 if row == 0 else -1.0
+            room = q_limit[row, i] - sign * reach
+            speed = np.minimum(v_limit[row, i], np.sqrt(two_a_b * np.maximum(room, 0.0)))
+            bounds[row] = np.maximum(np.minimum(np.minimum((speed - sign * v[i]) / dt,
+                                                           room / dt**2), a), -a)
+        lb, ub = -bounds[1], bounds[0]
+        if lb > ub:
+            lb = ub = 0.5 * (lb + ub)
+        lower[i], upper[i] = lb, ub
+
+
+@numba.njit(numba.void(_R2, _R1, _R1, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64,
+                       numba.float64, numba.float64, numba.float64, numba.float64,
+                       numba.float64, _F2, _F1), cache=True)
+def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
+              orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
+              q_ddot_diagonal, Q, b):
+    """ImpactAwareQp._task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
+    rows J_6 = [J_w; J]): Q_qq = J_6^T D J_6 + diagonal I, b_q = -J_6^T D r_6
+    - 2 w_p r_p, r_6 = [k_o^2 e_R; K_v v_target] - gains J_6 v - Jdot_6 v,
+    r_p = kp (q0 - q) - kd v."""
+    n = J6.shape[1]
+    weighted = np.empty(6)  # D r_6
+    for r in range(6):
+        Jv = 0.0
+        for c in range(n):
+            Jv += J6[r, c] * v[c]
+        target = orientation_gain**2 * e_R[r] if r < 3 else velocity_gain * v_target[r - 3]
+        weighted[r] = row_weights[r] * (target - row_velocity_gains[r] * Jv - bias[r])
+    for i in range(n):
+        for j in range(n):
+            total = 0.0
+            for r in range(6):
+                total += J6[r, i] * (row_weights[r] * J6[r, j])
+            Q[i, j] = total + q_ddot_diagonal if i == j else total
+        total = 0.0
+        for r in range(6):
+            total += J6[r, i] * weighted[r]
+        b[i] = -total - 2.0 * posture_weight * (posture_kp * (q0[i] - q[i]) - posture_kd * v[i])

@@ -175,7 +175,7 @@ class ImpactAwareQpController(LeafSystem):
 
     @property
     def uses_compiled_kernels(self) -> bool:
-        """Whether the aware ticks run impact/compiled.py's kernels (numba)."""
+        """Whether the ticks run impact/compiled.py's kernels (numba)."""
         return self._qp.uses_compiled_kernels
 
     def SetReferenceState(self, context: Context, q: np.ndarray, v: np.ndarray) -> None:
