@@ -12,7 +12,8 @@ import numpy as np
 from impact_drake.impact.inverse_inertia import (
     as_vector, inverse_inertia_gm, rigid_body_inverse_inertia_unchecked)
 from impact_drake.impact.polyhedron import (
-    ImpulsePolyhedron, PolyhedronProjections, PolyhedronTemplate, project_polyhedron)
+    ImpulsePolyhedron, PolyhedronProjections, PolyhedronTemplate,
+    project_polyhedron_unchecked)
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.robot import ImpactPointKinematics
 
@@ -63,9 +64,10 @@ def CalcPolyhedronSnapshot(kinematics: ImpactPointKinematics, normal_W: np.ndarr
     W = CalcInverseInertia(kinematics, p.inverse_inertia)
     template = _polyhedron_template(tuple(np.asarray(normal_W, float).tolist()), p)
     polyhedron = template.Build(W, as_vector(v_minus, 3, "v_minus"))
-    projections = project_polyhedron(
-        polyhedron, kinematics.J, kinematics.mass, kinematics.com_W,
-        kinematics.contact_point_W, p.peak_factor, p.impact_duration)
+    # J, the mass and p - c come from the plant; the parameters are validated.
+    projections = project_polyhedron_unchecked(
+        polyhedron, kinematics.J, kinematics.mass, kinematics.com_to_contact_W,
+        p.peak_force_per_impulse)
     return PolyhedronSnapshot(polyhedron, projections, kinematics)
 
 

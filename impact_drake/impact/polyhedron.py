@@ -16,6 +16,7 @@ are found in closed form and are linear in the approach speed -v_n^- (the
 property the QP uses to write the constraints linear in q_ddot, Sec. 5.3).
 """
 
+import math
 from dataclasses import dataclass
 from typing import Optional
 
@@ -25,7 +26,7 @@ from .impulses import SeparatingVelocityError, check_restitution
 from .inverse_inertia import (
     as_matrix, as_positive_scalar, as_vector, check_finite_result, cholesky_factor)
 from .linalg import skew, tangent_basis as _default_tangent_basis, unit_vector
-from .predictions import task_space_jump_map
+from .predictions import contact_gram_inverse, task_space_jump_map
 
 #: Peak-force heuristic f <= a iota / dt of eq. 14, with the values the QP
 #: paper chose for the Panda (Sec. 6.1.2): a = 3, dt = 18 ms.
@@ -135,12 +136,16 @@ def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarra
     ray never reaches the planes (n^T W k_i <= 0: friction so high for W's
     coupling that the set is unbounded).
     """
-    K = generators
-    reach = (W.T @ normal) @ K  # n^T W k_i, the normal velocity jump per unit of ray i
     if generator_norms is None:
-        generator_norms = np.linalg.norm(K, axis=0)
-    tiny = 1e-12 * np.linalg.norm(W) * generator_norms
-    if np.any(reach <= tiny):
+        generator_norms = np.linalg.norm(generators, axis=0)
+    reach = (W.T @ normal) @ generators  # n^T W k_i, the normal velocity jump per unit of ray i
+    return _ray_vertices(generators, reach, restitution, math.sqrt(np.vdot(W, W)),
+                         generator_norms)
+
+
+def _ray_vertices(K, reach, restitution, W_norm, generator_norms):
+    """vertex_coefficients from reach_i = n^T W k_i and the Frobenius norm of W."""
+    if (reach <= (1e-12 * W_norm) * generator_norms).any():
         i = int(np.argmin(reach))
         raise ValueError(
             f"impulse set is unbounded: generator {i} (k = {K[:, i].tolist()}) "
@@ -148,7 +153,7 @@ def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarra
             "of restitution: the friction is too high for the coupling in W")
     per_speed = K.T / reach[:, None]  # N x 3, the ray points with n^T W x = 1
     c_lo, c_hi = restitution
-    scales = np.array([1.0 + c_lo, 1.0 + c_hi])[:, None, None]
+    scales = np.array(((1.0 + c_lo,), (1.0 + c_hi,)))[:, :, None]
     return (scales * per_speed).reshape(2 * len(reach), 3)  # the c_lo ring, then c_hi
 
 
@@ -313,22 +318,25 @@ class PolyhedronTemplate:
         planes overflow.
         """
         n, K, (c_lo, c_hi) = self.normal, self.generators, self.restitution
-        v_n = float(n @ v_minus)
+        n_x, n_y, n_z = self.normal.tolist()
+        v_x, v_y, v_z = v_minus.tolist()
+        v_n = n_x * v_x + n_y * v_y + n_z * v_z
         if not v_n < 0.0:
             raise SeparatingVelocityError(
                 f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
                 "negative: the contact point is not approaching the wall")
-        N = K.shape[1]
-        coefficients = vertex_coefficients(W, n, K, (c_lo, c_hi), self.generator_norms)
         w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
-        w_norm = np.linalg.norm(w)
-        w_unit = w / w_norm
-        A = np.vstack([self.faces, -w_unit, w_unit])
-        b = np.zeros(N + 2)
-        b[N:] = (1.0 + c_lo) * v_n, -(1.0 + c_hi) * v_n
-        b[N:] /= w_norm
+        coefficients = _ray_vertices(K, w @ K, self.restitution, math.sqrt(np.vdot(W, W)),
+                                     self.generator_norms)
+        w_x, w_y, w_z = w.tolist()
+        w_norm = math.sqrt(w_x * w_x + w_y * w_y + w_z * w_z)
+        u_x, u_y, u_z = w_x / w_norm, w_y / w_norm, w_z / w_norm
+        A = np.concatenate((self.faces, ((-u_x, -u_y, -u_z), (u_x, u_y, u_z))))
+        b_lo, b_hi = (1.0 + c_lo) * v_n / w_norm, -(1.0 + c_hi) * v_n / w_norm
+        b = np.zeros(K.shape[1] + 2)
+        b[-2:] = b_lo, b_hi
         vertices = -v_n * coefficients
-        if not (np.isfinite(b).all() and np.isfinite(vertices).all()):
+        if not (math.isfinite(b_lo) and math.isfinite(b_hi) and np.isfinite(vertices).all()):
             cause = f"v_minus {np.asarray(v_minus).tolist()}"
             check_finite_result(b, "the polyhedron's planes b", cause)
             check_finite_result(vertices, "the polyhedron's vertices", cause)
@@ -438,16 +446,29 @@ def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_
               - as_vector(com_W, 3, "com_W"))
     force_per_impulse = (as_positive_scalar(peak_factor, "peak_factor")
                          / as_positive_scalar(impact_duration, "impact_duration"))
+    return project_polyhedron_unchecked(poly, J, mass, offset, force_per_impulse)
+
+
+def project_polyhedron_unchecked(poly: ImpulsePolyhedron, J: np.ndarray, mass: float,
+                                 com_to_contact_W: np.ndarray,
+                                 force_per_impulse: float) -> PolyhedronProjections:
+    """project_polyhedron without input validation, for values a plant
+    computed (J 3 x n, the CRB's mass and the offset p - c) and a validated
+    a / dt; ValueError if a projection overflows, SingularConfigurationError
+    for a singular J. dq_vertices are the velocity jumps mapped by
+    J^T (J J^T)^-1 (eq. 15), torque_vertices the forces by J^T (eq. 16)."""
     V = poly.vertices
+    velocity_jumps = V @ poly.W.T                                        # eq. 13
+    forces = V * force_per_impulse                                       # eq. 14
     projections = {
-        "velocity_jump_vertices": V @ poly.W.T,                              # eq. 13
-        "force_vertices": V * force_per_impulse,                             # eq. 14
-        "dq_vertices": V @ task_space_jump_map(J, poly.W).T,                 # eq. 15
-        "torque_vertices": V @ (J * force_per_impulse),                      # eq. 16
-        "com_velocity_vertices": V * (1.0 / mass),                           # eq. 17
-        "angular_momentum_vertices": V @ skew(offset).T,                     # eq. 18
+        "velocity_jump_vertices": velocity_jumps,
+        "force_vertices": forces,
+        "dq_vertices": (velocity_jumps @ contact_gram_inverse(J)) @ J,   # eq. 15
+        "torque_vertices": forces @ J,                                   # eq. 16
+        "com_velocity_vertices": V * (1.0 / mass),                       # eq. 17
+        "angular_momentum_vertices": V @ skew(com_to_contact_W).T,      # eq. 18
     }
-    if not all(np.isfinite(vertices).all() for vertices in projections.values()):
+    if not np.isfinite(np.concatenate(tuple(projections.values()), axis=1)).all():
         cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
         for name, vertices in projections.items():
             check_finite_result(vertices, name, cause)

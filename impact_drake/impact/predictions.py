@@ -46,25 +46,32 @@ def check_not_singular(J: np.ndarray, max_condition: float = 1e8) -> float:
     return _raise_if_singular(J @ J.T, max_condition)
 
 
-def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
-    """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
-    paper's eq. 15). No input validation, for values a plant computed at every
-    control tick; raises SingularConfigurationError when cond(J J^T) >
-    max_condition.
-
-    For the 3-row J of a contact point, (J J^T)^-1 comes from its adjugate in
-    plain floats, and cond(J J^T) <= tr^3 / (4 det) (lambda_max <= tr,
-    lambda_min >= 4 det / tr^2) spares the eigenvalues unless that bound
-    exceeds max_condition."""
+def contact_gram_inverse(J: np.ndarray, max_condition: float = 1e8) -> list:
+    """(J J^T)^-1 (3x3, nested lists) of a 3-row contact Jacobian J, from its
+    adjugate in plain floats. No input validation, for values a plant computed
+    at every control tick; raises SingularConfigurationError when
+    cond(J J^T) > max_condition. The bound cond(J J^T) <= tr^3 / (4 det)
+    (lambda_max <= tr, lambda_min >= 4 det / tr^2) spares the eigenvalues
+    unless it exceeds max_condition."""
     JJt = J @ J.T
-    if JJt.shape != (3, 3):
-        _raise_if_singular(JJt, max_condition)
-        return J.T @ np.linalg.solve(JJt, W)
     inverse, det = symmetric_3x3_inverse(JJt)
     trace = float(JJt[0, 0] + JJt[1, 1] + JJt[2, 2])
     if not (det > 0.0 and trace**3 <= 4.0 * det * max_condition):
         _raise_if_singular(JJt, max_condition)
-    return J.T @ (np.array(inverse) @ W)
+    return inverse
+
+
+def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
+    """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
+    paper's eq. 15). No input validation, for values a plant computed at every
+    control tick; raises SingularConfigurationError when cond(J J^T) >
+    max_condition. For the 3-row J of a contact point, (J J^T)^-1 is
+    `contact_gram_inverse`."""
+    if J.shape[0] != 3:
+        JJt = J @ J.T
+        _raise_if_singular(JJt, max_condition)
+        return J.T @ np.linalg.solve(JJt, W)
+    return J.T @ (np.array(contact_gram_inverse(J, max_condition)) @ W)
 
 
 def predict_classical(M: np.ndarray, J: np.ndarray, impulse: np.ndarray) -> np.ndarray:
