@@ -12,9 +12,13 @@ from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from impact_drake.impact.impulses import normal_impulse
-from impact_drake.impact.inverse_inertia import inverse_inertia_crb
-from impact_drake.impact.predictions import JumpPredictions, predict_jumps, predict_task_space
+from impact_drake.impact.impulses import (
+    check_restitution, normal_impulse, normal_impulse_unchecked)
+from impact_drake.impact.inverse_inertia import as_vector, inverse_inertia_crb
+from impact_drake.impact.linalg import unit_vector
+from impact_drake.impact.predictions import (
+    JumpPredictions, predict_jumps, predict_task_space, predict_task_space_unchecked)
+from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import ImpactPointKinematics, RobotImpactModel
 from impact_drake.scene import MakeScene
 
@@ -38,16 +42,27 @@ def time_prediction(impact_model: RobotImpactModel, q: np.ndarray, velocity_W: n
     (v = 0), `velocity_W` the contact point's pre-impact velocity. Returns
     a dict:
       crb_with_plant_us: q -> M, J, CRB (RobotImpactModel.Calc) -> W_crb
-        (eq. 20) -> iota_crb (eq. 12) -> dq_crb (eq. 21);
+        (eq. 20) -> iota_crb (eq. 12) -> dq_crb (eq. 21), the plant's values
+        used unchecked (as the QP tick does) and v^- validated;
       crb_math_us: the same from the evaluated kinematics (no plant call);
+      crb_checked_math_us: the same through the validated public functions
+        (inverse_inertia_crb, normal_impulse, predict_task_space);
       all_with_plant_us / all_math_us: likewise for all three predictions
         (predict_jumps: eqs. 5-6, 12, 20-23).
     """
     q = np.asarray(q, float)
     v = np.zeros(impact_model.plant.num_velocities())
-    velocity_W = np.asarray(velocity_W, float)
+    normal_W = unit_vector(normal_W, "normal_W")  # fixed, validated once (as the QP does)
+    restitution = check_restitution(restitution)
 
     def crb(k: ImpactPointKinematics) -> np.ndarray:
+        # k comes from the plant (unchecked, as in the QP tick); v^- is validated.
+        W = CalcInverseInertia(k, "crb")
+        iota = normal_impulse_unchecked(W, normal_W, as_vector(velocity_W, 3, "velocity_W"),
+                                        restitution)
+        return predict_task_space_unchecked(k.J, W, iota)
+
+    def crb_checked(k: ImpactPointKinematics) -> np.ndarray:
         W = inverse_inertia_crb(k.mass, k.com_W, k.inertia_com_W, k.contact_point_W)
         return predict_task_space(k.J, W, normal_impulse(W, normal_W, velocity_W, restitution))
 
@@ -59,6 +74,7 @@ def time_prediction(impact_model: RobotImpactModel, q: np.ndarray, velocity_W: n
     return {
         "crb_with_plant_us": median_us(lambda: crb(impact_model.Calc(q, v)), repeats),
         "crb_math_us": median_us(lambda: crb(kinematics), repeats),
+        "crb_checked_math_us": median_us(lambda: crb_checked(kinematics), repeats),
         "all_with_plant_us": median_us(lambda: all_three(impact_model.Calc(q, v)), repeats),
         "all_math_us": median_us(lambda: all_three(kinematics), repeats),
         "plant_evaluation_us": median_us(lambda: impact_model.Calc(q, v), repeats),

@@ -10,6 +10,8 @@ The module also holds the small validation and Cholesky helpers shared by
 ``impulses``, ``predictions`` and ``metrics`` (pure numpy, no Drake).
 """
 
+import math
+
 import numpy as np
 
 from impact_drake.impact.linalg import symmetric_3x3_inverse
@@ -63,11 +65,23 @@ def check_symmetric(A: np.ndarray, name: str) -> np.ndarray:
     A = as_matrix(A, (None, None), name)
     if A.shape[0] != A.shape[1]:
         raise ValueError(f"{name} must be square, got shape {A.shape}")
-    scale = max(1.0, float(np.abs(A).max()))
-    asymmetry = float(np.abs(A - A.T).max())
+    return _check_symmetric_square(A, name)
+
+
+def _check_symmetric_square(A, name):
+    """check_symmetric for a finite square float array."""
+    # A - A^T is antisymmetric, so its largest entry is its largest |entry|.
+    scale = max(1.0, float(np.maximum.reduce(A, None)), -float(np.minimum.reduce(A, None)))
+    asymmetry = float(np.maximum.reduce(A - A.T, None))
     if asymmetry > _SYMMETRY_RTOL * scale:
         raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
     return A
+
+
+def _not_positive_definite(A: np.ndarray, name: str) -> ValueError:
+    eigenvalues = np.linalg.eigvalsh(0.5 * (A + A.T))
+    return ValueError(f"{name} is not positive definite: smallest eigenvalue "
+                      f"{eigenvalues[0]:.3e}")
 
 
 def cholesky_factor(A: np.ndarray, name: str) -> np.ndarray:
@@ -80,15 +94,42 @@ def cholesky_factor(A: np.ndarray, name: str) -> np.ndarray:
     try:
         return np.linalg.cholesky(0.5 * (A + A.T))
     except np.linalg.LinAlgError:
-        eigenvalues = np.linalg.eigvalsh(0.5 * (A + A.T))
-        raise ValueError(f"{name} is not positive definite: smallest eigenvalue "
-                         f"{eigenvalues[0]:.3e}") from None
+        raise _not_positive_definite(A, name) from None
 
 
 def cholesky_solve(A: np.ndarray, B: np.ndarray, name: str) -> np.ndarray:
     """X = A^-1 B for symmetric positive-definite A, by Cholesky (no explicit inverse)."""
     L = cholesky_factor(A, name)
     return np.linalg.solve(L.T, np.linalg.solve(L, B))
+
+
+def cholesky_solve_3x3(A: np.ndarray, b: np.ndarray, name: str) -> np.ndarray:
+    """A^-1 b for a symmetric 3x3 A and b (3,), by Cholesky A = L L^T in plain
+    floats (the lower triangle of A is read), for the 3x3 systems of every
+    prediction, where numpy's per-call overhead exceeds the arithmetic. No
+    input validation; ValueError naming `A` when it is not positive definite."""
+    (a00, _, _), (a10, a11, _), (a20, a21, a22) = A.tolist()
+    b0, b1, b2 = b.tolist()
+    if not a00 > 0.0:
+        raise _not_positive_definite(A, name)
+    l00 = math.sqrt(a00)
+    l10, l20 = a10 / l00, a20 / l00
+    d1 = a11 - l10 * l10
+    if not d1 > 0.0:
+        raise _not_positive_definite(A, name)
+    l11 = math.sqrt(d1)
+    l21 = (a21 - l20 * l10) / l11
+    d2 = a22 - l20 * l20 - l21 * l21
+    if not d2 > 0.0:
+        raise _not_positive_definite(A, name)
+    l22 = math.sqrt(d2)
+    y0 = b0 / l00  # L y = b, then L^T x = y
+    y1 = (b1 - l10 * y0) / l11
+    y2 = (b2 - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    x0 = (y0 - l10 * x1 - l20 * x2) / l00
+    return np.array((x0, x1, x2))
 
 
 def inverse_inertia_gm(M: np.ndarray, J: np.ndarray) -> np.ndarray:
@@ -98,10 +139,16 @@ def inverse_inertia_gm(M: np.ndarray, J: np.ndarray) -> np.ndarray:
     J the 3 x nv translational contact-point Jacobian. With M = L L^T and
     X = L^-1 J^T, W_gm = X^T X, which is symmetric by construction.
     """
+    return inverse_inertia_gm_factored(M, J)[0]
+
+
+def inverse_inertia_gm_factored(M: np.ndarray, J: np.ndarray) -> tuple:
+    """(W_gm, L, X) of inverse_inertia_gm, M = L L^T and X = L^-1 J^T, for
+    callers that reuse the factors (M^-1 J^T iota = L^-T X iota)."""
     L = cholesky_factor(M, "M")
     J = as_matrix(J, (3, L.shape[0]), "J")
     X = np.linalg.solve(L, J.T)
-    return X.T @ X
+    return X.T @ X, L, X
 
 
 def rigid_body_inverse_inertia(mass: float, inertia_com: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -114,7 +161,7 @@ def rigid_body_inverse_inertia(mass: float, inertia_com: np.ndarray, r: np.ndarr
     mass = as_positive_scalar(mass, "mass")
     inertia_com = as_matrix(inertia_com, (3, 3), "inertia_com")
     r = as_vector(r, 3, "r")
-    check_symmetric(inertia_com, "inertia_com")
+    _check_symmetric_square(inertia_com, "inertia_com")
     return rigid_body_inverse_inertia_unchecked(mass, inertia_com, r)  # checks it is PD
 
 

@@ -11,9 +11,9 @@ from typing import Optional
 import numpy as np
 
 from impact_drake.impact.impulses import (
-    check_restitution, classical_impulse, normal_impulse)
+    check_restitution, classical_impulse_unchecked, normal_impulse_unchecked)
 from impact_drake.impact.inverse_inertia import (
-    as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm)
+    as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm_factored)
 from impact_drake.impact.linalg import symmetric_3x3_inverse, unit_vector
 
 
@@ -91,7 +91,14 @@ def predict_task_space(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.
     J = as_matrix(J, (3, None), "J")
     W = as_matrix(W, (3, 3), "W")
     impulse = as_vector(impulse, 3, "impulse")
-    return task_space_jump_map(J, W) @ impulse
+    return predict_task_space_unchecked(J, W, impulse)
+
+
+def predict_task_space_unchecked(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.ndarray:
+    """predict_task_space without input validation (J 3 x n, W 3x3, impulse
+    (3,), finite arrays a plant and the impulse computed), the 3x3 products in
+    plain floats; SingularConfigurationError when J J^T is ill-conditioned."""
+    return _task_space_jump(J, contact_gram_inverse(J), W, impulse)
 
 
 def _read_only(array):
@@ -148,16 +155,17 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
     singular J, SeparatingVelocityError when n . v_minus >= 0 and no
     measured impulse is given.
     """
-    W_gm = inverse_inertia_gm(M, J)
-    check_not_singular(J)
+    W_gm, L, X = inverse_inertia_gm_factored(M, J)  # M = L L^T, X = L^-1 J^T
+    J = np.asarray(J, dtype=float)
+    gram_inverse = contact_gram_inverse(J)  # SingularConfigurationError
     W_crb = as_matrix(W_crb, (3, 3), "W_crb")
     n = unit_vector(normal, "normal")
     v_minus = as_vector(v_minus, 3, "v_minus")
-    check_restitution(restitution)
+    c_r = check_restitution(restitution)
     if measured_impulse is None:
-        impulse_classical = classical_impulse(W_gm, v_minus, restitution)
-        impulse_gm = normal_impulse(W_gm, n, v_minus, restitution)
-        impulse_crb = normal_impulse(W_crb, n, v_minus, restitution)
+        impulse_classical = classical_impulse_unchecked(W_gm, v_minus, c_r)
+        impulse_gm = normal_impulse_unchecked(W_gm, n, v_minus, c_r)
+        impulse_crb = normal_impulse_unchecked(W_crb, n, v_minus, c_r)
     else:
         measured = as_vector(measured_impulse, 3, "measured_impulse")
         impulse_classical = impulse_gm = impulse_crb = measured
@@ -167,12 +175,26 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
         impulse_classical=impulse_classical,
         impulse_gm=impulse_gm,
         impulse_crb=impulse_crb,
-        dq_classical=predict_classical(M, J, impulse_classical),
-        dq_gm=predict_task_space(J, W_gm, impulse_gm),
-        dq_crb=predict_task_space(J, W_crb, impulse_crb),
+        dq_classical=np.linalg.solve(L.T, X @ impulse_classical),  # M^-1 J^T iota, eq. 6
+        dq_gm=_task_space_jump(J, gram_inverse, W_gm, impulse_gm),
+        dq_crb=_task_space_jump(J, gram_inverse, W_crb, impulse_crb),
     )
     cause = ("measured_impulse" if measured_impulse is not None
              else f"v_minus {v_minus.tolist()}")
     for name in ("dq_classical", "dq_gm", "dq_crb"):
         check_finite_result(getattr(predictions, name), name, cause)
     return predictions
+
+
+def _task_space_jump(J, gram_inverse, W, impulse):
+    """J^T (J J^T)^-1 W iota (eq. 17) with (J J^T)^-1 = `gram_inverse` given,
+    the 3x3 products in plain floats."""
+    (w_00, w_01, w_02), (w_10, w_11, w_12), (w_20, w_21, w_22) = W.tolist()
+    i_0, i_1, i_2 = impulse.tolist()
+    u_0 = w_00 * i_0 + w_01 * i_1 + w_02 * i_2  # u = W iota, the contact velocity jump
+    u_1 = w_10 * i_0 + w_11 * i_1 + w_12 * i_2
+    u_2 = w_20 * i_0 + w_21 * i_1 + w_22 * i_2
+    (g_00, g_01, g_02), (g_10, g_11, g_12), (g_20, g_21, g_22) = gram_inverse
+    return J.T @ np.array((g_00 * u_0 + g_01 * u_1 + g_02 * u_2,
+                           g_10 * u_0 + g_11 * u_1 + g_12 * u_2,
+                           g_20 * u_0 + g_21 * u_1 + g_22 * u_2))
