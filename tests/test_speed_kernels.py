@@ -3,8 +3,10 @@ independent computations: the one-pass kinematics against the two separate
 Drake queries, the float 3x3 inverse and W_crb against numpy's inverse, the
 cond(J J^T) bound against the eigenvalues, JointAccelerationBounds against
 the per-joint formulas of its docstring in plain Python, the cached
-PolyhedronTemplate against the polyhedron's defining inequalities, and the
-damped least-squares solve against the explicit damped pseudo-inverse."""
+PolyhedronTemplate against the polyhedron's defining inequalities, the
+damped least-squares solve against the explicit damped pseudo-inverse, and
+the polyhedron snapshot and the three predictions against the papers'
+equations written out with numpy's solves."""
 
 import dataclasses
 import math
@@ -13,12 +15,15 @@ import numpy as np
 import pytest
 
 from impact_drake.impact.aware_constraints import JointAccelerationBounds
-from impact_drake.impact.impulses import SeparatingVelocityError
-from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
+from impact_drake.impact.impulses import (
+    SeparatingVelocityError, classical_impulse_unchecked, normal_impulse_unchecked)
+from impact_drake.impact.inverse_inertia import (
+    cholesky_solve_3x3, rigid_body_inverse_inertia_unchecked)
 from impact_drake.impact.linalg import damped_least_squares, skew, symmetric_3x3_inverse
 from impact_drake.impact.polyhedron import friction_cone_generators
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
-from impact_drake.impact.predictions import SingularConfigurationError, task_space_jump_map
+from impact_drake.impact.predictions import (
+    SingularConfigurationError, predict_jumps, predict_task_space_unchecked, task_space_jump_map)
 from impact_drake.impact_point import CalcPolyhedronSnapshot
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.scene import MakeScene
@@ -153,3 +158,114 @@ def test_damped_least_squares_equals_the_explicit_damped_pseudo_inverse(
         explicit = J.T @ np.linalg.inv(J @ J.T + 1e-8 * np.eye(6))
         np.testing.assert_allclose(damped_least_squares(J, b), explicit @ b, rtol=1e-9,
                                    atol=1e-12)
+
+
+def random_approach(rng, normal):
+    """A pre-impact velocity with n . v in [-0.5, -0.05] and a tangential part."""
+    v = rng.normal(size=3) * 0.2
+    return v - (normal @ v + rng.uniform(0.05, 0.5)) * normal
+
+
+def assert_close(actual, expected, name):
+    """Equal to 1e-12 of the largest entry of `expected`."""
+    expected = np.asarray(expected, float)
+    np.testing.assert_allclose(actual, expected, rtol=1e-12,
+                               atol=1e-12 * np.abs(expected).max(), err_msg=name)
+
+
+def robot_states(model, rng, count=6):
+    plant, context = model.plant, model.plant.CreateDefaultContext()
+    for _ in range(count):
+        plant.SetPositions(context, rng.uniform(-1.2, 1.2, 7))
+        plant.SetVelocities(context, rng.normal(size=7))
+        yield model.impact_model.CalcFromContext(context)
+
+
+@pytest.mark.parametrize("inverse_inertia", ["crb", "gm"])
+def test_polyhedron_snapshot_follows_the_papers_equations(model, inverse_inertia,
+                                                          rng=np.random.default_rng(9)):
+    """CalcPolyhedronSnapshot against the QP paper's eqs. 10-18 (and the jump
+    paper's eqs. 20, 22) written out with numpy's solves, ray by ray."""
+    parameters = PolyhedronParameters(friction=0.4, restitution=(0.1, 0.3), num_generators=7,
+                                      inverse_inertia=inverse_inertia)
+    normal = np.array([0.6, 0.0, 0.8])
+    for k in robot_states(model, rng):
+        v_minus = random_approach(rng, normal)
+        snapshot = CalcPolyhedronSnapshot(k, normal, v_minus, parameters)
+        poly, projections = snapshot.polyhedron, snapshot.projections
+        r = k.contact_point_W - k.com_W
+        W = (np.eye(3) / k.mass - skew(r) @ np.linalg.inv(k.inertia_com_W) @ skew(r)
+             if inverse_inertia == "crb" else k.J @ np.linalg.solve(k.M, k.J.T))
+        assert_close(poly.W, W, "W (eq. 20 / 22)")
+        K = friction_cone_generators(normal, None, parameters.friction, 7)
+        v_n = normal @ v_minus
+        vertices = np.array([-(1.0 + c) * v_n / (normal @ W @ K[:, i]) * K[:, i]
+                             for c in parameters.restitution for i in range(7)])  # eqs. 10-12
+        assert_close(poly.vertices, vertices, "vertices")
+        w = W.T @ normal
+        assert_close(poly.A[7:], [-w / np.linalg.norm(w), w / np.linalg.norm(w)], "planes A")
+        assert_close(poly.b, np.r_[np.zeros(7), np.array([1.0 + 0.1, -(1.0 + 0.3)]) * v_n
+                                   / np.linalg.norm(w)], "b")
+        f = parameters.peak_factor / parameters.impact_duration
+        jump_map = k.J.T @ np.linalg.solve(k.J @ k.J.T, W)
+        expected = {"velocity_jump_vertices": vertices @ W.T,                 # eq. 13
+                    "force_vertices": f * vertices,                           # eq. 14
+                    "dq_vertices": vertices @ jump_map.T,                     # eq. 15
+                    "torque_vertices": f * vertices @ k.J,                    # eq. 16
+                    "com_velocity_vertices": vertices / k.mass,               # eq. 17
+                    "angular_momentum_vertices": np.cross(r, vertices)}       # eq. 18
+        for name, value in expected.items():
+            assert_close(getattr(projections, name), value, name)
+            assert not getattr(projections, name).flags.writeable
+
+
+def test_predict_jumps_follow_the_papers_equations(model, rng=np.random.default_rng(10)):
+    """predict_jumps (and the CRB chain `bench` times) against eqs. 5-6, 12,
+    17, 20-23 written out with numpy's solves."""
+    normal = np.array([0.0, -0.6, 0.8])
+    for k in robot_states(model, rng):
+        v_minus, c_r = random_approach(rng, normal), rng.uniform(0.0, 0.5)
+        r = k.contact_point_W - k.com_W
+        W_crb = np.eye(3) / k.mass - skew(r) @ np.linalg.inv(k.inertia_com_W) @ skew(r)
+        p = predict_jumps(k.M, k.J, W_crb, normal, v_minus, c_r)
+        W_gm = k.J @ np.linalg.solve(k.M, k.J.T)                              # eq. 22
+        iota_c = np.linalg.solve(W_gm, -(1.0 + c_r) * v_minus)                # eq. 5
+        iota_gm, iota_crb = (-(1.0 + c_r) * (normal @ v_minus) / (normal @ W @ normal) * normal
+                             for W in (W_gm, W_crb))                          # eq. 12
+        jump = lambda W, iota: k.J.T @ np.linalg.solve(k.J @ k.J.T, W @ iota)  # eq. 17
+        expected = {"W_gm": W_gm, "impulse_classical": iota_c, "impulse_gm": iota_gm,
+                    "impulse_crb": iota_crb,
+                    "dq_classical": np.linalg.solve(k.M, k.J.T @ iota_c),     # eq. 6
+                    "dq_gm": jump(W_gm, iota_gm), "dq_crb": jump(W_crb, iota_crb)}
+        for name, value in expected.items():
+            assert_close(getattr(p, name), value, name)
+        W = rigid_body_inverse_inertia_unchecked(k.mass, k.inertia_com_W, r)
+        assert_close(predict_task_space_unchecked(
+            k.J, W, normal_impulse_unchecked(W, normal, v_minus, c_r)), p.dq_crb, "dq_crb chain")
+        measured = rng.normal(size=3)
+        m = predict_jumps(k.M, k.J, W_crb, normal, v_minus, c_r, measured_impulse=measured)
+        assert_close(m.dq_classical, np.linalg.solve(k.M, k.J.T @ measured), "measured dq_c")
+        assert_close(m.dq_crb, jump(W_crb, measured), "measured dq_crb")
+
+
+def test_cholesky_solve_3x3_equals_numpy_and_refuses_indefinite(rng=np.random.default_rng(11)):
+    for _ in range(50):
+        A, b = random_spd(rng, 10.0 ** rng.uniform(-3, 3)), rng.normal(size=3)
+        np.testing.assert_allclose(cholesky_solve_3x3(A, b, "A"), np.linalg.solve(A, b),
+                                   rtol=1e-10)
+    for indefinite in (np.diag([-1.0, 1.0, 1.0]), np.diag([1.0, -1.0, 1.0]),
+                       np.diag([1.0, 1.0, 0.0])):
+        with pytest.raises(ValueError, match="A is not positive definite"):
+            cholesky_solve_3x3(indefinite, np.ones(3), "A")
+
+
+def test_unchecked_impulses_raise_what_the_checked_ones_do():
+    W, n = np.diag([0.2, 0.3, 0.4]), np.array([0.0, 0.0, 1.0])
+    with pytest.raises(SeparatingVelocityError):
+        normal_impulse_unchecked(W, n, np.array([0.0, 0.0, 0.1]), 0.0)
+    with pytest.raises(ValueError, match="not positive definite along the normal"):
+        normal_impulse_unchecked(-W, n, np.array([0.0, 0.0, -0.1]), 0.0)
+    with pytest.raises(ValueError, match="not finite"):
+        normal_impulse_unchecked(W * 1e-310, n, np.array([0.0, 0.0, -1e10]), 0.0)
+    with pytest.raises(ValueError, match="W_gm is not positive definite"):
+        classical_impulse_unchecked(-W, np.ones(3), 0.0)
