@@ -92,9 +92,10 @@ def classical_impulse_unchecked(W_gm: np.ndarray, v_minus: np.ndarray,
     """classical_impulse without input validation (W_gm symmetric 3x3,
     v_minus (3,) finite, restitution in [0, 1]), by a plain-float Cholesky
     solve; ValueError when W_gm is not positive definite or iota_c overflows."""
-    dv = -(1.0 + restitution) * v_minus
-    return check_finite_result(cholesky_solve_3x3(W_gm, dv, "W_gm"), "the classical impulse",
-                               f"v_minus {v_minus.tolist()}")
+    impulse = cholesky_solve_3x3(W_gm, -(1.0 + restitution) * v_minus, "W_gm")
+    if not np.isfinite(impulse).all():
+        check_finite_result(impulse, "the classical impulse", f"v_minus {v_minus.tolist()}")
+    return impulse
 
 
 def normal_component(iota: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -21,12 +21,21 @@ from impact_drake.impact.linalg import symmetric_3x3_inverse
 _SYMMETRY_RTOL = 1e-9
 
 
+def _all_finite(array: np.ndarray) -> bool:
+    """np.isfinite(array).all(). For the small arrays validated here, the sum
+    of the entries in plain floats decides in one step when finite (inf and
+    nan propagate); only an overflowing sum needs the entry-wise test."""
+    if array.size <= 64 and math.isfinite(sum(array.ravel().tolist())):
+        return True
+    return bool(np.isfinite(array).all())
+
+
 def as_vector(value: object, size: int, name: str) -> np.ndarray:
     """`value` as a finite float vector of length `size`; ValueError naming it otherwise."""
     array = np.asarray(value, dtype=float)
-    if array.ndim != 1 or array.shape[0] != size:
+    if array.shape != (size,):
         raise ValueError(f"{name} must be a vector of length {size}, got shape {array.shape}")
-    if not np.isfinite(array).all():
+    if not _all_finite(array):
         raise ValueError(f"{name} {array.tolist()} is not finite")
     return array
 
@@ -34,11 +43,12 @@ def as_vector(value: object, size: int, name: str) -> np.ndarray:
 def as_matrix(value: object, shape: tuple, name: str) -> np.ndarray:
     """`value` as a finite 2-D float array; `shape` entries that are None match any size."""
     array = np.asarray(value, dtype=float)
-    if array.ndim != 2 or any(want is not None and got != want
-                              for got, want in zip(array.shape, shape)):
+    rows, columns = shape
+    if array.ndim != 2 or (rows is not None and array.shape[0] != rows) or (
+            columns is not None and array.shape[1] != columns):
         wanted = " x ".join("n" if s is None else str(s) for s in shape)
         raise ValueError(f"{name} must be a {wanted} matrix, got shape {array.shape}")
-    if not np.isfinite(array).all():
+    if not _all_finite(array):
         raise ValueError(f"{name} has non-finite entries: {array.tolist()}")
     return array
 
@@ -46,7 +56,7 @@ def as_matrix(value: object, shape: tuple, name: str) -> np.ndarray:
 def as_positive_scalar(value: object, name: str) -> float:
     """`value` as a finite float > 0; ValueError naming it otherwise."""
     scalar = float(value)
-    if not np.isfinite(scalar) or scalar <= 0.0:
+    if not math.isfinite(scalar) or scalar <= 0.0:
         raise ValueError(f"{name} must be a finite positive number, got {value!r}")
     return scalar
 
@@ -143,12 +153,13 @@ def inverse_inertia_gm(M: np.ndarray, J: np.ndarray) -> np.ndarray:
 
 
 def inverse_inertia_gm_factored(M: np.ndarray, J: np.ndarray) -> tuple:
-    """(W_gm, L, X) of inverse_inertia_gm, M = L L^T and X = L^-1 J^T, for
+    """(W_gm, L^-1, X) of inverse_inertia_gm, M = L L^T and X = L^-1 J^T, for
     callers that reuse the factors (M^-1 J^T iota = L^-T X iota)."""
     L = cholesky_factor(M, "M")
     J = as_matrix(J, (3, L.shape[0]), "J")
-    X = np.linalg.solve(L, J.T)
-    return X.T @ X, L, X
+    L_inverse = np.linalg.inv(L)
+    X = L_inverse @ J.T
+    return X.T @ X, L_inverse, X
 
 
 def rigid_body_inverse_inertia(mass: float, inertia_com: np.ndarray, r: np.ndarray) -> np.ndarray:

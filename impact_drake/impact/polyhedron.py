@@ -16,6 +16,7 @@ are found in closed form and are linear in the approach speed -v_n^- (the
 property the QP uses to write the constraints linear in q_ddot, Sec. 5.3).
 """
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Optional
@@ -178,10 +179,12 @@ class ImpulsePolyhedron:
         c_lo plane, row N + i on ray k_i at the c_hi plane.
       vertices (2N x 3): same ordering: rows 0..N-1 the c_lo ring (the face
         nearer the apex), rows N..2N-1 the c_hi ring.
-      A (N+2 x 3), b (N+2): A iota <= b with unit rows. Row i < N is the cone
-        face through the apex spanned by k_i and k_{(i+1) mod N} (b = 0); row N
-        is the c_lo plane (-n^T W iota <= (1 + c_lo) v_n, scaled), row N+1 the
-        c_hi plane (n^T W iota <= -(1 + c_hi) v_n, scaled).
+      faces (N x 3): the cone's unit outward face normals, face i through the
+        apex spanned by k_i and k_{(i+1) mod N}.
+      A (N+2 x 3), b (N+2), computed when first read: A iota <= b with unit
+        rows. Row i < N is face i (b = 0); row N is the c_lo plane
+        (-n^T W iota <= (1 + c_lo) v_n, scaled), row N+1 the c_hi plane
+        (n^T W iota <= -(1 + c_hi) v_n, scaled).
     """
 
     W: np.ndarray
@@ -195,8 +198,7 @@ class ImpulsePolyhedron:
     generators: np.ndarray
     vertex_coefficients: np.ndarray
     vertices: np.ndarray
-    A: np.ndarray
-    b: np.ndarray
+    faces: np.ndarray
 
     @classmethod
     def build(cls, W: np.ndarray, normal: np.ndarray, v_minus: np.ndarray, mu: float,
@@ -221,6 +223,20 @@ class ImpulsePolyhedron:
     @property
     def num_generators(self) -> int:
         return self.generators.shape[1]
+
+    @functools.cached_property
+    def A(self) -> np.ndarray:
+        """The unit outward normals of the faces, then of the two planes."""
+        u, _ = _restitution_planes(self.W.T @ self.normal, self.v_n, self.restitution)
+        return _read_only(np.concatenate((self.faces, (tuple(-x for x in u), u))))
+
+    @functools.cached_property
+    def b(self) -> np.ndarray:
+        """A iota <= b: zeros on the faces, then the planes' offsets."""
+        _, offsets = _restitution_planes(self.W.T @ self.normal, self.v_n, self.restitution)
+        b = np.zeros(self.num_generators + 2)
+        b[-2:] = offsets
+        return _read_only(b)
 
     @property
     def normal_velocity_map(self) -> np.ndarray:
@@ -317,8 +333,8 @@ class PolyhedronTemplate:
         ValueError when some generator ray never reaches the planes or the
         planes overflow.
         """
-        n, K, (c_lo, c_hi) = self.normal, self.generators, self.restitution
-        n_x, n_y, n_z = self.normal.tolist()
+        n, K = self.normal, self.generators
+        n_x, n_y, n_z = n.tolist()
         v_x, v_y, v_z = v_minus.tolist()
         v_n = n_x * v_x + n_y * v_y + n_z * v_z
         if not v_n < 0.0:
@@ -328,24 +344,29 @@ class PolyhedronTemplate:
         w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
         coefficients = _ray_vertices(K, w @ K, self.restitution, math.sqrt(np.vdot(W, W)),
                                      self.generator_norms)
-        w_x, w_y, w_z = w.tolist()
-        w_norm = math.sqrt(w_x * w_x + w_y * w_y + w_z * w_z)
-        u_x, u_y, u_z = w_x / w_norm, w_y / w_norm, w_z / w_norm
-        A = np.concatenate((self.faces, ((-u_x, -u_y, -u_z), (u_x, u_y, u_z))))
-        b_lo, b_hi = (1.0 + c_lo) * v_n / w_norm, -(1.0 + c_hi) * v_n / w_norm
-        b = np.zeros(K.shape[1] + 2)
-        b[-2:] = b_lo, b_hi
         vertices = -v_n * coefficients
+        _, (b_lo, b_hi) = _restitution_planes(w, v_n, self.restitution)
         if not (math.isfinite(b_lo) and math.isfinite(b_hi) and np.isfinite(vertices).all()):
             cause = f"v_minus {np.asarray(v_minus).tolist()}"
-            check_finite_result(b, "the polyhedron's planes b", cause)
+            check_finite_result(np.array((b_lo, b_hi)), "the polyhedron's planes b", cause)
             check_finite_result(vertices, "the polyhedron's vertices", cause)
         return ImpulsePolyhedron(
             W=_frozen(W), normal=self.normal, tangents=self.tangents,
             v_minus=_frozen(v_minus), v_n=v_n, friction=self.friction,
             restitution=self.restitution, approximation=self.approximation,
             generators=K, vertex_coefficients=_read_only(coefficients),
-            vertices=_read_only(vertices), A=_read_only(A), b=_read_only(b))
+            vertices=_read_only(vertices), faces=self.faces)
+
+
+def _restitution_planes(w, v_n, restitution):
+    """((u_x, u_y, u_z), (b_lo, b_hi)): the unit normal u = w / ||w|| of the
+    planes of restitution (eqs. 10-11) for w = W^T n, and their offsets:
+    -u . iota <= (1 + c_lo) v_n / ||w|| and u . iota <= -(1 + c_hi) v_n / ||w||."""
+    c_lo, c_hi = restitution
+    w_x, w_y, w_z = w.tolist()
+    w_norm = math.sqrt(w_x * w_x + w_y * w_y + w_z * w_z)
+    return ((w_x / w_norm, w_y / w_norm, w_z / w_norm),
+            ((1.0 + c_lo) * v_n / w_norm, -(1.0 + c_hi) * v_n / w_norm))
 
 
 # --------------------------------------------------------------------------
@@ -413,24 +434,74 @@ def bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # All six projections at once
 
 
-@dataclass(frozen=True, eq=False)
+#: The projections of eqs. 13-18: PolyhedronProjections' attributes, and the
+#: JSON keys of `PolyhedronProjections.as_dict`.
+PROJECTIONS = ("velocity_jump_vertices", "force_vertices", "dq_vertices", "torque_vertices",
+               "com_velocity_vertices", "angular_momentum_vertices")
+
+#: No entry of a projection (or of its intermediate products) whose bound is
+#: below this can overflow (the largest double is 1.8e308).
+_OVERFLOW_FREE = 1e300
+
+
 class PolyhedronProjections:
     """The vertex sets of eqs. 13-18; rows follow `ImpulsePolyhedron.vertices`.
 
-    Field names are the JSON keys used by the CLI (`as_dict`).
+    Each is computed when first read, as a read-only array (the polyhedron
+    builder makes one per evaluation, and most go unread). Made by
+    `project_polyhedron`, which has ruled out overflow when it returns.
     """
 
-    velocity_jump_vertices: np.ndarray     # W iota, eq. 13 (2N x 3)
-    force_vertices: np.ndarray             # a iota / dt, eq. 14 (2N x 3)
-    dq_vertices: np.ndarray                # J^T (J J^T)^-1 W iota, eq. 15 (2N x n)
-    torque_vertices: np.ndarray            # J^T a iota / dt, eq. 16 (2N x n)
-    com_velocity_vertices: np.ndarray      # iota / m, eq. 17 (2N x 3)
-    angular_momentum_vertices: np.ndarray  # (p - c)^ iota, eq. 18 (2N x 3)
+    def __init__(self, vertices: np.ndarray, W: np.ndarray, J: np.ndarray, gram_inverse: list,
+                 mass: float, com_to_contact_W: np.ndarray, force_per_impulse: float):
+        self._V, self._W, self._J, self._gram_inverse = vertices, W, J, gram_inverse
+        self._mass, self._offset, self._force = mass, com_to_contact_W, force_per_impulse
+
+    @functools.cached_property
+    def velocity_jump_vertices(self) -> np.ndarray:
+        """W iota (eq. 13), 2N x 3."""
+        return _read_only(self._V @ self._W.T)
+
+    @functools.cached_property
+    def force_vertices(self) -> np.ndarray:
+        """a iota / dt (eq. 14), 2N x 3."""
+        return _read_only(self._V * self._force)
+
+    @functools.cached_property
+    def dq_vertices(self) -> np.ndarray:
+        """J^T (J J^T)^-1 W iota (eq. 15), 2N x n, as rows (W iota)^T (J J^T)^-1 J."""
+        return _read_only((self.velocity_jump_vertices @ self._gram_inverse) @ self._J)
+
+    @functools.cached_property
+    def torque_vertices(self) -> np.ndarray:
+        """J^T a iota / dt (eq. 16), 2N x n."""
+        return _read_only(self.force_vertices @ self._J)
+
+    @functools.cached_property
+    def com_velocity_vertices(self) -> np.ndarray:
+        """iota / m (eq. 17), 2N x 3."""
+        return _read_only(self._V * (1.0 / self._mass))
+
+    @functools.cached_property
+    def angular_momentum_vertices(self) -> np.ndarray:
+        """(p - c)^ iota (eq. 18), 2N x 3."""
+        return _read_only(self._V @ skew(self._offset).T)
+
+    def overflow_bound(self) -> float:
+        """An upper bound on every |entry| of the six projections and of their
+        intermediate products: |(A B)_ij| <= ||A||_F ||B||_F, and ||skew(o)||_F
+        = sqrt(2) ||o||. Inf or nan when a factor is not finite."""
+        V, W, J, o = (math.hypot(*a.ravel().tolist())
+                      for a in (self._V, self._W, self._J, self._offset))
+        G = math.hypot(*self._gram_inverse[0], *self._gram_inverse[1], *self._gram_inverse[2])
+        f = self._force
+        return V * (W + W * G + W * G * J          # eq. 13, its product with (J J^T)^-1, eq. 15
+                    + f + f * J                    # eqs. 14, 16
+                    + 1.0 / self._mass + math.sqrt(2.0) * o)  # eqs. 17, 18
 
     def as_dict(self) -> dict:
         """{key: nested lists}, ready for json.dump."""
-        return {name: np.asarray(getattr(self, name)).tolist()
-                for name in self.__dataclass_fields__}
+        return {name: getattr(self, name).tolist() for name in PROJECTIONS}
 
 
 def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_W: np.ndarray,
@@ -439,7 +510,7 @@ def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_
                        impact_duration: float = DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
     """All six projections of `poly` (eqs. 13-18) as a PolyhedronProjections;
     ValueError for a bad input or if one overflows. The inputs are checked
-    once here, then the six maps applied to the vertices in one pass."""
+    once here; the projections are computed when first read."""
     J = as_matrix(J, (3, None), "J")
     mass = as_positive_scalar(mass, "mass")
     offset = (as_vector(contact_point_W, 3, "contact_point_W")
@@ -455,22 +526,13 @@ def project_polyhedron_unchecked(poly: ImpulsePolyhedron, J: np.ndarray, mass: f
     """project_polyhedron without input validation, for values a plant
     computed (J 3 x n, the CRB's mass and the offset p - c) and a validated
     a / dt; ValueError if a projection overflows, SingularConfigurationError
-    for a singular J. dq_vertices are the velocity jumps mapped by
-    J^T (J J^T)^-1 (eq. 15), torque_vertices the forces by J^T (eq. 16)."""
-    V = poly.vertices
-    velocity_jumps = V @ poly.W.T                                        # eq. 13
-    forces = V * force_per_impulse                                       # eq. 14
-    projections = {
-        "velocity_jump_vertices": velocity_jumps,
-        "force_vertices": forces,
-        "dq_vertices": (velocity_jumps @ contact_gram_inverse(J)) @ J,   # eq. 15
-        "torque_vertices": forces @ J,                                   # eq. 16
-        "com_velocity_vertices": V * (1.0 / mass),                       # eq. 17
-        "angular_momentum_vertices": V @ skew(com_to_contact_W).T,      # eq. 18
-    }
-    if not np.isfinite(np.concatenate(tuple(projections.values()), axis=1)).all():
+    for a singular J, both raised here although the projections are computed
+    when first read."""
+    projections = PolyhedronProjections(
+        poly.vertices, poly.W, _frozen(J), contact_gram_inverse(J), mass,
+        _frozen(com_to_contact_W), force_per_impulse)
+    if not projections.overflow_bound() <= _OVERFLOW_FREE:  # also nan: compute and check now
         cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
-        for name, vertices in projections.items():
-            check_finite_result(vertices, name, cause)
-    return PolyhedronProjections(**{name: _read_only(vertices)
-                                    for name, vertices in projections.items()})
+        for name in PROJECTIONS:
+            check_finite_result(getattr(projections, name), name, cause)
+    return projections

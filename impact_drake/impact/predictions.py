@@ -155,7 +155,7 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
     singular J, SeparatingVelocityError when n . v_minus >= 0 and no
     measured impulse is given.
     """
-    W_gm, L, X = inverse_inertia_gm_factored(M, J)  # M = L L^T, X = L^-1 J^T
+    W_gm, L_inverse, X = inverse_inertia_gm_factored(M, J)  # M^-1 = L^-T L^-1, X = L^-1 J^T
     J = np.asarray(J, dtype=float)
     gram_inverse = contact_gram_inverse(J)  # SingularConfigurationError
     W_crb = as_matrix(W_crb, (3, 3), "W_crb")
@@ -175,14 +175,17 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
         impulse_classical=impulse_classical,
         impulse_gm=impulse_gm,
         impulse_crb=impulse_crb,
-        dq_classical=np.linalg.solve(L.T, X @ impulse_classical),  # M^-1 J^T iota, eq. 6
+        dq_classical=L_inverse.T @ (X @ impulse_classical),  # M^-1 J^T iota, eq. 6
         dq_gm=_task_space_jump(J, gram_inverse, W_gm, impulse_gm),
         dq_crb=_task_space_jump(J, gram_inverse, W_crb, impulse_crb),
     )
-    cause = ("measured_impulse" if measured_impulse is not None
-             else f"v_minus {v_minus.tolist()}")
-    for name in ("dq_classical", "dq_gm", "dq_crb"):
-        check_finite_result(getattr(predictions, name), name, cause)
+    jumps = {"dq_classical": predictions.dq_classical, "dq_gm": predictions.dq_gm,
+             "dq_crb": predictions.dq_crb}
+    if not np.isfinite(np.concatenate(tuple(jumps.values()))).all():
+        cause = ("measured_impulse" if measured_impulse is not None
+                 else f"v_minus {v_minus.tolist()}")
+        for name, dq in jumps.items():
+            check_finite_result(dq, name, cause)
     return predictions
 
 
