@@ -20,7 +20,8 @@ from impact_drake.impact.impulses import (
 from impact_drake.impact.inverse_inertia import (
     cholesky_solve_3x3, rigid_body_inverse_inertia_unchecked)
 from impact_drake.impact.linalg import damped_least_squares, skew, symmetric_3x3_inverse
-from impact_drake.impact.polyhedron import friction_cone_generators
+from impact_drake.impact.polyhedron import (
+    PROJECTIONS, ImpulsePolyhedron, friction_cone_generators, project_polyhedron)
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.impact.predictions import (
     SingularConfigurationError, predict_jumps, predict_task_space_unchecked, task_space_jump_map)
@@ -269,3 +270,51 @@ def test_unchecked_impulses_raise_what_the_checked_ones_do():
         normal_impulse_unchecked(W * 1e-310, n, np.array([0.0, 0.0, -1e10]), 0.0)
     with pytest.raises(ValueError, match="W_gm is not positive definite"):
         classical_impulse_unchecked(-W, np.ones(3), 0.0)
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
+def test_projection_overflow_bound_holds_and_overflow_is_still_raised_at_once(
+        rng=np.random.default_rng(12)):
+    """The lazily computed projections: the bound project_polyhedron trusts
+    is above every entry (and every intermediate product) it covers, and an
+    overflow the bound cannot rule out is raised by project_polyhedron itself,
+    naming the projection, as when all six were computed at once."""
+    normal = np.array([0.0, 0.0, 1.0])
+    for _ in range(20):
+        W = (random_spd(rng, 0.1) + np.eye(3)) * 10.0 ** rng.uniform(-2, 1)
+        J = rng.normal(size=(3, 7))
+        poly = ImpulsePolyhedron.build(W, normal, random_approach(rng, normal), 0.5)
+        mass, com, contact = rng.uniform(0.5, 20.0), rng.normal(size=3), rng.normal(size=3)
+        projections = project_polyhedron(poly, J, mass, com, contact, 2.0, 0.01)
+        V, jump_map = poly.vertices, J.T @ np.linalg.solve(J @ J.T, W)
+        largest = max(np.abs(value).max() for value in (
+            V @ W.T, V @ W.T @ np.linalg.inv(J @ J.T), V @ jump_map.T, 200.0 * V,
+            200.0 * V @ J, V / mass, np.cross(contact - com, V)))
+        assert largest <= projections.overflow_bound()
+        assert projections.as_dict().keys() == set(PROJECTIONS)
+    poly = ImpulsePolyhedron.build(np.eye(3), normal, np.array([0.0, 0.0, -1e306]), 0.5)
+    assert np.isfinite(poly.vertices).all()  # the polyhedron itself is representable
+    with pytest.raises(ValueError, match=r"^force_vertices: not finite \(overflow\)"):
+        project_polyhedron(poly, J, 1.0, np.zeros(3), np.ones(3), 3.0, 0.018)
+    with pytest.raises(ValueError, match=r"^com_velocity_vertices: not finite \(overflow\)"):
+        project_polyhedron(poly, J, 1e-10, np.zeros(3), np.ones(3), 1.0, 1.0)
+
+
+def test_polyhedron_planes_computed_when_read_match_their_definition(
+        rng=np.random.default_rng(13)):
+    """A and b (read lazily) hold the cone's faces through the apex and the two
+    planes of restitution: every vertex is on its ring's plane and inside."""
+    normal = np.array([0.0, 0.6, 0.8])
+    for _ in range(10):
+        W = random_spd(rng, 0.1) + np.eye(3)  # coupled, but every ray reaches the planes
+        poly = ImpulsePolyhedron.build(W, normal, random_approach(rng, normal), 0.6,
+                                       restitution=(0.1, 0.4), num_generators=5)
+        A, b = poly.A, poly.b
+        assert A.shape == (7, 3) and b.shape == (7,) and not A.flags.writeable
+        np.testing.assert_allclose(np.linalg.norm(A, axis=1), 1.0, rtol=1e-14)
+        assert_close(A[:5], poly.faces, "faces")
+        assert np.all(poly.generators.T @ A[:5].T <= 1e-12)  # every ray inside every face
+        on_plane = A[5:] @ poly.vertices.T - b[5:, None]
+        assert np.all(np.abs(on_plane[0, :5]) <= 1e-12 * np.abs(b).max())   # c_lo ring
+        assert np.all(np.abs(on_plane[1, 5:]) <= 1e-12 * np.abs(b).max())   # c_hi ring
+        assert all(poly.contains(vertex) for vertex in poly.vertices)
