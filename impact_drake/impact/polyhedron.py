@@ -140,7 +140,7 @@ def vertex_coefficients(W: np.ndarray, normal: np.ndarray, generators: np.ndarra
     if generator_norms is None:
         generator_norms = np.linalg.norm(generators, axis=0)
     reach = (W.T @ normal) @ generators  # n^T W k_i, the normal velocity jump per unit of ray i
-    return _ray_vertices(generators, reach, restitution, math.sqrt(np.vdot(W, W)),
+    return _ray_vertices(generators, reach, restitution, math.hypot(*W.ravel().tolist()),
                          generator_norms)
 
 
@@ -152,10 +152,15 @@ def _ray_vertices(K, reach, restitution, W_norm, generator_norms):
             f"impulse set is unbounded: generator {i} (k = {K[:, i].tolist()}) "
             f"has n^T W k = {reach[i]!r} <= 0, so that ray never reaches the planes "
             "of restitution: the friction is too high for the coupling in W")
-    per_speed = K.T / reach[:, None]  # N x 3, the ray points with n^T W x = 1
+    per_speed = (K / reach).T  # N x 3, the ray points with n^T W x = 1
+    return (_ring_scales(tuple(restitution)) * per_speed).reshape(2 * len(reach), 3)
+
+
+@functools.lru_cache(maxsize=16)
+def _ring_scales(restitution):
+    """[[[1 + c_lo]], [[1 + c_hi]]]: the c_lo ring, then the c_hi ring."""
     c_lo, c_hi = restitution
-    scales = np.array(((1.0 + c_lo,), (1.0 + c_hi,)))[:, :, None]
-    return (scales * per_speed).reshape(2 * len(reach), 3)  # the c_lo ring, then c_hi
+    return _read_only(np.array((((1.0 + c_lo,),), ((1.0 + c_hi,),))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -342,8 +347,8 @@ class PolyhedronTemplate:
                 f"normal contact velocity v_n = n.v_minus = {v_n!r} is not "
                 "negative: the contact point is not approaching the wall")
         w = W.T @ n  # n^T W iota = w . iota: the normal velocity change due to iota
-        coefficients = _ray_vertices(K, w @ K, self.restitution, math.sqrt(np.vdot(W, W)),
-                                     self.generator_norms)
+        coefficients = _ray_vertices(K, w @ K, self.restitution,
+                                     math.hypot(*W.ravel().tolist()), self.generator_norms)
         vertices = -v_n * coefficients
         _, (b_lo, b_hi) = _restitution_planes(w, v_n, self.restitution)
         if not (math.isfinite(b_lo) and math.isfinite(b_hi) and np.isfinite(vertices).all()):
@@ -517,20 +522,19 @@ def project_polyhedron(poly: ImpulsePolyhedron, J: np.ndarray, mass: float, com_
               - as_vector(com_W, 3, "com_W"))
     force_per_impulse = (as_positive_scalar(peak_factor, "peak_factor")
                          / as_positive_scalar(impact_duration, "impact_duration"))
-    return project_polyhedron_unchecked(poly, J, mass, offset, force_per_impulse)
+    return project_polyhedron_unchecked(poly, np.array(J), mass, offset, force_per_impulse)
 
 
 def project_polyhedron_unchecked(poly: ImpulsePolyhedron, J: np.ndarray, mass: float,
                                  com_to_contact_W: np.ndarray,
                                  force_per_impulse: float) -> PolyhedronProjections:
     """project_polyhedron without input validation, for values a plant
-    computed (J 3 x n, the CRB's mass and the offset p - c) and a validated
-    a / dt; ValueError if a projection overflows, SingularConfigurationError
+    computed (J 3 x n, the CRB's mass and the offset p - c: arrays the
+    projections keep, uncopied, until read) and a validated a / dt; ValueError if a projection overflows, SingularConfigurationError
     for a singular J, both raised here although the projections are computed
     when first read."""
-    projections = PolyhedronProjections(
-        poly.vertices, poly.W, _frozen(J), contact_gram_inverse(J), mass,
-        _frozen(com_to_contact_W), force_per_impulse)
+    projections = PolyhedronProjections(poly.vertices, poly.W, J, contact_gram_inverse(J), mass,
+                                        com_to_contact_W, force_per_impulse)
     if not projections.overflow_bound() <= _OVERFLOW_FREE:  # also nan: compute and check now
         cause = f"the impulse polyhedron of v_minus {poly.v_minus.tolist()}"
         for name in PROJECTIONS:
