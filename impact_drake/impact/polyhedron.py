@@ -436,7 +436,7 @@ def bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --------------------------------------------------------------------------
-# All six projections at once
+# All six projections, computed when first read
 
 
 #: The projections of eqs. 13-18: PolyhedronProjections' attributes, and the
@@ -530,9 +530,11 @@ def project_polyhedron_unchecked(poly: ImpulsePolyhedron, J: np.ndarray, mass: f
                                  force_per_impulse: float) -> PolyhedronProjections:
     """project_polyhedron without input validation, for values a plant
     computed (J 3 x n, the CRB's mass and the offset p - c: arrays the
-    projections keep, uncopied, until read) and a validated a / dt; ValueError if a projection overflows, SingularConfigurationError
-    for a singular J, both raised here although the projections are computed
-    when first read."""
+    projections keep, uncopied, until read) and a validated a / dt.
+
+    Raises ValueError if a projection overflows and SingularConfigurationError
+    for a singular J, both here, although the projections are computed when
+    first read."""
     projections = PolyhedronProjections(poly.vertices, poly.W, J, contact_gram_inverse(J), mass,
                                         com_to_contact_W, force_per_impulse)
     if not projections.overflow_bound() <= _OVERFLOW_FREE:  # also nan: compute and check now
