@@ -11,9 +11,9 @@ from typing import Optional
 import numpy as np
 
 from impact_drake.impact.impulses import (
-    check_restitution, classical_impulse, normal_impulse)
+    check_restitution, classical_impulse_unchecked, normal_impulse_unchecked)
 from impact_drake.impact.inverse_inertia import (
-    as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm)
+    as_matrix, as_vector, check_finite_result, cholesky_solve, inverse_inertia_gm_factored)
 from impact_drake.impact.linalg import symmetric_3x3_inverse, unit_vector
 
 
@@ -46,25 +46,32 @@ def check_not_singular(J: np.ndarray, max_condition: float = 1e8) -> float:
     return _raise_if_singular(J @ J.T, max_condition)
 
 
-def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
-    """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
-    paper's eq. 15). No input validation, for values a plant computed at every
-    control tick; raises SingularConfigurationError when cond(J J^T) >
-    max_condition.
-
-    For the 3-row J of a contact point, (J J^T)^-1 comes from its adjugate in
-    plain floats, and cond(J J^T) <= tr^3 / (4 det) (lambda_max <= tr,
-    lambda_min >= 4 det / tr^2) spares the eigenvalues unless that bound
-    exceeds max_condition."""
+def contact_gram_inverse(J: np.ndarray, max_condition: float = 1e8) -> list:
+    """(J J^T)^-1 (3x3, nested lists) of a 3-row contact Jacobian J, from its
+    adjugate in plain floats. No input validation, for values a plant computed
+    at every control tick; raises SingularConfigurationError when
+    cond(J J^T) > max_condition. The bound cond(J J^T) <= tr^3 / (4 det)
+    (lambda_max <= tr, lambda_min >= 4 det / tr^2) spares the eigenvalues
+    unless it exceeds max_condition."""
     JJt = J @ J.T
-    if JJt.shape != (3, 3):
-        _raise_if_singular(JJt, max_condition)
-        return J.T @ np.linalg.solve(JJt, W)
     inverse, det = symmetric_3x3_inverse(JJt)
     trace = float(JJt[0, 0] + JJt[1, 1] + JJt[2, 2])
     if not (det > 0.0 and trace**3 <= 4.0 * det * max_condition):
         _raise_if_singular(JJt, max_condition)
-    return J.T @ (np.array(inverse) @ W)
+    return inverse
+
+
+def task_space_jump_map(J: np.ndarray, W: np.ndarray, max_condition: float = 1e8) -> np.ndarray:
+    """J^T (J J^T)^-1 W, the impulse-to-joint-velocity map of eq. 17 (the QP
+    paper's eq. 15). No input validation, for values a plant computed at every
+    control tick; raises SingularConfigurationError when cond(J J^T) >
+    max_condition. For the 3-row J of a contact point, (J J^T)^-1 is
+    `contact_gram_inverse`."""
+    if J.shape[0] != 3:
+        JJt = J @ J.T
+        _raise_if_singular(JJt, max_condition)
+        return J.T @ np.linalg.solve(JJt, W)
+    return J.T @ (np.array(contact_gram_inverse(J, max_condition)) @ W)
 
 
 def predict_classical(M: np.ndarray, J: np.ndarray, impulse: np.ndarray) -> np.ndarray:
@@ -84,7 +91,14 @@ def predict_task_space(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.
     J = as_matrix(J, (3, None), "J")
     W = as_matrix(W, (3, 3), "W")
     impulse = as_vector(impulse, 3, "impulse")
-    return task_space_jump_map(J, W) @ impulse
+    return predict_task_space_unchecked(J, W, impulse)
+
+
+def predict_task_space_unchecked(J: np.ndarray, W: np.ndarray, impulse: np.ndarray) -> np.ndarray:
+    """predict_task_space without input validation (J 3 x n, W 3x3, impulse
+    (3,), finite arrays a plant and the impulse computed), the 3x3 products in
+    plain floats; SingularConfigurationError when J J^T is ill-conditioned."""
+    return _task_space_jump(J, contact_gram_inverse(J), W, impulse)
 
 
 def _read_only(array):
@@ -141,16 +155,17 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
     singular J, SeparatingVelocityError when n . v_minus >= 0 and no
     measured impulse is given.
     """
-    W_gm = inverse_inertia_gm(M, J)
-    check_not_singular(J)
+    W_gm, L_inverse, X = inverse_inertia_gm_factored(M, J)  # M^-1 = L^-T L^-1, X = L^-1 J^T
+    J = np.asarray(J, dtype=float)
+    gram_inverse = contact_gram_inverse(J)  # SingularConfigurationError
     W_crb = as_matrix(W_crb, (3, 3), "W_crb")
     n = unit_vector(normal, "normal")
     v_minus = as_vector(v_minus, 3, "v_minus")
-    check_restitution(restitution)
+    c_r = check_restitution(restitution)
     if measured_impulse is None:
-        impulse_classical = classical_impulse(W_gm, v_minus, restitution)
-        impulse_gm = normal_impulse(W_gm, n, v_minus, restitution)
-        impulse_crb = normal_impulse(W_crb, n, v_minus, restitution)
+        impulse_classical = classical_impulse_unchecked(W_gm, v_minus, c_r)
+        impulse_gm = normal_impulse_unchecked(W_gm, n, v_minus, c_r)
+        impulse_crb = normal_impulse_unchecked(W_crb, n, v_minus, c_r)
     else:
         measured = as_vector(measured_impulse, 3, "measured_impulse")
         impulse_classical = impulse_gm = impulse_crb = measured
@@ -160,12 +175,29 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
         impulse_classical=impulse_classical,
         impulse_gm=impulse_gm,
         impulse_crb=impulse_crb,
-        dq_classical=predict_classical(M, J, impulse_classical),
-        dq_gm=predict_task_space(J, W_gm, impulse_gm),
-        dq_crb=predict_task_space(J, W_crb, impulse_crb),
+        dq_classical=L_inverse.T @ (X @ impulse_classical),  # M^-1 J^T iota, eq. 6
+        dq_gm=_task_space_jump(J, gram_inverse, W_gm, impulse_gm),
+        dq_crb=_task_space_jump(J, gram_inverse, W_crb, impulse_crb),
     )
-    cause = ("measured_impulse" if measured_impulse is not None
-             else f"v_minus {v_minus.tolist()}")
-    for name in ("dq_classical", "dq_gm", "dq_crb"):
-        check_finite_result(getattr(predictions, name), name, cause)
+    jumps = {"dq_classical": predictions.dq_classical, "dq_gm": predictions.dq_gm,
+             "dq_crb": predictions.dq_crb}
+    if not np.isfinite(np.concatenate(tuple(jumps.values()))).all():
+        cause = ("measured_impulse" if measured_impulse is not None
+                 else f"v_minus {v_minus.tolist()}")
+        for name, dq in jumps.items():
+            check_finite_result(dq, name, cause)
     return predictions
+
+
+def _task_space_jump(J, gram_inverse, W, impulse):
+    """J^T (J J^T)^-1 W iota (eq. 17) with (J J^T)^-1 = `gram_inverse` given,
+    the 3x3 products in plain floats."""
+    (w_00, w_01, w_02), (w_10, w_11, w_12), (w_20, w_21, w_22) = W.tolist()
+    i_0, i_1, i_2 = impulse.tolist()
+    u_0 = w_00 * i_0 + w_01 * i_1 + w_02 * i_2  # u = W iota, the contact velocity jump
+    u_1 = w_10 * i_0 + w_11 * i_1 + w_12 * i_2
+    u_2 = w_20 * i_0 + w_21 * i_1 + w_22 * i_2
+    (g_00, g_01, g_02), (g_10, g_11, g_12), (g_20, g_21, g_22) = gram_inverse
+    return J.T @ np.array((g_00 * u_0 + g_01 * u_1 + g_02 * u_2,
+                           g_10 * u_0 + g_11 * u_1 + g_12 * u_2,
+                           g_20 * u_0 + g_21 * u_1 + g_22 * u_2))
