@@ -129,6 +129,7 @@ def _print_table(figures):
         ("polyhedron build (math only), median", "polyhedron_math_us_median", "us"),
         ("prediction dq_crb (plant + math), median", "prediction_crb_with_plant_us_median", "us"),
         ("prediction dq_crb (math only), median", "prediction_crb_math_us_median", "us"),
+        ("  validated at every call", "prediction_crb_checked_math_us_median", "us"),
         ("all three predictions (plant + math)", "prediction_all_with_plant_us_median", "us"),
         ("closed-loop real-time factor", "real_time_factor", ""),
         ("plant-only real-time factor", "plant_only_real_time_factor", ""),
