@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from impact_drake.impact.impulses import (
-    SeparatingVelocityError, classical_impulse, normal_component, normal_impulse,
-    velocity_jump)
+    SeparatingVelocityError, classical_impulse, normal_component, normal_impulse)
 
 
 def spd_matrix(seed):
@@ -85,7 +84,6 @@ def test_classical_impulse_produces_the_velocity_jump(seed):
     c_r = 0.25
     iota_c = classical_impulse(W_gm, v_minus, c_r)
     np.testing.assert_allclose(W_gm @ iota_c, -(1.0 + c_r) * v_minus, rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(velocity_jump(v_minus, c_r), -(1.0 + c_r) * v_minus)
     np.testing.assert_allclose(classical_impulse(W_gm, v_minus, 1.0),
                                2.0 * classical_impulse(W_gm, v_minus, 0.0), rtol=1e-14)
 

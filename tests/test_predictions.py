@@ -9,8 +9,8 @@ from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.linalg import skew
 from impact_drake.impact.predictions import (
-    JumpPredictions, SingularConfigurationError, check_not_singular, predict_classical,
-    predict_jumps, predict_task_space)
+    JumpPredictions, SingularConfigurationError, predict_classical, predict_jumps,
+    predict_task_space, task_space_jump_map)
 
 NORMAL = np.array([0.0, 0.0, 1.0])
 V_MINUS = np.array([0.02, -0.05, -0.18])
@@ -133,22 +133,20 @@ def test_parallel_jacobian_rows_are_singular():
     J_singular = J.copy()
     J_singular[2] = -2.0 * J_singular[0]
     with pytest.raises(SingularConfigurationError, match="singular") as info:
-        check_not_singular(J_singular)
-    assert "cond(J J^T)" in str(info.value)
-    with pytest.raises(SingularConfigurationError, match="singular"):
         predict_task_space(J_singular, W_crb, [0.0, 0.0, 1.0])
+    assert "cond(J J^T)" in str(info.value)
     with pytest.raises(SingularConfigurationError, match="singular"):
         predict_jumps(M, J_singular, W_crb, NORMAL, V_MINUS, 0.0)
     assert issubclass(SingularConfigurationError, ValueError)
 
 
-def test_check_not_singular_returns_condition_and_honours_threshold():
+def test_the_jump_map_honours_its_condition_threshold():
+    """cond(J J^T) = 100 here: refused above max_condition 50, accepted at 1e8."""
     J = np.diag([1.0, 2.0, 10.0]) @ np.eye(3, 7)
-    assert check_not_singular(J) == pytest.approx(100.0)
+    np.testing.assert_allclose(task_space_jump_map(J, np.eye(3)), np.linalg.pinv(J),
+                               rtol=1e-12, atol=1e-15)
     with pytest.raises(SingularConfigurationError, match="1.000e\\+02"):
-        check_not_singular(J, max_condition=50.0)
-    with pytest.raises(ValueError, match="max_condition"):
-        check_not_singular(J, max_condition=0.0)
+        task_space_jump_map(J, np.eye(3), max_condition=50.0)
 
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")

@@ -26,12 +26,6 @@ def check_restitution(restitution: float) -> float:
     return c_r
 
 
-def velocity_jump(v_minus: np.ndarray, restitution: float) -> np.ndarray:
-    """Task-space velocity jump dv = -(1 + c_r) v^- (jump paper, below eq. 1)."""
-    v_minus = as_vector(v_minus, 3, "v_minus")
-    return -(1.0 + check_restitution(restitution)) * v_minus
-
-
 def normal_impulse(W: np.ndarray, normal: np.ndarray, v_minus: np.ndarray,
                    restitution: float) -> np.ndarray:
     """Normal impulse iota = iota_n n, iota_n = -(1 + c_r) v_n^- / (n^T W n) (eq. 12).

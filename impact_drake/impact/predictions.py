@@ -34,18 +34,6 @@ def _raise_if_singular(JJt, max_condition):
     return condition
 
 
-def check_not_singular(J: np.ndarray, max_condition: float = 1e8) -> float:
-    """Raise SingularConfigurationError if cond(J J^T) > max_condition (assumption 5).
-
-    Returns the condition number of J J^T otherwise.
-    """
-    J = as_matrix(J, (None, None), "J")
-    max_condition = float(max_condition)
-    if not max_condition >= 1.0:
-        raise ValueError(f"max_condition must be >= 1, got {max_condition!r}")
-    return _raise_if_singular(J @ J.T, max_condition)
-
-
 def contact_gram_inverse(J: np.ndarray, max_condition: float = 1e8) -> list:
     """(J J^T)^-1 (3x3, nested lists) of a 3-row contact Jacobian J, from its
     adjugate in plain floats. No input validation, for values a plant computed
