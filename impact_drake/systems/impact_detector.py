@@ -1,5 +1,6 @@
 """ImpactDetector: latches the first impact, by contact force or joint torque."""
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -25,6 +26,9 @@ class ImpactDetector(LeafSystem):
     began, even when it already fired before (the QP's start-up: from rest it
     commands the acceleration limit, which the PD-tracked arm reaches only
     after a few ms, so |tau - tau^ref| exceeds 2.5 N m for the first ticks).
+    A rule's inputs are read only while they can still change the state: once
+    all its times are recorded (and the detection latched), they are not
+    evaluated again, which also spares their upstream sensors.
 
     Input ports: `contact_force_W` (3,), `joint_torque` (n,),
     `reference_torque` (n,). The ports of an inactive rule may stay unconnected.
@@ -57,8 +61,8 @@ class ImpactDetector(LeafSystem):
         self._force_threshold = float(force_threshold)
         self._torque_threshold = float(torque_threshold)
         self._contact_threshold = float(contact_threshold)
-        self._torque_joints = np.asarray(torque_joints, int) - 1
-        if np.any(self._torque_joints < 0) or np.any(self._torque_joints >= num_joints):
+        self._torque_joints = tuple(int(joint) - 1 for joint in torque_joints)
+        if any(joint < 0 or joint >= num_joints for joint in self._torque_joints):
             raise ValueError(f"torque_joints {list(torque_joints)} are not joints 1..{num_joints}")
         self._force_port = self.DeclareVectorInputPort("contact_force_W", 3)
         self._torque_port = self.DeclareVectorInputPort("joint_torque", num_joints)
@@ -73,43 +77,50 @@ class ImpactDetector(LeafSystem):
                                      {self.discrete_state_ticket(self._state)})
 
     def torque_error(self, context: Context) -> float:
-        """sum_{i in torque_joints} |tau_i - tau_i^ref| (N m)."""
-        tau = self._torque_port.Eval(context)
-        tau_ref = self._reference_port.Eval(context)
-        return float(np.sum(np.abs(tau[self._torque_joints] - tau_ref[self._torque_joints])))
+        """sum_{i in torque_joints} |tau_i - tau_i^ref| (N m), in plain floats
+        (numpy's per-call overhead exceeds the arithmetic of a few joints)."""
+        tau = self._torque_port.Eval(context).tolist()
+        tau_ref = self._reference_port.Eval(context).tolist()
+        return sum(abs(tau[i] - tau_ref[i]) for i in self._torque_joints)
 
-    def _firing_rules(self, context):
-        """The rules, active or with connected inputs, that fire at the current
-        inputs, and whether the tool is in contact (||f|| > contact_threshold)."""
-        firing = set()
-        force_read = "force" in self._rules or self._force_port.HasValue(context)
-        force = np.linalg.norm(self._force_port.Eval(context)) if force_read else 0.0
-        if force > self._force_threshold:
-            firing.add("force")
-        torque_connected = (self._torque_port.HasValue(context)
-                            and self._reference_port.HasValue(context))
-        if ("torque" in self._rules or torque_connected) and \
-                self.torque_error(context) > self._torque_threshold:
-            firing.add("torque")
-        return firing, force > self._contact_threshold
+    def _contact_force_norm(self, context) -> float:
+        """||f|| (N) of the `contact_force_W` input."""
+        fx, fy, fz = self._force_port.Eval(context).tolist()
+        return math.sqrt(fx * fx + fy * fy + fz * fz)
 
     def _update(self, context, discrete_state):
-        state = context.get_discrete_state(self._state).get_value().copy()
+        state = context.get_discrete_state(self._state).get_value().tolist()
+        detected = state[self._DETECTED] > 0.5
+        # A rule is evaluated only while its result can still change the state:
+        # once every time it records is set (and the detection latched),
+        # its inputs are no longer read. `discrete_state` starts as the state.
+        force_pending = (state[self._CONTACT_TIME] < 0 or state[self._FORCE_TIME] < 0
+                         or (not detected and "force" in self._rules))
+        torque_pending = (state[self._TORQUE_TIME] < 0
+                          or state[self._TORQUE_IN_CONTACT_TIME] < 0
+                          or (not detected and "torque" in self._rules))
+        force = (self._contact_force_norm(context) if force_pending and (
+            "force" in self._rules or self._force_port.HasValue(context)) else 0.0)
+        firing = {"force": force > self._force_threshold, "torque": torque_pending and (
+            "torque" in self._rules or (self._torque_port.HasValue(context)
+                                        and self._reference_port.HasValue(context)))
+            and self.torque_error(context) > self._torque_threshold}
+        if not (firing["force"] or firing["torque"] or force > self._contact_threshold):
+            return
         time = context.get_time()
-        firing, in_contact = self._firing_rules(context)
-        if in_contact and state[self._CONTACT_TIME] < 0:
+        if force > self._contact_threshold and state[self._CONTACT_TIME] < 0:
             state[self._CONTACT_TIME] = time
-        for rule in firing:
-            if state[self._RULE_TIME_ROWS[rule]] < 0:
-                state[self._RULE_TIME_ROWS[rule]] = time
-        if "torque" in firing and state[self._CONTACT_TIME] >= 0 and \
+        for rule, row in self._RULE_TIME_ROWS.items():
+            if firing[rule] and state[row] < 0:
+                state[row] = time
+        if firing["torque"] and state[self._CONTACT_TIME] >= 0 and \
                 state[self._TORQUE_IN_CONTACT_TIME] < 0:
             state[self._TORQUE_IN_CONTACT_TIME] = time
-        if state[self._DETECTED] < 0.5:
-            for rule in self._RULE_CODES:
-                if rule in self._rules and rule in firing:
-                    state[[self._DETECTED, self._DETECTION_TIME, self._DETECTION_RULE]] = \
-                        [1.0, time, self._RULE_CODES[rule]]
+        if not detected:
+            for rule, code in self._RULE_CODES.items():
+                if rule in self._rules and firing[rule]:
+                    state[self._DETECTED], state[self._DETECTION_TIME] = 1.0, time
+                    state[self._DETECTION_RULE] = code
                     break
         discrete_state.set_value(self._state, state)
 
