@@ -38,24 +38,27 @@ class ToolVelocityReferenceController(LeafSystem):
         self._instance = model_instance
         self._tool_frame = tool_frame
         self._plant_context = plant.CreateDefaultContext()
-        self._direction = unit_vector(approach_direction_W, "approach direction")
-        self._retract_direction = (-self._direction if retract_direction_W is None else
-                                   unit_vector(retract_direction_W, "retract direction"))
+        direction = unit_vector(approach_direction_W, "approach direction")
+        retract = (-direction if retract_direction_W is None else
+                   unit_vector(retract_direction_W, "retract direction"))
+        # Plain floats: the tick's 3-vector arithmetic (see _update).
+        self._direction, self._negated_retract_direction = direction.tolist(), (-retract).tolist()
         self._config = config
         self._n = plant.num_velocities(model_instance)
         self._q0 = np.asarray(initial_q, float)
         plant.SetPositions(self._plant_context, model_instance, self._q0)
         X_WT0 = tool_frame.CalcPoseInWorld(self._plant_context)
         self._R_WT0 = X_WT0.rotation()
-        self._p_WT0 = X_WT0.translation()
+        self._p_WT0 = X_WT0.translation().tolist()
         self._v_max = plant.GetVelocityUpperLimits()
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
-        # State: [q_d (n), v_d (n), retract start time (1; -1 before)].
-        initial = np.concatenate([self._q0, np.zeros(self._n), [-1.0]])
-        self._state = self.DeclareDiscreteState(BasicVector(initial))
+        # State: the desired state [q_d (n), v_d (n)], the output port as it is,
+        # and the retract start time (-1 before).
+        self._desired = self.DeclareDiscreteState(
+            BasicVector(np.concatenate([self._q0, np.zeros(self._n)])))
+        self._retract_start = self.DeclareDiscreteState(BasicVector([-1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(config.control_period, 0.0, self._update)
-        self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired,
-                                     {self.discrete_state_ticket(self._state)})
+        self.DeclareStateOutputPort("desired_state", self._desired)
 
     def tool_speed_command(self, time: float, retract_start: float) -> float:
         """The commanded tool-tip speed (m/s): along the approach direction
@@ -71,29 +74,29 @@ class ToolVelocityReferenceController(LeafSystem):
 
     def _update(self, context, discrete_state):
         c, n = self._config, self._n
-        x = context.get_discrete_state(self._state).get_value()
-        q_d, retract_start = x[:n], x[2 * n]
+        q_d = context.get_discrete_state(self._desired).get_value()[:n]
+        retract_start = context.get_discrete_state(self._retract_start).get_value()[0]
         time = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = time
+            discrete_state.set_value(self._retract_start, [time])
         self._plant.SetPositions(self._plant_context, self._instance, q_d)
         X_WT, J = CalcFramePoseAndJacobian(self._plant, self._plant_context, self._tool_frame)
-        p_WT = X_WT.translation()
-        lateral = p_WT - self._p_WT0
-        lateral -= self._direction * (self._direction @ lateral)
-        axis = self._direction if retract_start < 0 else -self._retract_direction
-        v_lin = (self.tool_speed_command(time, retract_start) * axis
-                 - c.orientation_gain * lateral)
-        w = c.orientation_gain * orientation_error_W(self._R_WT0, X_WT.rotation())
+        # The 3-vectors in plain floats: numpy's per-call overhead exceeds
+        # their arithmetic (the same operations in the same order).
+        lateral = [p - p0 for p, p0 in zip(X_WT.translation().tolist(), self._p_WT0)]
+        along = sum(d * x for d, x in zip(self._direction, lateral))
+        lateral = [x - d * along for d, x in zip(self._direction, lateral)]
+        axis = self._direction if retract_start < 0 else self._negated_retract_direction
+        speed, gain = self.tool_speed_command(time, retract_start), c.orientation_gain
+        twist = [gain * w for w in orientation_error_W(self._R_WT0, X_WT.rotation()).tolist()]
+        twist += [speed * a - gain * x for a, x in zip(axis, lateral)]
         posture = c.posture_gain * (self._q0 - q_d)
         # J^+ twist + (I - J^+ J) posture, J^+ the damped pseudo-inverse: one solve.
-        v_d = posture + damped_least_squares(J, np.concatenate([w, v_lin]) - J @ posture)
-        scale = np.max(np.abs(v_d) / self._v_max)
+        v_d = posture + damped_least_squares(J, np.array(twist) - J @ posture)
+        scale = (np.abs(v_d) / self._v_max).max()
         if scale > 1.0:
             v_d /= scale
-        discrete_state.set_value(self._state, np.concatenate(
-            [q_d + v_d * c.control_period, v_d, [retract_start]]))
-
-    def _calc_desired(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
-        output.SetFromVector(x[:2 * self._n])
+        desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
+        desired[:n] = q_d + v_d * c.control_period
+        desired[n:] = v_d
