@@ -1,6 +1,9 @@
 """Small linear-algebra helpers shared by the impact mathematics."""
 
+import functools
+
 import numpy as np
+from scipy.linalg import lapack
 
 
 def skew(p: np.ndarray) -> np.ndarray:
@@ -49,8 +52,21 @@ def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def damped_least_squares(J: np.ndarray, b: np.ndarray, damping: float = 1e-4) -> np.ndarray:
     """J^T (J J^T + damping^2 I)^-1 b: the damped pseudo-inverse of J (finite
-    near singular configurations) applied to b, by one solve instead of
-    forming the pseudo-inverse."""
+    near singular configurations) applied to b, by one LU solve (LAPACK
+    dgesv, the routine numpy.linalg.solve wraps, without its per-call
+    checks: a controller calls this every tick) instead of forming the
+    pseudo-inverse."""
     JJt = J @ J.T
-    JJt.flat[::JJt.shape[0] + 1] += damping**2
-    return J.T @ np.linalg.solve(JJt, b)
+    JJt += _scaled_identity(JJt.shape[0], damping**2)
+    x, info = lapack.dgesv(JJt, b, overwrite_a=True)[2:]
+    if info != 0:
+        raise np.linalg.LinAlgError(f"J J^T + damping^2 I is singular (LAPACK dgesv info {info})")
+    return J.T @ x
+
+
+@functools.lru_cache(maxsize=8)
+def _scaled_identity(size: int, scale: float) -> np.ndarray:
+    """scale I (size x size), read-only: built once per size and scale."""
+    identity = scale * np.eye(size)
+    identity.flags.writeable = False
+    return identity
