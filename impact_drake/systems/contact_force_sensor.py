@@ -28,12 +28,12 @@ class ContactForceSensor(LeafSystem):
         self._tool_geometries = {
             geometry for body in tool_bodies
             for geometry in plant.GetCollisionGeometriesForBody(body)}
-        self.DeclareAbstractInputPort("contact_results",
-                                      AbstractValue.Make(ContactResults()))
+        self._results_port = self.DeclareAbstractInputPort(
+            "contact_results", AbstractValue.Make(ContactResults()))
         self.DeclareVectorOutputPort("contact_force_W", 3, self._calc_force)
 
     def _calc_force(self, context, output):
-        output.SetFromVector(self.CalcToolForce(self.get_input_port().Eval(context)))
+        output.SetFromVector(self.CalcToolForce(self._results_port.Eval(context)))
 
     def CalcToolForce(self, results: ContactResults) -> np.ndarray:
         """Sum of the contact forces on the tool, world coordinates, newtons."""
