@@ -72,11 +72,12 @@ def _tool_kinematics(built, q, v):
     model = built.controller_model
     plant, frame = model.plant, model.tool_frame
     context = plant.CreateDefaultContext()
-    positions, velocities = np.empty((3, q.shape[1])), np.empty((3, q.shape[1]))
-    for k in range(q.shape[1]):
-        plant.SetPositionsAndVelocities(context, np.concatenate([q[:, k], v[:, k]]))
-        positions[:, k] = frame.CalcPoseInWorld(context).translation()
-        velocities[:, k] = frame.CalcSpatialVelocityInWorld(context).translational()
+    positions, velocities = [], []
+    for x in np.ascontiguousarray(np.vstack([q, v]).T):  # one contiguous row per sample
+        plant.SetPositionsAndVelocities(context, x)
+        positions.append(frame.CalcPoseInWorld(context).translation())
+        velocities.append(frame.CalcSpatialVelocityInWorld(context).translational())
+    positions, velocities = np.array(positions).T, np.array(velocities).T
     return positions, velocities
 
 
