@@ -84,16 +84,19 @@ class ToolVelocityReferenceController(LeafSystem):
         X_WT, J = CalcFramePoseAndJacobian(self._plant, self._plant_context, self._tool_frame)
         # The 3-vectors in plain floats: numpy's per-call overhead exceeds
         # their arithmetic (the same operations in the same order).
-        lateral = [p - p0 for p, p0 in zip(X_WT.translation().tolist(), self._p_WT0)]
-        along = sum(d * x for d, x in zip(self._direction, lateral))
-        lateral = [x - d * along for d, x in zip(self._direction, lateral)]
-        axis = self._direction if retract_start < 0 else self._negated_retract_direction
-        speed, gain = self.tool_speed_command(time, retract_start), c.orientation_gain
-        twist = [gain * w for w in orientation_error_W(self._R_WT0, X_WT.rotation()).tolist()]
-        twist += [speed * a - gain * x for a, x in zip(axis, lateral)]
+        (x, y, z), (x0, y0, z0) = X_WT.translation().tolist(), self._p_WT0
+        (dx, dy, dz), gain = self._direction, c.orientation_gain
+        x, y, z = x - x0, y - y0, z - z0
+        along = dx * x + dy * y + dz * z
+        x, y, z = x - dx * along, y - dy * along, z - dz * along  # lateral drift
+        ax, ay, az = self._direction if retract_start < 0 else self._negated_retract_direction
+        speed = self.tool_speed_command(time, retract_start)
+        wx, wy, wz = orientation_error_W(self._R_WT0, X_WT.rotation()).tolist()
+        twist = np.array([gain * wx, gain * wy, gain * wz,
+                          speed * ax - gain * x, speed * ay - gain * y, speed * az - gain * z])
         posture = c.posture_gain * (self._q0 - q_d)
         # J^+ twist + (I - J^+ J) posture, J^+ the damped pseudo-inverse: one solve.
-        v_d = posture + damped_least_squares(J, np.array(twist) - J @ posture)
+        v_d = posture + damped_least_squares(J, twist - J @ posture)
         scale = (np.abs(v_d) / self._v_max).max()
         if scale > 1.0:
             v_d /= scale
