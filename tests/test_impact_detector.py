@@ -4,7 +4,7 @@ each rule's first firing time."""
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -206,3 +206,38 @@ def test_a_force_under_the_contact_threshold_is_no_contact():
 def test_bad_configuration_is_named(kwargs, word):
     with pytest.raises(ValueError, match=word):
         ImpactDetector(7, **kwargs)
+
+
+class _CountingSource(LeafSystem):
+    """A trajectory's value as an output port, counting its evaluations."""
+
+    def __init__(self, trajectory):
+        super().__init__()
+        self.evaluations = 0
+        self._trajectory = trajectory
+        self.DeclareVectorOutputPort("value", trajectory.rows(), self._calc)
+
+    def _calc(self, context, output):
+        self.evaluations += 1
+        output.SetFromVector(self._trajectory.value(context.get_time()).ravel())
+
+
+def test_inputs_are_no_longer_read_once_every_time_is_recorded():
+    """Torque rule at 8 ms, contact, force rule and detection at 11 ms, the
+    torque rule in contact also at 11 ms: from then on nothing can change the
+    state, and the detector stops evaluating its inputs (so do their sensors)."""
+    builder = DiagramBuilder()
+    detector = builder.AddSystem(ImpactDetector(7, rules=["force"]))
+    force = builder.AddSystem(_CountingSource(_force_step(0.0105, 30.0)))
+    torque = builder.AddSystem(_CountingSource(_torque_step(0.0075, 3.0)))
+    builder.Connect(force.get_output_port(), detector.GetInputPort("contact_force_W"))
+    builder.Connect(torque.get_output_port(), detector.GetInputPort("joint_torque"))
+    builder.Connect(builder.AddSystem(ConstantVectorSource(REFERENCE_TORQUE)).get_output_port(),
+                    detector.GetInputPort("reference_torque"))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.03)
+    context = detector.GetMyContextFromRoot(simulator.get_context())
+    np.testing.assert_allclose(detector.GetOutputPort("impact_state").Eval(context),
+                               [1.0, 0.011, 0.011, 0.008, 1.0, 0.011, 0.011], atol=1e-12)
+    # One evaluation per tick at 0, 1, ..., 11 ms; none at the 18 ticks of 12-29 ms.
+    assert force.evaluations == torque.evaluations == 12

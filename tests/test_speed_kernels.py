@@ -146,6 +146,17 @@ def test_cached_polyhedron_template_follows_its_parameters(rng=np.random.default
         CalcPolyhedronSnapshot(Kinematics, normal, -v_minus, first)
 
 
+def test_damped_least_squares_without_damping_of_a_rank_deficient_J_raises():
+    """A zero row makes J J^T exactly singular: like numpy.linalg.solve, it
+    raises LinAlgError; any damping > 0 makes it solvable."""
+    J = np.random.default_rng(3).normal(size=(6, 7))
+    J[5] = 0.0
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        damped_least_squares(J, np.ones(6), damping=0.0)
+    x = damped_least_squares(J, np.ones(6))
+    np.testing.assert_allclose(J[:5] @ x, np.ones(5), atol=1e-6)
+
+
 def test_damped_least_squares_equals_the_explicit_damped_pseudo_inverse(
         rng=np.random.default_rng(8)):
     for _ in range(10):
