@@ -99,12 +99,15 @@ class ImpactDetector(LeafSystem):
         torque_pending = (state[self._TORQUE_TIME] < 0
                           or state[self._TORQUE_IN_CONTACT_TIME] < 0
                           or (not detected and "torque" in self._rules))
-        force = (self._contact_force_norm(context) if force_pending and (
-            "force" in self._rules or self._force_port.HasValue(context)) else 0.0)
-        firing = {"force": force > self._force_threshold, "torque": torque_pending and (
+        # A rule is evaluated when it is active or its inputs are connected.
+        force_read = force_pending and (
+            "force" in self._rules or self._force_port.HasValue(context))
+        torque_read = torque_pending and (
             "torque" in self._rules or (self._torque_port.HasValue(context)
                                         and self._reference_port.HasValue(context)))
-            and self.torque_error(context) > self._torque_threshold}
+        force = self._contact_force_norm(context) if force_read else 0.0
+        firing = {"force": force > self._force_threshold,
+                  "torque": torque_read and self.torque_error(context) > self._torque_threshold}
         if not (firing["force"] or firing["torque"] or force > self._contact_threshold):
             return
         time = context.get_time()
