@@ -43,16 +43,23 @@ def PrintProgress(label: str, done: int, total: int, start: float) -> None:
 def _client(num_workers: int, scheduler: str | None):
     """A dask.distributed Client of `scheduler`, or of a new LocalCluster of
     `num_workers` processes listening on localhost only (scheduler, workers and
-    the HTTP server, on free ports)."""
-    from distributed import Client, LocalCluster
+    the HTTP server, on free ports), without Dask's statistical profiler."""
+    import dask
+    from distributed import Client, LocalCluster  # also loads the "distributed" defaults
     if scheduler is not None:
         try:
             return Client(scheduler, timeout="10s")
         except (OSError, TimeoutError, ValueError) as error:
             raise SchedulerError(f"--scheduler '{scheduler}': cannot connect "
                                  f"({error})") from None
-    cluster = LocalCluster(n_workers=num_workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address="127.0.0.1:0")
+    # The profiler (the dashboard's "profile") samples each worker's task thread
+    # every 10 ms: 6 % of a sweep impact's CPU, for a page nobody opens. The
+    # workers inherit the setting when they start, inside this block. The
+    # import above comes first: set's exit would otherwise drop the whole
+    # "distributed" section that importing distributed loads inside it.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=num_workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 

@@ -31,6 +31,17 @@ def test_two_worker_local_cluster_equals_one_process(in_process):
     assert [r.index for r in on_cluster] == [0, 1, 2]
 
 
+def test_the_cluster_leaves_the_callers_dask_config(in_process):
+    """The LocalCluster's workers start without Dask's profiler, and the
+    caller's config survives: the profiler on (Dask's default) and the whole
+    "distributed" section there (dask.config.set drops a section loaded inside
+    it)."""
+    import dask
+    RunFaultJobs(_jobs()[:2], num_jobs=2, progress=False)
+    assert dask.config.get("distributed.worker.profile.enabled") is True
+    assert dask.config.get("distributed.scheduler.allowed-failures") >= 0
+
+
 def test_the_jobs_differ_so_the_comparison_can_fail(in_process):
     assert all(r.contact_velocity is not None for r in in_process)
     assert in_process[1] != in_process[2]   # different noise seeds

@@ -256,15 +256,6 @@ def test_mini_sweep_writes_results_table_and_figures(mini):
         assert (out / f"{name}.png").stat().st_size > 10_000
 
 
-def test_the_sweep_restores_the_callers_dask_config(mini):
-    """RunImpacts turns the workers' profiler off only while its impacts run,
-    and the "distributed" section survives (dask.config.set drops a section
-    loaded inside it)."""
-    import dask
-    assert dask.config.get("distributed.worker.profile.enabled") is True  # Dask's default
-    assert dask.config.get("distributed.scheduler.allowed-failures") >= 0
-
-
 @pytest.fixture(scope="module")
 def mini_in_process(mini):
     """The mini sweep again, in this process: its records and results."""

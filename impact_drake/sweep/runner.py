@@ -19,15 +19,8 @@ def RunImpacts(jobs: list[ImpactJob], num_jobs: int | None = None,
     """Runs every job: in this process (num_jobs 1), on a LocalCluster of at
     most one worker process per job, or on the Dask cluster at `scheduler`;
     returns the records sorted by impact index."""
-    import dask
-    import distributed  # noqa: F401  its config defaults, before dask.config.set:
-    # set's exit would otherwise drop the whole "distributed" section it loads.
-    # Dask's statistical profiler (its dashboard's "profile") samples each
-    # worker's task thread every 10 ms: 6 % of an impact's CPU here, and the
-    # sweep never shows it. The workers of a new LocalCluster inherit this.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        records = RunJobs(RunImpact, jobs, num_workers=worker_count(num_jobs, len(jobs)),
-                          scheduler=scheduler, progress="sweep" if progress else None)
+    records = RunJobs(RunImpact, jobs, num_workers=worker_count(num_jobs, len(jobs)),
+                      scheduler=scheduler, progress="sweep" if progress else None)
     return sorted(records, key=lambda r: r.index)
 
 
