@@ -9,7 +9,8 @@ import typing
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import Simulator, SimulatorStatus
+from pydrake.systems.framework import EventStatus
 
 from impact_drake.analysis import first_impact_interval
 from impact_drake.diagram import BASE_LOGGERS, MakeSimulationDiagram
@@ -84,15 +85,18 @@ def _tool_kinematics(built, q, v):
 def AdvanceWithProgress(simulator: Simulator, duration: float, progress: bool = True,
                         recorder=None) -> float:
     """Initializes `simulator` and advances it to `duration` in 20 steps, with a
-    progress bar on stderr; records the run in MeshcatVisualizer `recorder`
-    when given. Returns the wall time of the run (s)."""
+    progress bar on stderr, or until its monitor reports termination; records
+    the run in MeshcatVisualizer `recorder` when given. Returns the wall time
+    of the run (s)."""
     if recorder is not None:
         recorder.StartRecording(set_transforms_while_recording=False)
     simulator.Initialize()
     steps = 20
     start = time.perf_counter()
     for i in range(1, steps + 1):
-        simulator.AdvanceTo(duration * i / steps)
+        status = simulator.AdvanceTo(duration * i / steps)
+        if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+            break
         if progress:
             elapsed = time.perf_counter() - start
             print(f"\r  simulating {duration * i / steps:6.3f} / {duration:.3f} s "
@@ -107,11 +111,28 @@ def AdvanceWithProgress(simulator: Simulator, duration: float, progress: bool = 
     return wall_time
 
 
+def _stop_after_detection(built, root_context, hold: float):
+    """A Simulator monitor that ends the run `hold` seconds after the
+    detector latched the impact."""
+    detector = built.detector
+    detector_context = detector.GetMyContextFromRoot(root_context)
+
+    def monitor(context):
+        detection_time = detector.detection_time(detector_context)
+        if detection_time >= 0.0 and context.get_time() >= detection_time + hold:
+            return EventStatus.ReachedTermination(detector, "recorded the impact")
+        return EventStatus.Succeeded()
+    return monitor
+
+
 def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
                   duration: float | None = None, progress: bool = True, record: bool = False,
-                  initial_v: np.ndarray | None = None) -> SimulationResult:
+                  initial_v: np.ndarray | None = None,
+                  stop_after_detection: float | None = None) -> SimulationResult:
     """Builds and runs `scenario` for `duration` (default: the scenario's),
-    from the robot's `initial_v` (default: at rest)."""
+    from the robot's `initial_v` (default: at rest); with
+    `stop_after_detection`, only until that many seconds after the detector
+    latched an impact (`sim_duration` is then the time reached)."""
     built = MakeSimulationDiagram(scenario, meshcat=meshcat)
     duration = scenario.duration if duration is None else float(duration)
     simulator = Simulator(built.diagram)
@@ -120,8 +141,11 @@ def RunSimulation(scenario: Scenario, meshcat: Meshcat | None = None,
     built.plant.SetPositions(plant_context, built.robot, scenario.initial_q)
     if initial_v is not None:
         built.plant.SetVelocities(plant_context, built.robot, initial_v)
+    if stop_after_detection is not None:
+        simulator.set_monitor(_stop_after_detection(built, context, stop_after_detection))
     wall_time = AdvanceWithProgress(simulator, duration, progress,
                                     built.visualizer if record else None)
+    duration = context.get_time()
 
     _check_controller_ran(scenario, built, context)
 

@@ -82,3 +82,21 @@ def test_bad_output_path_exits_2_before_simulating(tmp_path, capsys, flag, targe
     shown = path.parent if flag == "--summary" else path
     assert code == 2 and message.format(shown) in err and "Traceback" not in err
     assert "Simulating" not in err
+
+
+def test_a_run_stopped_after_the_detection_is_the_full_runs_prefix(reference_scenario,
+                                                                      impact_run):
+    """stop_after_detection ends the run that long after the detector latched
+    (to one plant step), and what it recorded is the full run's up to there."""
+    scenario = dataclasses.replace(reference_scenario, duration=0.75)
+    stopped = RunSimulation(scenario, progress=False, stop_after_detection=0.03)
+    step = scenario.plant_config.time_step
+    assert impact_run.impact_time is not None
+    assert stopped.impact_time == impact_run.impact_time
+    assert impact_run.impact_time + 0.03 <= stopped.sim_duration \
+        <= impact_run.impact_time + 0.03 + step + 1e-12
+    assert stopped.sim_duration < impact_run.sim_duration - 0.1
+    count = len(stopped.times)
+    np.testing.assert_array_equal(stopped.times, impact_run.times[:count])
+    np.testing.assert_array_equal(stopped.v, impact_run.v[:, :count])
+    np.testing.assert_array_equal(stopped.contact_force_W, impact_run.contact_force_W[:, :count])

@@ -15,6 +15,7 @@ from impact_drake.sweep import (
     BenchmarkError, CollectSweepResults, LoadBenchmark, MakeImpactJobs, RunImpacts, RunInfo,
     base_scenario, to_json)
 from impact_drake.sweep.base_scene import base_scene, scene_kinematics
+from impact_drake.sweep.measure import RunImpact
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
 from conftest import advance_one_tick
@@ -151,6 +152,8 @@ def test_tangential_approach_is_diagonal_and_retracts_along_the_normal():
     ("  configuration: a", "  configuration: z", "tangential.configuration"),
     ("seed: 7", "seed: 7\nprediction:\n  approximation: middle", "prediction.approximation"),
     ("seed: 7", "seed: 7\nmeasurement:\n  settle_time: 0.01", "measurement.settle_time"),
+    ("seed: 7", "seed: 7\nmeasurement:\n  record_after_detection: 0.01",
+     "measurement.record_after_detection"),
     ("configurations:", "scenario: missing.yaml\nconfigurations:", "scenario"),
 ])
 def test_bad_benchmark_names_the_key(tmp_path, old, new, key):
@@ -312,7 +315,8 @@ MINI_RESULTS_KEYS = {
                                      "tangential_velocities", "tangential_direction_W"]),
         "perturbation": {"q_std": None, "v_std": None},
         "measurement": dict.fromkeys(["window_before", "window_after",
-                                      "contact_force_threshold", "settle_time"]),
+                                      "contact_force_threshold", "settle_time",
+                                      "record_after_detection"]),
         "prediction": dict.fromkeys(["restitution", "polyhedron_restitution",
                                      "num_generators", "approximation"])},
     "extremum_rule": None,
@@ -457,3 +461,15 @@ def test_bad_scenario_overrides_in_a_benchmark_file_are_named(tmp_path):
     path.write_text(path.read_text() + "scenario_overrides: [plant_drive_model=elastic]\n")
     with pytest.raises(BenchmarkError, match="'scenario_overrides': plant_drive_model=elastic"):
         LoadBenchmark(path)
+
+
+def test_an_impact_whose_contact_outlasts_the_recording_is_refused(tmp_path):
+    """The contact lasts about 15 ms after the detection: a run recorded for
+    only 6 ms after it cannot measure the impact interval, and says which key
+    to raise."""
+    path = _mini_benchmark_file(tmp_path)
+    path.write_text(path.read_text() + "measurement:\n  window_after: 0.005\n"
+                    "  record_after_detection: 0.006\n")
+    job = MakeImpactJobs(LoadBenchmark(path))[0]
+    with pytest.raises(BenchmarkError, match="impact 0 .*record_after_detection"):
+        RunImpact(job)

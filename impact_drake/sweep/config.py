@@ -55,12 +55,14 @@ class PerturbationConfig:
 @dataclasses.dataclass
 class MeasurementConfig:
     """The dq° window around detection (Sec. V-A), the contact-force
-    threshold of the impact interval (N) and the simulated time after the
-    expected impact (s)."""
+    threshold of the impact interval (N), the simulated time after the
+    expected impact (s) and how long after the detection each run still
+    records (s): the window and the contact must end before that."""
     window_before: float = 0.005
     window_after: float = 0.020
     contact_force_threshold: float = 1.0
     settle_time: float = 0.1
+    record_after_detection: float = 0.05
 
 
 @dataclasses.dataclass
@@ -147,6 +149,11 @@ def ValidateBenchmark(benchmark: Benchmark) -> Benchmark:
     _finite("measurement.contact_force_threshold", m.contact_force_threshold, positive=True)
     if not _finite("measurement.settle_time", m.settle_time) > m.window_after:
         raise BenchmarkError(f"'measurement.settle_time' ({m.settle_time}) must exceed "
+                             f"'measurement.window_after' ({m.window_after})")
+    if not _finite("measurement.record_after_detection", m.record_after_detection) \
+            > m.window_after:
+        raise BenchmarkError(f"'measurement.record_after_detection' "
+                             f"({m.record_after_detection}) must exceed "
                              f"'measurement.window_after' ({m.window_after})")
     p = benchmark.prediction
     try:

@@ -108,11 +108,12 @@ def RunImpact(job: ImpactJob) -> ImpactRecord:
         base, initial_q=list(job.initial_q),
         controller=dataclasses.replace(base.controller, approach_speed=job.approach_speed,
                                        approach_direction_W=list(job.approach_direction_W)))
+    m = job.measurement
     result = RunSimulation(scenario, duration=job.duration, progress=False,
-                           initial_v=np.asarray(job.initial_v))
+                           initial_v=np.asarray(job.initial_v),
+                           stop_after_detection=m.record_after_detection)
     where = (f"impact {job.index} (configuration '{job.configuration}', v_n "
              f"{job.normal_velocity} m/s, v_t {job.tangential_velocity} m/s)")
-    m = job.measurement
     state = FindPreImpactState(result, threshold=m.contact_force_threshold)
     if state is None:
         raise BenchmarkError(f"{where}: no impact within {job.duration:.3f} s; is the tool "
@@ -120,6 +121,11 @@ def RunImpact(job: ImpactJob) -> ImpactRecord:
     if state.in_contact_at_first_sample:
         raise BenchmarkError(f"{where}: in contact from the first sample")
     times, interval, pre = result.times, state.interval, state.sample
+    if interval.end >= times[-1] and \
+            np.linalg.norm(result.contact_force_W[:, -1]) > m.contact_force_threshold:
+        raise BenchmarkError(f"{where}: the contact lasts beyond the recording, "
+                             f"{m.record_after_detection} s after the detection; raise "
+                             "'measurement.record_after_detection'")
     end = int(np.searchsorted(times, interval.end))
     dq_measured, v_window = measured_velocity_jump(
         times, result.v, result.impact_time, before=m.window_before, after=m.window_after)

@@ -145,6 +145,12 @@ class ImpactDetector(LeafSystem):
         """RuleTimes of this detector's state in `context`."""
         return self.RuleTimes(context.get_discrete_state(self._state).get_value())
 
+    def detection_time(self, context: Context) -> float:
+        """The latched detection time (s) in `context` (this system's); -1
+        before an impact is detected."""
+        state = context.get_discrete_state(self._state).get_value()
+        return float(state[self._DETECTION_TIME]) if state[self._DETECTED] > 0.5 else -1.0
+
     def _calc_detected(self, context, output):
         state = context.get_discrete_state(self._state).get_value()
         output.SetAtIndex(0, state[self._DETECTED])
