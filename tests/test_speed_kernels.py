@@ -19,7 +19,8 @@ from impact_drake.impact.impulses import (
     SeparatingVelocityError, classical_impulse_unchecked, normal_impulse_unchecked)
 from impact_drake.impact.inverse_inertia import (
     cholesky_solve_3x3, rigid_body_inverse_inertia_unchecked)
-from impact_drake.impact.linalg import damped_least_squares, skew, symmetric_3x3_inverse
+from impact_drake.impact.linalg import (
+    damped_least_squares, skew, symmetric_3x3_inverse, unit_vector)
 from impact_drake.impact.polyhedron import (
     PROJECTIONS, ImpulsePolyhedron, friction_cone_generators, project_polyhedron)
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
@@ -329,3 +330,17 @@ def test_polyhedron_planes_computed_when_read_match_their_definition(
         assert np.all(np.abs(on_plane[0, :5]) <= 1e-12 * np.abs(b).max())   # c_lo ring
         assert np.all(np.abs(on_plane[1, 5:]) <= 1e-12 * np.abs(b).max())   # c_hi ring
         assert all(poly.contains(vertex) for vertex in poly.vertices)
+
+
+def test_unit_vector_of_a_3_vector_is_numpys_scaled_division_bit_for_bit():
+    """The plain-float path against (v / s) / (||v / s|| s / s), s = max |v_i|,
+    in numpy, on vectors from 1e-10 to 1e300; and its refusals name the value."""
+    rng = np.random.default_rng(17)
+    for _ in range(5000):
+        v = rng.normal(size=3) * 10.0 ** rng.uniform(-10, 300)
+        s = np.max(np.abs(v))
+        np.testing.assert_array_equal(unit_vector(v), (v / s) / (s * np.linalg.norm(v / s) / s))
+    for bad, words in (([0.0, 0.0, 0.0], "is zero"), ([1e-13, 0.0, 0.0], "is zero"),
+                       ([np.nan, 1.0, 0.0], "not finite"), ([np.inf, 1.0, 0.0], "not finite")):
+        with pytest.raises(ValueError, match=f"normal .*{words}"):
+            unit_vector(bad, "normal")
