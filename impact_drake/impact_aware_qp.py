@@ -312,6 +312,7 @@ class ImpactAwareQp:
         at the acceleration limit inside the joint limits. Then integrates
         v+ = v + q_ddot dt, q+ = q + v+ dt."""
         n, dt = self.n, self.dt
+        q, v = np.asarray(q, float), np.asarray(v, float)  # the kernels take float arrays
         plan, x = None, None
         try:
             plan = self._plan(q, v, now, retract_start)

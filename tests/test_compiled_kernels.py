@@ -233,3 +233,17 @@ def test_the_task_cost_kernel_is_eq_5_written_out():
                            kd, weights["posture"], diagonal, Q, b)
         np.testing.assert_allclose(Q, Q_expected, rtol=1e-12, atol=1e-10)
         np.testing.assert_allclose(b, b_expected, rtol=1e-12, atol=1e-9)
+
+
+def test_a_tick_from_plain_lists_is_the_tick_from_arrays(scene):
+    """Step takes any sequence for q and v (the kernels need float arrays)."""
+    with np.load(FIXTURE) as data:
+        recorded = {key: data[key] for key in data.files}
+    t = [t for t in ticks(recorded, "robust_daqp") if t["aware"]][0]
+    qp = make_qp(scene, True)
+    from_arrays = qp.Step(t["q"], t["v"], float(t["now"]), float(t["retract_start"]),
+                          t["warm_start"])
+    from_lists = qp.Step(t["q"].tolist(), t["v"].tolist(), float(t["now"]),
+                         float(t["retract_start"]), t["warm_start"])
+    assert from_lists.aware and from_lists.solved
+    np.testing.assert_array_equal(from_lists.x, from_arrays.x)
