@@ -88,9 +88,9 @@ class ImpactAwareQpConfig:
     # The MathematicalProgram's solver: osqp (ADMM), daqp (dual active set) or
     # clarabel (interior point).
     solver: str = "osqp"
-    # The robust form's aware block and predictions by numba kernels
-    # (impact/compiled.py) when numba is installed (the `fast` extra); false,
-    # or without numba: numpy only.
+    # The tick's math (task cost, acceleration box; the robust form's aware
+    # block and its predictions) by numba kernels (impact/compiled.py) when
+    # numba is installed (the `fast` extra); false, or without numba: numpy.
     compiled: bool = True
     centroidal_constraints: bool = False
     # Bounds of eqs. 31-32 when centroidal_constraints is on (the paper gives

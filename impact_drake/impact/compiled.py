@@ -1,10 +1,13 @@
-"""Compiled (numba) twins of the robust impact-aware QP tick's numpy math.
+"""Compiled (numba) twins of the impact-aware QP tick's numpy math: the task
+cost and the joint acceleration box of every tick, and the robust form's aware
+block and vertex extremes.
 
 `ImpactAwareQp` (impact_drake.impact_aware_qp) uses them when numba is
 installed (the `fast` extra) and `controller.compiled` is true; the numpy
 functions named in each docstring stay the reference, and
-tests/test_compiled_kernels.py holds the two paths to 1e-12. One aware tick's
-block takes about 6 us here instead of about 160 us of numpy calls.
+tests/test_compiled_kernels.py holds the two paths to 1e-12 (the acceleration
+box bit for bit). The aware block takes about 6 us here instead of about
+160 us of numpy calls; an aware tick, about 300 us less.
 
 The kernels have explicit signatures, with any-layout arrays, so they are
 compiled (or loaded from numba's cache) once, when this module is first
