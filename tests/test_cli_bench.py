@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from impact_drake import impact_aware_qp
 from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR
 
@@ -34,8 +35,15 @@ def test_json_has_every_figure(capsys):
         for stat in ("median", "p99"):
             value = values[f"controller_step_us_{stat}"]
             assert np.isfinite(value) and value > 0, (solver, stat)
+        assert np.isfinite(values["real_time_factor"]) and values["real_time_factor"] > 0
     assert figures["solvers"]["osqp"]["controller_step_us_median"] == \
         figures["controller_step_us_median"]
+    assert figures["solvers"]["osqp"]["real_time_factor"] == figures["real_time_factor"]
+    # With numba, the scenario's solver again on numpy alone.
+    assert figures["compiled_kernels"] == impact_aware_qp.COMPILED_KERNELS_AVAILABLE
+    if figures["compiled_kernels"]:
+        assert figures["numpy_path"]["qp_failures"] == 0
+        assert figures["numpy_path"]["controller_step_us_median"] > 0
     # The fractions of the control period are the step times over 1 ms.
     for stat in ("median", "p99"):
         assert figures[f"controller_step_fraction_of_period_{stat}"] == pytest.approx(

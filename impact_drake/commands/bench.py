@@ -7,7 +7,7 @@ controller step time (median, p99, as a fraction of the control period), the
 polyhedron build time, the prediction time and the real-time factor. Medians:
 these machines are shared and noisy. Under the QP controller it also runs the
 same closed loop with each solver of BENCH_SOLVERS (`solvers`: step median,
-p99, QP failures), with the scenario's solver on numpy alone when the compiled
+p99, QP failures, real-time factor), with the scenario's solver on numpy alone when the compiled
 kernels are on (`numpy_path`, `compiled_kernels`), and the plant alone
 (`plant_only_real_time_factor`, and the closed loop's real-time factor over it).
 """
@@ -110,12 +110,14 @@ def run(args):
 
 
 def _controller_figures(result):
-    """Step median, p99 (us) and QP failures of a RunSimulation result."""
+    """Step median, p99 (us), QP failures and the closed loop's real-time
+    factor of a RunSimulation result."""
     controller = result.built.controller
     stats = controller.GetStatistics(controller.GetMyContextFromRoot(result.root_context))
     return {"controller_step_us_median": stats.step_ms_median * 1e3,
             "controller_step_us_p99": stats.step_ms_p99 * 1e3,
-            "qp_failures": stats.failures}
+            "qp_failures": stats.failures,
+            "real_time_factor": result.sim_duration / result.wall_time}
 
 
 def _print_table(figures):
@@ -146,9 +148,12 @@ def _print_table(figures):
     paths = dict(figures.get("solvers", {}))
     if "numpy_path" in figures:
         paths[f"{figures['scenario_solver']}, numpy"] = figures["numpy_path"]
+    plant_only = figures["plant_only_real_time_factor"]
     for name, values in paths.items():
-        print(f"  {name:13s} step median {values['controller_step_us_median']:8.0f} us, "
-              f"p99 {values['controller_step_us_p99']:8.0f} us, "
-              f"QP failures {values['qp_failures']}")
+        print(f"  {name:13s} step median {values['controller_step_us_median']:6.0f} us, "
+              f"p99 {values['controller_step_us_p99']:6.0f} us, "
+              f"QP failures {values['qp_failures']}, real-time factor "
+              f"{values['real_time_factor']:.2f} ({values['real_time_factor'] / plant_only:.2f}"
+              " of the plant's)")
     if "compiled_kernels" in figures:
         print(f"  compiled kernels (numba): {'on' if figures['compiled_kernels'] else 'off'}")
