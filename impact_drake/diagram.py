@@ -63,6 +63,19 @@ class SimulationDiagram:
         return self.scene.controller_model
 
 
+def AddLoggers(builder, sources: dict, period: float, controller=None,
+               controller_ports: tuple = (), control_period: float | None = None) -> dict:
+    """A VectorLogSink named `log_<name>` per entry: each output port of
+    `sources` (name -> port) every `period`, and each of `controller`'s
+    `controller_ports` every `control_period`. Returns name -> logger."""
+    loggers = {name: LogVectorOutput(port, builder, period) for name, port in sources.items()}
+    for name in controller_ports:
+        loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, control_period)
+    for name, logger in loggers.items():
+        logger.set_name(f"log_{name}")
+    return loggers
+
+
 def AddMeshcatVisualization(builder, scene, meshcat, config):
     """The scene's illustration geometry (and its contact forces when
     `config.show_contact_forces`) in `meshcat`, with `config`'s camera; returns
@@ -227,13 +240,9 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
         "impact_state": detector.GetOutputPort("impact_state"),
         "net_actuation": plant.get_net_actuation_output_port(robot),
     }
-    loggers = {name: LogVectorOutput(port, builder, period) for name, port in sources.items()}
-    if isinstance(scenario.controller, ImpactAwareQpConfig):
-        for name in QP_DEBUG_PORTS:
-            loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder,
-                                            scenario.controller.control_period)
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+    qp_ports = QP_DEBUG_PORTS if isinstance(scenario.controller, ImpactAwareQpConfig) else ()
+    loggers = AddLoggers(builder, sources, period, controller, qp_ports,
+                         scenario.controller.control_period)
 
     visualizer = None
     if meshcat is not None:

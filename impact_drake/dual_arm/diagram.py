@@ -10,9 +10,9 @@ from pydrake.geometry import Rgba
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
-    Demultiplexer, DiscreteTimeIntegrator, LogVectorOutput, MatrixGain, Multiplexer)
+    Demultiplexer, DiscreteTimeIntegrator, MatrixGain, Multiplexer)
 
-from impact_drake.diagram import AddMeshcatVisualization
+from impact_drake.diagram import AddLoggers, AddMeshcatVisualization
 from impact_drake.dual_arm.scenario import DualArmScenario, ResolveDualArmPolyhedronParameters
 from impact_drake.dual_arm.scene import DualArmScene, MakeDualArmScene
 from impact_drake.robot import describe_limit_violations, joint_limit_violations
@@ -113,12 +113,8 @@ def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagra
     for arm, sensor, detector in zip(scene.arms, sensors, detectors):
         sources[f"{arm.name}_contact_force_W"] = sensor.get_output_port()
         sources[f"{arm.name}_impact_state"] = detector.GetOutputPort("impact_state")
-    loggers = {name: LogVectorOutput(port, builder, period) for name, port in sources.items()}
-    for name in DUAL_ARM_DEBUG_PORTS + ("grasp_times",):
-        loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder,
-                                        config.control_period)
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+    loggers = AddLoggers(builder, sources, period, controller,
+                         DUAL_ARM_DEBUG_PORTS + ("grasp_times",), config.control_period)
 
     visualizer = None
     if meshcat is not None:
