@@ -62,8 +62,26 @@ class ReferenceControllerConfig:
 
 
 @dataclasses.dataclass
-class ImpactAwareQpConfig:
-    """The impact-aware task-space QP (the QP paper eqs. 34-36)."""
+class ImpactBoundsConfig:
+    """What both impact-aware QPs (single and dual arm) take alike: the
+    impulse polyhedron's restitution range, generators, approximation and
+    inverse inertia (QP paper eqs. 7-12, 20-24), and the impulsive-torque bound
+    J^T a iota / dt within +-impulsive_torque_bounds (eq. 30, a = peak_factor,
+    dt = impact_duration)."""
+    restitution: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.3])
+    num_generators: int = 8
+    approximation: str = "outer"
+    inverse_inertia: str = "crb"
+    peak_factor: float = 3.0
+    impact_duration: float = 0.018
+    impulsive_torque_bounds: typing.List[float] = dataclasses.field(
+        default_factory=lambda: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+
+
+@dataclasses.dataclass
+class ImpactAwareQpConfig(ImpactBoundsConfig):
+    """The impact-aware task-space QP (the QP paper eqs. 34-36); the
+    polyhedron and bound fields are ImpactBoundsConfig's."""
     impact_aware: bool = True
     reference_velocity: float = 0.5
     weights: typing.Dict[str, float] = dataclasses.field(default_factory=lambda: {
@@ -73,14 +91,6 @@ class ImpactAwareQpConfig:
         "contact_velocity": 50.0, "orientation": 50.0, "posture_kp": 10.0,
         "posture_kd": 6.0})
     friction: typing.Optional[float] = None
-    restitution: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.3])
-    num_generators: int = 8
-    approximation: str = "outer"
-    inverse_inertia: str = "crb"
-    peak_factor: float = 3.0
-    impact_duration: float = 0.018
-    impulsive_torque_bounds: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
     acceleration_limit: float = 15.0
     aware_distance: float = 0.08
     expected_wall_offset: float = 0.0

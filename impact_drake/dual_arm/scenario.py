@@ -16,15 +16,15 @@ from impact_drake.impact.polyhedron_parameters import (
     PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.paths import PACKAGE_NAME
 from impact_drake.scenario import (
-    LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles, compose_yaml, describe_value,
-    read_yaml_text)
+    ImpactBoundsConfig, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
+    compose_yaml, describe_value, read_yaml_text)
 
 #: The arms, in the controller model's joint order.
 ARMS = ("left", "right")
 
 
 @dataclasses.dataclass
-class DualArmQpConfig:
+class DualArmQpConfig(ImpactBoundsConfig):
     """The dual-arm impact-aware QP (QP paper eq. 39, fixed bases).
 
     reference_velocity: the contact task's speed along each palm normal (m/s);
@@ -46,14 +46,6 @@ class DualArmQpConfig:
         "contact_velocity": 50.0, "synchronization_kp": 100.0, "synchronization_kd": 20.0,
         "orientation": 50.0, "posture_kp": 10.0, "posture_kd": 6.0})
     friction: float = 0.79
-    restitution: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.3])
-    num_generators: int = 8
-    approximation: str = "outer"
-    inverse_inertia: str = "crb"
-    peak_factor: float = 3.0
-    impact_duration: float = 0.018
-    impulsive_torque_bounds: typing.List[float] = dataclasses.field(
-        default_factory=lambda: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
     acceleration_limit: float = 15.0
     aware_distance: float = 0.05
     solver: str = "daqp"
