@@ -290,16 +290,18 @@ class ImpactAwareQp:
         installed, else None; with the buffers of its robust block when the
         tick is that block's (robust form, W_crb, no centroidal rows)."""
         c = self._config
+        self._compiled_block = False
         if not (c.compiled and COMPILED_KERNELS_AVAILABLE):
             return None
         from impact_drake.impact import compiled  # compiles or loads numba's cache once
         self._compiled_block = (c.impact_aware and c.robust and not c.centroidal_constraints
                                 and self._parameters.inverse_inertia == "crb")
-        n, num_vertices = self.n, 2 * self._K.shape[1]
-        self._compiled_E = np.zeros((2 * n, num_vertices))
-        self._compiled_W = np.zeros((3, 3))
-        self._compiled_J_dq = np.zeros((n, 3))
-        self._restitution_scales = 1.0 + np.asarray(self._restitution, float)
+        if self._compiled_block:
+            n, num_vertices = self.n, 2 * self._K.shape[1]
+            self._compiled_E = np.zeros((2 * n, num_vertices))
+            self._compiled_W = np.zeros((3, 3))
+            self._compiled_J_dq = np.zeros((n, 3))
+            self._restitution_scales = 1.0 + np.asarray(self._restitution, float)
         return compiled
 
     # ------------------------------------------------------------------
@@ -405,10 +407,16 @@ class ImpactAwareQp:
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and
         eqs. 29-32 (lambda form), or eqs. 29-32 at the polyhedron's vertices
         (robust form), with the slack's column."""
-        c, n, dt, point = self._config, self.n, self.dt, plan.point
-        if self._kernels is not None and self._compiled_block \
-                and self._compiled_aware_rows(plan, v):
-            return
+        coefficient = self._compiled_aware_rows(plan, v) if self._compiled_block else None
+        if coefficient is None:
+            coefficient = self._numpy_aware_rows(plan, v)
+        if self._num_slack:
+            np.multiply(coefficient, self.dt * SLACK_SCALE, out=self._A[self.n:, -1])
+
+    def _numpy_aware_rows(self, plan, v):
+        """_aware_rows' block (without the slack column) in numpy; returns its
+        normal_velocity_coefficient."""
+        c, n, point = self._config, self.n, plan.point
         W = (rigid_body_inverse_inertia_unchecked(
             point.mass, point.inertia_com_W, point.com_to_contact_W)
              if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
@@ -450,13 +458,13 @@ class ImpactAwareQp:
             N = self._num_lambda
             self._A[n:, :n + N] = block.A
             self._lower[n:], self._upper[n:] = block.lower, block.upper
-        if self._num_slack:
-            np.multiply(block.normal_velocity_coefficient, dt * SLACK_SCALE, out=self._A[n:, -1])
+        return block.normal_velocity_coefficient
 
     def _compiled_aware_rows(self, plan, v):
-        """The robust block by compiled.robust_aware_block; False (nothing
-        written that the numpy path does not rewrite) when one of its checks
-        fails, for the numpy path to raise or to decide."""
+        """_aware_rows' robust block (without the slack column) by
+        compiled.robust_aware_block; returns its normal_velocity_coefficient,
+        or None (nothing written that the numpy path does not rewrite) when one
+        of the kernel's checks fails, for the numpy path to raise or to decide."""
         point, block, kernels = plan.point, self._aware_block, self._kernels
         status = kernels.robust_aware_block(
             point.J, point.mass, point.inertia_com_W, point.com_to_contact_W, self._normal,
@@ -465,13 +473,11 @@ class ImpactAwareQp:
             block.A, block.lower, block.upper, block.normal_velocity_coefficient,
             self._compiled_E, self._compiled_W, self._compiled_J_dq)
         if status != kernels.OK:
-            return False
+            return None
         plan.compiled = True
         plan.W, plan.J_dq = self._compiled_W, self._compiled_J_dq
         plan.E_dq, plan.E_tau = self._compiled_E[:self.n], self._compiled_E[self.n:]
-        np.multiply(block.normal_velocity_coefficient, self.dt * SLACK_SCALE,
-                    out=self._A[self.n:, -1])
-        return True
+        return block.normal_velocity_coefficient
 
     def _solve(self, plan, warm_start):
         """x from the solver, or None on failure (SOLVED_INACCURATE counts as solved)."""

@@ -118,7 +118,7 @@ def _stop_after_detection(built, root_context, hold: float):
     detector_context = detector.GetMyContextFromRoot(root_context)
 
     def monitor(context):
-        detection_time = detector.detection_time(detector_context)
+        detection_time = detector.GetDetectionTime(detector_context)
         if detection_time >= 0.0 and context.get_time() >= detection_time + hold:
             return EventStatus.ReachedTermination(detector, "recorded the impact")
         return EventStatus.Succeeded()

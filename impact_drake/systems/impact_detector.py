@@ -145,16 +145,14 @@ class ImpactDetector(LeafSystem):
         """RuleTimes of this detector's state in `context`."""
         return self.RuleTimes(context.get_discrete_state(self._state).get_value())
 
-    def detection_time(self, context: Context) -> float:
+    def GetDetectionTime(self, context: Context) -> float:
         """The latched detection time (s) in `context` (this system's); -1
-        before an impact is detected."""
-        state = context.get_discrete_state(self._state).get_value()
-        return float(state[self._DETECTION_TIME]) if state[self._DETECTED] > 0.5 else -1.0
+        before an impact is detected (the `impact_time` output)."""
+        return float(context.get_discrete_state(self._state).get_value()[self._DETECTION_TIME])
 
     def _calc_detected(self, context, output):
         state = context.get_discrete_state(self._state).get_value()
         output.SetAtIndex(0, state[self._DETECTED])
 
     def _calc_time(self, context, output):
-        state = context.get_discrete_state(self._state).get_value()
-        output.SetAtIndex(0, state[self._DETECTION_TIME])
+        output.SetAtIndex(0, self.GetDetectionTime(context))
