@@ -9,6 +9,7 @@ and the visualisation. `LoadScenario` reads a file with Drake's
 
 import dataclasses
 import math
+import re
 import typing
 from pathlib import Path
 
@@ -353,9 +354,34 @@ def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
                             else f"controller.{error.field}: {message}") from None
 
 
-def yaml_error_message(error):
+#: yaml_load_typed's messages for a scalar that is not a number; they quote the
+#: value but not its key.
+_NOT_A_NUMBER = re.compile(
+    r"(could not convert string to float|invalid literal for int\(\) with base 10): "
+    r"'(?P<text>.*)'$")
+
+
+def _key_of_scalar(root, text):
+    """' (key dotted.path, line L)' of the first scalar of the YAML node tree
+    `root` written as `text`, or '' when there is none."""
+    stack = [(root, "")]
+    while stack:
+        node, path = stack.pop(0)
+        if isinstance(node, yaml.MappingNode):
+            stack += [(value, f"{path}.{key.value}" if path else str(key.value))
+                      for key, value in node.value]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += [(item, f"{path}[{i}]") for i, item in enumerate(node.value)]
+        elif isinstance(node, yaml.ScalarNode) and node.value == text and path:
+            return f" (key '{path}', line {node.start_mark.line + 1})"
+    return ""
+
+
+def yaml_error_message(error, root=None):
     """One line for an error of yaml_load_typed: a YAML syntax error as
-    "YAML syntax error at line L, column C: <problem>", anything else as is."""
+    "YAML syntax error at line L, column C: <problem>", anything else as is;
+    a value that is not a number also names its key and line in `root`, the
+    loaded YAML node tree, when given."""
     if isinstance(error, yaml.MarkedYAMLError) and error.problem_mark is not None:
         mark = error.problem_mark
         context = ""
@@ -364,7 +390,8 @@ def yaml_error_message(error):
                        f"column {error.context_mark.column + 1})")
         return (f"YAML syntax error at line {mark.line + 1}, column {mark.column + 1}: "
                 f"{error.problem}{context}")
-    return str(error)
+    number = _NOT_A_NUMBER.search(str(error)) if root is not None else None
+    return str(error) + (_key_of_scalar(root, number.group("text")) if number else "")
 
 
 MAP_TAG = "tag:yaml.org,2002:map"
@@ -420,6 +447,22 @@ def compose_yaml(text, where):
     return root
 
 
+def LoadTypedYamlFile(path: Path, schema: type, where: str, hints: dict | None = None):
+    """`schema()` with YAML file `path` loaded over it by yaml_load_typed,
+    after the size cap and the duplicate-key check (which yaml_load_typed lets
+    pass). ScenarioError naming `where` (and, for a value that is not a number,
+    its key and line); `hints` maps a word of yaml_load_typed's message to a
+    sentence appended to it."""
+    text = read_yaml_text(path, where)
+    root = compose_yaml(text, where)
+    try:
+        return yaml_load_typed(schema=schema, data=text, defaults=schema())
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
+        hint = next((sentence for word, sentence in (hints or {}).items()
+                     if word in str(error)), "")
+        raise ScenarioError(f"{where}: {yaml_error_message(error, root)}{hint}") from None
+
+
 def _pop_base(root, where):
     """Removes the top-level `base: FILE` entry of `root`; returns FILE or None."""
     if not isinstance(root, yaml.MappingNode):
@@ -451,7 +494,7 @@ def _overlay(root, defaults, where):
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         hint = ("; it looks like a sweep benchmark (impact-drake sweep), not a scenario"
                 if "'configurations'" in str(error) else "")
-        raise ScenarioError(f"{where}: {yaml_error_message(error)}{hint}") from None
+        raise ScenarioError(f"{where}: {yaml_error_message(error, root)}{hint}") from None
 
 
 def LoadOverlaidFile(path: str | Path, schema: type = None, chain: tuple = ()):

@@ -199,3 +199,15 @@ faults: [{{name: friction, key: wall.friction, values: [0.2]}}]
     assert "is an input of this run" in capsys.readouterr().err
     assert named_like_output.read_text() == campaign.read_text()
     assert not (tmp_path / "results.json").exists()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("seed: 1\nseed: 2\n", "duplicate key 'seed' at line 2 \\(first at line 1\\)"),
+    ("repetitions: many\n", "'many' \\(key 'repetitions', line 1\\)"),
+    ("# " + "x" * 70000 + "\n", "more than the 65536"),
+])
+def test_campaign_files_get_the_scenario_files_checks(tmp_path, text, message):
+    """The size cap, duplicate keys and a non-number named with its key, as
+    scenario and benchmark files get them (scenario.LoadTypedYamlFile)."""
+    with pytest.raises(CampaignError, match=message):
+        LoadCampaign(_write(tmp_path, text))

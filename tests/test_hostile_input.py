@@ -417,3 +417,22 @@ def test_qp_failing_every_tick_is_an_error(capsys, tmp_path, monkeypatch, no_mes
     assert_bad_input(*run(capsys, "simulate", scenario, "--no-record", "--out", tmp_path / "o")
                      [::2], "the QP failed on every one of its 20 ticks")
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("command, make, text, fragments", [
+    ("simulate", "scenario", "initial_q: [0.0, -0.5, 0.0, zero, 0.0, 3.5, 0.785]\n",
+     ["'zero'", "key 'initial_q[3]', line 3"]),
+    ("sweep", "benchmark", "measurement:\n  record_after_detection: soon\n",
+     ["'soon'", "key 'measurement.record_after_detection', line 9"]),
+])
+def test_a_value_that_is_not_a_number_is_named_with_its_key(capsys, tmp_path, command,
+                                                           make, text, fragments):
+    path = (scenario_file if make == "scenario" else benchmark_file)(tmp_path, text)
+    assert_bad_input(*run(capsys, command, path, "--out", tmp_path / "o")[::2], *fragments)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_bad_number_in_set_is_named_with_its_key(capsys, tmp_path):
+    assert_bad_input(*run(capsys, "simulate", REFERENCE, "--no-record", "--set",
+                          "controller.approach_speed=fast")[::2],
+                     "'fast'", "key 'controller.approach_speed'")

@@ -1,16 +1,14 @@
 """The fault campaign's YAML schema (diagrams/faults.yaml), loaded with
-`yaml_load_typed`, and the checks the schema cannot make."""
+`yaml_load_typed` (scenario.LoadTypedYamlFile), and the checks the schema
+cannot make."""
 
 import dataclasses
 import math
 import typing
 from pathlib import Path
 
-import yaml
-from pydrake.common.yaml import yaml_load_typed
-
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.scenario import ImpactAwareQpConfig, yaml_error_message
+from impact_drake.scenario import ImpactAwareQpConfig, LoadTypedYamlFile, ScenarioError
 
 #: The controller forms a campaign compares: the robust vertex form, the QP
 #: paper's lambda form (one chosen impulse) and the impact-unaware QP.
@@ -110,9 +108,9 @@ def LoadCampaign(filename: str | Path) -> Campaign:
         raise CampaignError(f"campaign file '{filename}' not found"
                             + (" (it is a directory)" if path.is_dir() else ""))
     try:
-        campaign = yaml_load_typed(schema=Campaign, filename=str(path), defaults=Campaign())
-    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
-        raise CampaignError(f"'{filename}': {yaml_error_message(error)}") from None
+        campaign = LoadTypedYamlFile(path, Campaign, f"'{filename}'")
+    except ScenarioError as error:
+        raise CampaignError(str(error)) from None
     return ValidateCampaign(campaign, path.resolve().parent)
 
 

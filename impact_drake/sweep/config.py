@@ -1,5 +1,6 @@
 """The benchmark protocol of the jump paper (Sec. V): its YAML schema, loaded
-with `yaml_load_typed`, and the checks the schema cannot make."""
+with `yaml_load_typed` (scenario.LoadTypedYamlFile), and the checks the
+schema cannot make."""
 
 import dataclasses
 import math
@@ -9,13 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from impact_drake.errors import ImpactDrakeError
-import yaml
-from pydrake.common.yaml import yaml_load_typed
-
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
-from impact_drake.scenario import (
-    NUM_JOINTS, ScenarioError, compose_yaml, read_yaml_text, yaml_error_message)
+from impact_drake.scenario import NUM_JOINTS, LoadTypedYamlFile, ScenarioError
 from impact_drake.sweep.base_scene import base_scenario
 from impact_drake.sweep.paper import PAPER_VELOCITIES
 
@@ -233,17 +230,12 @@ def LoadBenchmark(filename: str | Path) -> Benchmark:
         raise BenchmarkError(f"benchmark '{filename}' is a directory, not a YAML file")
     if not path.is_file():
         raise BenchmarkError(f"benchmark file '{filename}' not found")
-    try:  # the size cap and duplicate keys, which yaml_load_typed lets pass
-        text = read_yaml_text(path, f"'{filename}'")
-        compose_yaml(text, f"'{filename}'")
+    try:
+        benchmark = LoadTypedYamlFile(path, Benchmark, f"'{filename}'", hints={
+            "'directives'": "; it looks like a scenario (impact-drake simulate), not a "
+                            "benchmark such as diagrams/benchmark.yaml"})
     except ScenarioError as error:
         raise BenchmarkError(str(error)) from None
-    try:
-        benchmark = yaml_load_typed(schema=Benchmark, data=text, defaults=Benchmark())
-    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
-        hint = ("; it looks like a scenario (impact-drake simulate), not a benchmark such "
-                "as diagrams/benchmark.yaml" if "'directives'" in str(error) else "")
-        raise BenchmarkError(f"'{filename}': {yaml_error_message(error)}{hint}") from None
     scenario_path = Path(benchmark.scenario)
     if not scenario_path.is_absolute():
         scenario_path = path.resolve().parent / scenario_path
