@@ -211,10 +211,9 @@ class RobotImpactModel:
         bias = plant.CalcBiasSpatialAcceleration(
             plant_context, JacobianWrtVariable.kV, frame, _ORIGIN, world, world)
         X_WF = frame.CalcPoseInWorld(plant_context)
-        Jdot_v = bias.translational()
-        point = self._kinematics(plant_context, J_V[3:], Jdot_v, X_WF.translation())
-        return point, FrameKinematics(X_WF=X_WF, J=J_V,
-                                      Jdot_v=np.concatenate([bias.rotational(), Jdot_v]))
+        bias = bias.get_coeffs()  # [rotational; translational], as J_V's rows
+        point = self._kinematics(plant_context, J_V[3:], bias[3:], X_WF.translation())
+        return point, FrameKinematics(X_WF=X_WF, J=J_V, Jdot_v=bias)
 
     def _check_frame_at_contact(self, frame):
         X_BF = frame.GetFixedPoseInBodyFrame()

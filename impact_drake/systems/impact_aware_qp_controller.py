@@ -2,6 +2,7 @@
 as a LeafSystem; the program itself is impact_drake.impact_aware_qp.ImpactAwareQp."""
 
 import dataclasses
+import math
 import time
 from typing import Optional
 
@@ -133,15 +134,18 @@ class ImpactAwareQpController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(qp.dt, 0.0, self._update)
 
     def _update(self, context, discrete_state):
+        # Scalars leave the state as Python floats and enter it as numpy
+        # arrays: pybind converts a list to a vector about 7 us slower.
         start = time.perf_counter()
         n = self._n
         reference = context.get_discrete_state(self._reference).get_value()
         q, v = reference[:n], reference[n:]
-        times = context.get_discrete_state(self._times).get_value()
+        times = context.get_discrete_state(self._times).get_value().tolist()
         retract_start, last_aware = times
         failures = context.get_discrete_state(self._status).get_value()[1]
         measured = self._state_port.Eval(context)
-        sensor_ok = bool(np.isfinite(measured).all())
+        # A sum is finite only if every entry is (an overflowing one is refused too).
+        sensor_ok = math.isfinite(measured.sum())
         now = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = now
@@ -153,7 +157,7 @@ class ImpactAwareQpController(LeafSystem):
             last_aware = now
             p = tick.predictions
             discrete_state.set_value(self._speed_and_slack,
-                                     [p.approach_speed, p.normal_velocity_slack])
+                                     np.array([p.approach_speed, p.normal_velocity_slack]))
             discrete_state.set_value(self._torque_bound, p.impulsive_torque_bound)
             discrete_state.set_value(self._velocity_bound, p.post_impact_velocity_bound)
             discrete_state.set_value(self._jump, p.joint_velocity_jump)
@@ -161,14 +165,14 @@ class ImpactAwareQpController(LeafSystem):
         discrete_state.set_value(self._reference, np.concatenate([tick.q_next, tick.v_next]))
         discrete_state.set_value(self._solution, tick.x)
         discrete_state.set_value(self._expected_torque, tick.expected_torque)
-        discrete_state.set_value(self._normal_velocity, [tick.normal_velocity])
+        discrete_state.set_value(self._normal_velocity, np.array([tick.normal_velocity]))
         if tick.predictions is not None or retract_start != times[0]:
-            discrete_state.set_value(self._times, [retract_start, last_aware])
+            discrete_state.set_value(self._times, np.array([retract_start, last_aware]))
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
-        discrete_state.set_value(self._status, [float(tick.solved),
-                                                failures + (not tick.solved),
-                                                float(tick.aware), step_ms])
+        discrete_state.set_value(self._status, np.array([float(tick.solved),
+                                                         failures + (not tick.solved),
+                                                         float(tick.aware), step_ms]))
 
     # ------------------------------------------------------------------
     # Read-out
