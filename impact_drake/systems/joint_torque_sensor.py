@@ -1,10 +1,11 @@
 """JointTorqueSensor: the link-side joint torque tau_J = u - B qdd."""
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, MatrixGain
 
 
-class JointTorqueSensor(LeafSystem):
+class JointTorqueSensor(Diagram):
     """What Franka's link-side joint torque sensors measure, with a rigid drive.
 
     The rotor obeys B qdd = u - tau_J and the link M_link(q) qdd + h =
@@ -14,6 +15,11 @@ class JointTorqueSensor(LeafSystem):
 
     u the actuator torque the plant applies (its `net_actuation`), qdd the
     plant's generalized acceleration. With B = 0 (rigid drive model) tau_J = u.
+
+    Built of Drake's C++ primitives, u + (-diag(B)) qdd (an Adder and a
+    MatrixGain; the same rounding as u - B * qdd: the off-diagonal products are
+    exact zeros; only a non-finite qdd entry now spreads to every joint), so
+    that the closed loop makes no Python call for it.
 
     Input ports: `actuation` (n,), `generalized_acceleration` (n,).
     Output port: `joint_torque` (n,), N m. Direct feedthrough, no state.
@@ -30,12 +36,12 @@ class JointTorqueSensor(LeafSystem):
             index = int(np.flatnonzero(bad)[0])
             raise ValueError(f"reflected_inertia[{index}] = {inertia[index]} must be "
                              f"finite and >= 0 (kg m^2)")
-        self._inertia = inertia
         n = inertia.size
-        self._actuation_port = self.DeclareVectorInputPort("actuation", n)
-        self._acceleration_port = self.DeclareVectorInputPort("generalized_acceleration", n)
-        self.DeclareVectorOutputPort("joint_torque", n, self._calc_joint_torque)
-
-    def _calc_joint_torque(self, context, output):
-        output.SetFromVector(self._actuation_port.Eval(context)
-                             - self._inertia * self._acceleration_port.Eval(context))
+        builder = DiagramBuilder()
+        drive = builder.AddNamedSystem("drive_torque", MatrixGain(-np.diag(inertia)))
+        total = builder.AddNamedSystem("joint_torque", Adder(2, n))
+        builder.Connect(drive.get_output_port(), total.get_input_port(1))
+        builder.ExportInput(total.get_input_port(0), "actuation")
+        builder.ExportInput(drive.get_input_port(), "generalized_acceleration")
+        builder.ExportOutput(total.get_output_port(), "joint_torque")
+        builder.BuildInto(self)
