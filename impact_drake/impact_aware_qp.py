@@ -261,7 +261,7 @@ class ImpactAwareQp:
         w, k = c.weights, c.task_gains
         self._weights = w
         # The task cost (eq. 5) in the tool frame's 6 rows [J_w; J] (see
-        # _task_cost): per-row weights 2 w, gains on J v and the targets' gains.
+        # _numpy_task_cost): per-row weights 2 w, gains on J v and the targets' gains.
         self._row_weights = np.repeat([2.0 * w["orientation"], 2.0 * w["contact_velocity"]], 3)
         self._row_weights_column = self._row_weights[:, None]
         self._row_velocity_gains = np.repeat(
@@ -296,6 +296,7 @@ class ImpactAwareQp:
         from impact_drake.impact import compiled  # compiles or loads numba's cache once
         self._compiled_block = (c.impact_aware and c.robust and not c.centroidal_constraints
                                 and self._parameters.inverse_inertia == "crb")
+        self._compiled_h, self._compiled_g = np.zeros(self.n), np.zeros(self.n)
         if self._compiled_block:
             n, num_vertices = self.n, 2 * self._K.shape[1]
             self._compiled_E = np.zeros((2 * n, num_vertices))
@@ -340,59 +341,72 @@ class ImpactAwareQp:
     def _plan(self, q, v, now, retract_start):
         """Kinematics at (q, v) and the program's coefficients for this tick,
         written into the arrays the program is updated from."""
-        c, dt, n = self._config, self.dt, self.n
+        c, n = self._config, self.n
         plant, ctx = self._plant, self._plant_context
         plant.SetPositions(ctx, self._instance, q)
         plant.SetVelocities(ctx, self._instance, v)
         point, tool = self._impact_model.CalcFromContextWithFrame(ctx, self._tool_frame)
-        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)  # C v - tau_g
-        plan = _Plan(point=point, h=h)
-        J_n = self._normal @ point.J
-        plan.c0, plan.g = rows.normal_velocity_prediction(
-            J_n, v, self._normal @ point.Jdot_v, dt)
-        distance = self._normal @ (point.contact_point_W - self._wall_point)
+        # h = C v - tau_g from these two.
+        bias_term, gravity = plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
+        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
+        v_target = self._target_velocity(now, retract_start)
+        plan = (self._compiled_plan if self._kernels is not None else self._numpy_plan)(
+            point, tool, bias_term, gravity, e_R, v_target, q, v)
         plan.aware = aware = bool(c.impact_aware and retract_start < 0
-                                  and distance <= c.aware_distance)
-        self._task_cost(tool, q, v, self._target_velocity(now, retract_start), aware)
+                                  and plan.distance <= c.aware_distance)
+        self._b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
+        self._box_upper[n:] = np.inf if aware else 0.0
         A, lower, upper = self._A, self._lower, self._upper
-        A[:n, :n] = point.M  # torque limits (eq. 2): -tau_max <= M q_ddot + h <= tau_max
-        np.subtract(-self._effort, h, out=lower[:n])
-        np.subtract(self._effort, h, out=upper[:n])
         if aware:
             self._aware_rows(plan, v)
         elif self._aware_rows_written:
             A[n:] = 0.0
             lower[n:], upper[n:] = -np.inf, np.inf
         self._aware_rows_written = aware
-        bounds = self._acceleration_bounds
-        if self._kernels is not None:
-            self._kernels.joint_acceleration_bounds(
-                q, v, bounds.q_limit, bounds.v_limit, bounds.acceleration_limit,
-                bounds.two_a_b, bounds.dt, self._box_lower[:n], self._box_upper[:n])
-        else:
-            self._box_lower[:n], self._box_upper[:n] = bounds(q, v)
-        self._box_upper[n:] = np.inf if aware else 0.0
         return plan
 
-    def _task_cost(self, tool, q, v, v_target, aware):
+    def _numpy_plan(self, point, tool, bias_term, gravity, e_R, v_target, q, v):
+        """_plan's coefficients of every tick in numpy: the task cost (eq. 5),
+        the torque rows (eq. 2: -tau_max <= M q_ddot + h <= tau_max), the
+        acceleration box and v_n^- = c0 + g . q_ddot; returns the _Plan."""
+        n, dt = self.n, self.dt
+        plan = _Plan(point=point, h=bias_term - gravity)
+        plan.c0, plan.g = rows.normal_velocity_prediction(
+            self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
+        plan.distance = self._normal @ (point.contact_point_W - self._wall_point)
+        self._numpy_task_cost(tool, e_R, q, v, v_target)
+        self._A[:n, :n] = point.M
+        np.subtract(-self._effort, plan.h, out=self._lower[:n])
+        np.subtract(self._effort, plan.h, out=self._upper[:n])
+        self._box_lower[:n], self._box_upper[:n] = self._acceleration_bounds(q, v)
+        return plan
+
+    def _compiled_plan(self, point, tool, bias_term, gravity, e_R, v_target, q, v):
+        """_numpy_plan by compiled.tick_coefficients."""
+        n, k, bounds = self.n, self._config.task_gains, self._acceleration_bounds
+        plan = _Plan(point=point, h=self._compiled_h)
+        plan.g = self._compiled_g
+        plan.c0, plan.distance = self._kernels.tick_coefficients(
+            tool.J, tool.Jdot_v, e_R, v_target, q, v, self.q0, self._row_weights,
+            self._row_velocity_gains, k["orientation"], k["contact_velocity"],
+            k["posture_kp"], k["posture_kd"], self._weights["posture"], self._q_ddot_diagonal,
+            point.M, bias_term, gravity, self._effort, self._normal, point.contact_point_W,
+            self._wall_point, self.dt, bounds.q_limit, bounds.v_limit,
+            bounds.acceleration_limit, bounds.two_a_b,
+            self._Q[:n, :n], self._b[:n], self._A[:n, :n], self._lower[:n], self._upper[:n],
+            self._box_lower[:n], self._box_upper[:n], plan.h, plan.g)
+        return plan
+
+    def _numpy_task_cost(self, tool, e_R, q, v, v_target):
         """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5),
         with A_i = J (tool-tip velocity), J_w (orientation), I (posture), the
         first two as the tool frame's 6 rows J_6 = [J_w; J] with row weights
-        D = 2 diag(w_o, w_o, w_o, w_v, w_v, w_v):
+        D = 2 diag(w_o, w_o, w_o, w_v, w_v, w_v): writes Q's and b's q_ddot part,
 
           Q_qq = J_6^T D J_6 + 2 (w_r + w_p) I,  b_q = -J_6^T D r_6 - 2 w_p r_p,
           r_6 = [k_o^2 e_R - 2 k_o J_w v - Jdot_w v; K_v (v_target - J v) - Jdot v]."""
         k, n = self._config.task_gains, self.n
         J6, bias = tool.J, tool.Jdot_v
-        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        self._b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
-        if self._kernels is not None:
-            self._kernels.task_cost(
-                J6, bias, e_R, v_target, q, v, self.q0, self._row_weights,
-                self._row_velocity_gains, k["orientation"], k["contact_velocity"],
-                k["posture_kp"], k["posture_kd"], self._weights["posture"],
-                self._q_ddot_diagonal, self._Q[:n, :n], self._b[:n])
-            return
         targets = np.concatenate([k["orientation"]**2 * e_R,
                                   k["contact_velocity"] * v_target])
         r6 = targets - self._row_velocity_gains * (J6 @ v) - bias
@@ -400,8 +414,7 @@ class ImpactAwareQp:
         Q_qq = J6.T @ (self._row_weights_column * J6)
         Q_qq.flat[::n + 1] += self._q_ddot_diagonal
         self._Q[:n, :n] = Q_qq
-        b = self._b
-        b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
+        self._b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
 
     def _aware_rows(self, plan, v):
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and

@@ -247,3 +247,61 @@ def test_a_tick_from_plain_lists_is_the_tick_from_arrays(scene):
                          float(t["retract_start"]), t["warm_start"])
     assert from_lists.aware and from_lists.solved
     np.testing.assert_array_equal(from_lists.x, from_arrays.x)
+
+
+def test_tick_coefficients_is_the_numpy_plan_at_random_states():
+    """Every tick's coefficients in one kernel against the numpy functions:
+    the task cost kernel (held to eq. 5 above), the torque rows
+    (aware_constraints.torque_limit_rows, bit for bit), the acceleration box
+    (bit for bit), v_n^- = c0 + g . q_ddot (normal_velocity_prediction) and
+    the contact point's distance to the wall plane, into strided slices of
+    larger arrays as the program's are."""
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(21)
+    q_hi = np.array([2.9, 1.76, 2.9, -0.07, 2.9, 3.75, 2.9])
+    q_lo = np.array([-2.9, -1.76, -2.9, -3.07, -2.9, -0.02, -2.9])
+    v_hi = np.array([2.175] * 4 + [2.61] * 3)
+    bounds = rows.JointAccelerationBounds((q_lo, q_hi), (-v_hi, v_hi), 15.0, DT)
+    effort = np.array([87.0] * 4 + [12.0] * 3)
+    n, gains = N_JOINTS, (50.0, 40.0, 10.0, 6.0, 1.0, 2.0)
+    for _ in range(200):
+        J6, bias = rng.normal(size=(6, n)), rng.normal(size=6)
+        e_R, v_target = rng.normal(size=3), rng.normal(size=3)
+        q, v, q0 = rng.uniform(q_lo, q_hi), rng.normal(size=n), rng.normal(size=n)
+        L = rng.normal(size=(n, n))
+        M, bias_term, gravity = L @ L.T + np.eye(n), rng.normal(size=n), rng.normal(size=n)
+        normal = NORMAL if rng.uniform() < 0.5 else rng.normal(size=3) / np.sqrt(3.0)
+        p, p_wall = rng.normal(size=3), rng.normal(size=3)
+        weights, velocity_gains = rng.uniform(1.0, 100.0, 6), rng.uniform(1.0, 100.0, 6)
+        Q, b = np.full((n + 2, n + 2), np.nan), np.full(n + 2, np.nan)
+        A, lower, upper = np.full((n + 5, n + 2), np.nan), np.full(n + 5, np.nan), \
+            np.full(n + 5, np.nan)
+        box_lower, box_upper, h, g = (np.full(n + 1, np.nan) for _ in range(4))
+        c0, distance = compiled.tick_coefficients(
+            J6, bias, e_R, v_target, q, v, q0, weights, velocity_gains, *gains,
+            M, bias_term, gravity, effort, normal, p, p_wall, DT, bounds.q_limit,
+            bounds.v_limit, bounds.acceleration_limit, bounds.two_a_b,
+            Q[:n, :n], b[:n], A[:n, :n], lower[:n], upper[:n], box_lower[:n],
+            box_upper[:n], h[:n], g[:n])
+        Q_task, b_task = np.empty((n, n)), np.empty(n)
+        compiled.task_cost(J6, bias, e_R, v_target, q, v, q0, weights, velocity_gains,
+                           *gains, Q_task, b_task)
+        np.testing.assert_array_equal(Q[:n, :n], Q_task)
+        np.testing.assert_array_equal(b[:n], b_task)
+        torque = rows.torque_limit_rows(M, bias_term - gravity, effort, 0)
+        np.testing.assert_array_equal(h[:n], bias_term - gravity)
+        np.testing.assert_array_equal(A[:n, :n], torque.A)
+        np.testing.assert_array_equal(lower[:n], torque.lower)
+        np.testing.assert_array_equal(upper[:n], torque.upper)
+        expected_box = bounds(q, v)
+        np.testing.assert_array_equal(box_lower[:n], expected_box[0])
+        np.testing.assert_array_equal(box_upper[:n], expected_box[1])
+        expected_c0, expected_g = rows.normal_velocity_prediction(
+            normal @ J6[3:], v, normal @ bias[3:], DT)
+        assert c0 == pytest.approx(expected_c0, rel=RTOL, abs=ATOL)
+        np.testing.assert_allclose(g[:n], expected_g, rtol=RTOL, atol=ATOL)
+        assert distance == pytest.approx(normal @ (p - p_wall), rel=RTOL, abs=ATOL)
+        # Nothing is written outside the slices.
+        for array in (Q[n:], Q[:, n:], b[n:], A[n:], A[:, n:], lower[n:], upper[n:],
+                      box_lower[n:], box_upper[n:], h[n:], g[n:]):
+            assert np.isnan(array).all()

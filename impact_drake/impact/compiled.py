@@ -1,6 +1,7 @@
-"""Compiled (numba) twins of the impact-aware QP tick's numpy math: the task
-cost and the joint acceleration box of every tick, and the robust form's aware
-block and vertex extremes.
+"""Compiled (numba) twins of the impact-aware QP tick's numpy math: every
+tick's coefficients (tick_coefficients: the task cost, the torque rows, the
+joint acceleration box, the normal-velocity prediction), and the robust form's
+aware block and vertex extremes.
 
 `ImpactAwareQp` (impact_drake.impact_aware_qp) uses them when numba is
 installed (the `fast` extra) and `controller.compiled` is true; the numpy
@@ -186,7 +187,7 @@ def joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_
 def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
               orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
               q_ddot_diagonal, Q, b):
-    """ImpactAwareQp._task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
+    """ImpactAwareQp._numpy_task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
     rows J_6 = [J_w; J]): Q_qq = J_6^T D J_6 + diagonal I, b_q = -J_6^T D r_6
     - 2 w_p r_p, r_6 = [k_o^2 e_R; K_v v_target] - gains J_6 v - Jdot_6 v,
     r_p = kp (q0 - q) - kd v."""
@@ -208,3 +209,44 @@ def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains
         for r in range(6):
             total += J6[r, i] * weighted[r]
         b[i] = -total - 2.0 * posture_weight * (posture_kp * (q0[i] - q[i]) - posture_kd * v[i])
+
+
+
+@numba.njit(numba.types.UniTuple(numba.float64, 2)(
+    _R2, _R1, _R1, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64, numba.float64, numba.float64,
+    numba.float64, numba.float64, numba.float64,
+    _R2, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64, _R2, _R2, numba.float64,
+    numba.float64, _F2, _F1, _F2, _F1, _F1, _F1, _F1, _F1, _F1), cache=True)
+def tick_coefficients(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
+                      orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
+                      q_ddot_diagonal,
+                      M, bias_term, gravity, effort, normal, contact_point, wall_point, dt,
+                      q_limit, v_limit, acceleration_limit, two_a_b,
+                      Q, b, A, lower, upper, box_lower, box_upper, h, g):
+    """ImpactAwareQp._numpy_plan's coefficients of every tick in one call:
+    task_cost (eq. 5) into Q, b; h = C v - tau_g (`bias_term` - `gravity`);
+    the torque rows (eq. 2), M q_ddot within [-effort - h, effort - h], into A,
+    lower, upper; joint_acceleration_bounds into the box; and g = dt J_n of
+    aware_constraints.normal_velocity_prediction (J_n = n^T J, J and Jdot v
+    the translational rows of J6 and `bias`). Returns (c0, distance): c0 =
+    J_n v + dt n.Jdot v, and the contact point's distance n.(p - p_wall)."""
+    n = len(q)
+    task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
+              orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
+              q_ddot_diagonal, Q, b)
+    joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_b, dt,
+                              box_lower, box_upper)
+    J_n_v = 0.0
+    for i in range(n):
+        h[i] = bias_term[i] - gravity[i]
+        lower[i], upper[i] = -effort[i] - h[i], effort[i] - h[i]
+        for j in range(n):
+            A[i, j] = M[i, j]
+        J_n = normal[0] * J6[3, i] + normal[1] * J6[4, i] + normal[2] * J6[5, i]
+        J_n_v += J_n * v[i]
+        g[i] = dt * J_n
+    normal_bias = normal[0] * bias[3] + normal[1] * bias[4] + normal[2] * bias[5]
+    distance = 0.0
+    for r in range(3):
+        distance += normal[r] * (contact_point[r] - wall_point[r])
+    return J_n_v + dt * normal_bias, distance
