@@ -57,13 +57,18 @@ SLACK_SCALE = 0.03
 #: check_dualgap off: OSQP 1.x also stops only once the duality gap is within
 #: eps; on the aware ticks it kept iterating long after both residuals were
 #: 1e-9 / 3e-7 (every aware tick of the recorded run took 750 iterations).
-#: eps 1e-6 with the slack in SLACK_SCALE units: 100 iterations on the recorded
-#: aware ticks (median; max 800), q_ddot within 8.7e-5 of DAQP's exact
-#: solution (tests/test_impact_aware_qp_recorded.py); eps 3e-6 took as many
-#: and ended 2.0e-4 away. Drake's OsqpSolver warm-starts x from the initial
-#: guess but not the duals (osqp_warm_start(solver, x, nullptr) in
-#: solvers/osqp_solver.cc), and sets OSQP up anew on every Solve.
-OSQP_SETTINGS = (("eps_abs", 1e-6), ("eps_rel", 1e-6), ("max_iter", 4000), ("rho", 1e-3),
+#: eps 1e-7 with the slack in SLACK_SCALE units and the robust form's rows of
+#: eqs. 30-32 merged into one (aware_constraints.approach_speed_row): 125
+#: iterations on the aware ticks of experiment1's approach (median; max 525),
+#: q_ddot within 5.8e-5 of DAQP's exact solution; with eps 1e-6, 8.0e-4. The
+#: unmerged rows took 100 (max 800) at eps 1e-6, 8.7e-5 away.
+#: eps_prim_inf 1e-7 (default 1e-5): with the merged row, OSQP declared 2 of
+#: those ticks primal infeasible, both with the slack active.
+#: Drake's OsqpSolver warm-starts x from the initial guess but not the duals
+#: (osqp_warm_start(solver, x, nullptr) in solvers/osqp_solver.cc), and sets
+#: OSQP up anew on every Solve.
+OSQP_SETTINGS = (("eps_abs", 1e-7), ("eps_rel", 1e-7), ("eps_prim_inf", 1e-7),
+                 ("max_iter", 4000), ("rho", 1e-3),
                  ("adaptive_rho", 0), ("polishing", 0), ("check_dualgap", 0))
 
 
@@ -226,7 +231,9 @@ class ImpactAwareQp:
             np.full(self._num_x, -np.inf), np.full(self._num_x, np.inf), x)
         # Rows: torque limits (n), then the aware block.
         centroidal = 5 if c.centroidal_constraints else 0
-        aware_rows = 2 * (2 * n + centroidal) if c.robust else 2 + 2 * n + centroidal
+        # The robust form: eq. 29's vertex rows (2 n) and eqs. 30-32's merged
+        # into one (aware_constraints.robust_form_rows).
+        aware_rows = 2 * n + 1 if c.robust else 2 + 2 * n + centroidal
         num_rows = n + aware_rows
         self._rows = prog.AddLinearConstraint(
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
@@ -241,7 +248,7 @@ class ImpactAwareQp:
         self._box_upper = np.zeros(self._num_x)  # <= 0 while the aware rows are off
         self._aware_rows_written = False
         self._kernels = self._load_kernels()
-        # The robust form's rows are written in place (vertex_form_rows' `out`).
+        # The robust form's rows are written in place (robust_form_rows' `out`).
         self._aware_block = rows.LinearRows(
             self._A[n:, :n], self._lower[n:], self._upper[n:], np.empty(aware_rows))
         # The aware maps of eqs. 29-32 stacked into one template (eqs. 26-28),
@@ -453,9 +460,8 @@ class ImpactAwareQp:
         if c.robust:
             E = J_Delta @ C
             plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
-            block = rows.vertex_form_rows(d, self._maps_d_qdd, E, plan.c0, plan.g,
-                                          self._maps_lower, self._maps_upper, 0,
-                                          out=self._aware_block)
+            block = rows.robust_form_rows(d, E, plan.c0, plan.g, self._maps_lower,
+                                          self._maps_upper, self.dt, out=self._aware_block)
         else:
             plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
             planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,

@@ -167,6 +167,49 @@ def test_vertex_form_is_the_template_at_every_vertex():
     assert agree[True] > 10 and agree[False] > 10
 
 
+def test_approach_speed_row_is_the_vertex_rows_of_eqs_30_32():
+    """The merged row admits exactly the q_ddot the 2 m vertex rows (d_qdd = 0)
+    admit, for any sign of the approach speed, with d != 0 (eqs. 31-32) and
+    rows whose extremes have either sign or are zero."""
+    rng = np.random.default_rng(4)
+    m, agree = 9, {True: 0, False: 0}
+    for _ in range(100):
+        E = rng.normal(size=(m, 16)) * rng.uniform(0.5, 200.0)
+        E[0] = np.abs(E[0])   # a row whose vertex jumps are all positive
+        E[1] = -np.abs(E[1])  # and one all negative
+        E[2] = 0.0            # a quantity the impact does not change
+        d = rng.normal(size=m) * 0.1
+        limit = np.abs(d) + rng.uniform(0.5, 20.0, m)
+        c0, g = float(rng.uniform(-0.3, 0.1)), rng.normal(size=N_JOINTS) * DT
+        full = rows.vertex_form_rows(d, np.zeros((m, N_JOINTS)), E, c0, g, -limit, limit, 0)
+        merged = rows.approach_speed_row(d, E, c0, g, -limit, limit)
+        assert merged.A.shape == (1, N_JOINTS)
+        np.testing.assert_array_equal(merged.normal_velocity_coefficient, [1.0])
+        for _ in range(50):
+            qdd = rng.normal(size=N_JOINTS) * 10.0 ** rng.uniform(1.0, 4.0)
+            margin = np.concatenate([full.A @ qdd - full.lower, full.upper - full.A @ qdd])
+            if np.min(np.abs(margin)) < 1e-9:
+                continue  # on a boundary: rounding decides
+            verdict = satisfied(full, qdd, tol=0.0)
+            assert satisfied(merged, qdd, tol=0.0) == verdict
+            agree[verdict] += 1
+    assert agree[True] > 100 and agree[False] > 100
+
+
+@pytest.mark.parametrize("change", ["empty interval", "zero jump out of bounds", "nan"])
+def test_approach_speed_row_refuses_bounds_no_speed_meets(change):
+    E, d, limit = np.ones((2, 4)), np.zeros(2), np.ones(2)
+    lower, upper = -limit, limit.copy()
+    if change == "empty interval":  # s <= -1 and s >= 1 on one row
+        lower, upper = np.array([1.0, -1.0]), np.array([-1.0, 1.0])
+    elif change == "zero jump out of bounds":
+        E[0], d[0] = 0.0, 2.0
+    else:
+        E[1, 2] = np.nan
+    with pytest.raises(ValueError, match="admit no approach speed"):
+        rows.approach_speed_row(d, E, -0.1, np.ones(N_JOINTS) * DT, lower, upper)
+
+
 def test_lambda_form_is_eq_29_for_one_impulse():
     """Eq. 29 written out: -v_max <= q_dot + dt q_ddot + J^T (J J^T)^-1 W K lambda
     <= v_max, against the rows' verdict on random (q_ddot, lambda) near the

@@ -45,17 +45,16 @@ def numpy_block(J, mass, inertia, r, K, v, c0, g, lower_maps, upper_maps):
     C = vertex_coefficients(W, NORMAL, K, RESTITUTION).T
     J_dq = task_space_jump_map(J, W)
     E = np.vstack([J_dq, J.T * PEAK]) @ C
-    d_qdd = np.vstack([DT * np.eye(N_JOINTS), np.zeros((N_JOINTS, N_JOINTS))])
     d = np.concatenate([v, np.zeros(N_JOINTS)])
-    return rows.vertex_form_rows(d, d_qdd, E, c0, g, lower_maps, upper_maps, 0), E, W, J_dq
+    return rows.robust_form_rows(d, E, c0, g, lower_maps, upper_maps, DT), E, W, J_dq
 
 
 def compiled_block(J, mass, inertia, r, K, v, c0, g, lower_maps, upper_maps):
     from impact_drake.impact import compiled
-    m = 2 * N_JOINTS
-    out = rows.LinearRows(np.full((2 * m, N_JOINTS), np.nan), np.full(2 * m, np.nan),
-                          np.full(2 * m, np.nan), np.full(2 * m, np.nan))
-    E, W, J_dq = np.full((m, 2 * K.shape[1]), np.nan), np.full((3, 3), np.nan), \
+    m = 2 * N_JOINTS + 1  # eq. 29's vertex rows and eq. 30's approach-speed row
+    out = rows.LinearRows(np.full((m, N_JOINTS), np.nan), np.full(m, np.nan),
+                          np.full(m, np.nan), np.full(m, np.nan))
+    E, W, J_dq = np.full((2 * N_JOINTS, 2 * K.shape[1]), np.nan), np.full((3, 3), np.nan), \
         np.full((N_JOINTS, 3), np.nan)
     status = compiled.robust_aware_block(
         J, mass, inertia, r, NORMAL, K, 1.0 + np.array(RESTITUTION), PEAK, v, DT,
@@ -101,7 +100,8 @@ def test_vertex_extremes_pair_is_vertex_extremes():
 def test_the_kernel_refuses_what_the_numpy_path_must_decide():
     """Each check returns its code instead of writing a block: a
     non-positive-definite inertia, a ray that never reaches the planes (n^T W
-    k <= 0) and a J J^T whose cheap conditioning bound exceeds 1e8."""
+    k <= 0), a J J^T whose cheap conditioning bound exceeds 1e8, and torque
+    bounds no approach speed meets (joint 1 without a lever, bound -1 N m)."""
     from impact_drake.impact import compiled
     rng = np.random.default_rng(11)
     K = friction_cone_generators(NORMAL, None, 0.3, 8, "outer")
@@ -111,6 +111,9 @@ def test_the_kernel_refuses_what_the_numpy_path_must_decide():
         compiled.INERTIA_NOT_POSITIVE: dict(inertia=-inertia),
         compiled.RAY_NOT_REACHING: dict(K=-K),
         compiled.JACOBIAN_BOUND_EXCEEDED: dict(J=np.vstack([J[:2], J[1] * (1 + 1e-9)])),
+        compiled.NO_APPROACH_SPEED: dict(J=np.hstack([np.zeros((3, 1)), J[:, 1:]]),
+                                         upper_maps=np.where(np.arange(2 * N_JOINTS)
+                                                             == N_JOINTS, -1.0, limits)),
     }
     for code, change in cases.items():
         args = dict(J=J, mass=mass, inertia=inertia, r=r, K=K, v=v, c0=-0.1, g=g,

@@ -4,7 +4,13 @@ work on the tick): at each recorded input the program gives the recorded
 output to 1e-9, in the robust and the lambda form, with OSQP and DAQP; and on
 the 104 recorded ticks of the robust DAQP run (approach, aware constraints
 with and without slack, detection, retract) OSQP solves the same program to
-its tolerance."""
+its tolerance.
+
+The robust form's rows of eq. 30 are now merged into one approach-speed row
+(aware_constraints.robust_form_rows): the same feasible set, so DAQP's
+solution is the recorded one (the slack entry to 1e-8 relative: 1.5e-9
+seen), while OSQP's iterates depend on the rows, so its robust ticks are held
+to its tolerance instead."""
 
 import dataclasses
 from pathlib import Path
@@ -83,18 +89,32 @@ def test_the_program_gives_the_recorded_ticks(scene, recorded, case, monkeypatch
     recorded_ticks = ticks(recorded, case)
     assert any(t["aware"] for t in recorded_ticks)
     assert any(t["retract_start"] >= 0 for t in recorded_ticks)
+    # Tolerances of q_ddot and what follows from it, of the slack entry sigma / dt
+    # (relative, absolute), of v_n^- and of the predictions: exact, or OSQP's on
+    # the merged robust rows (eps 1e-5: 3.0e-4 rad/s^2, sigma / dt 2.5e-6 near
+    # 0 and 6.6e-6 relative above 1, 3.6e-8 m/s and 4.9e-5 seen).
+    exact = case != "robust_osqp"
+    qdd_tol, slack_tol, speed_tol, prediction_tol = (
+        (ATOL, (1e-8 if form == "robust" else RTOL, ATOL), ATOL, ATOL) if exact
+        else (1e-3, (1e-4, 1e-5), 1e-6, 1e-4))
     for t in recorded_ticks:
         result = qp.Step(t["q"], t["v"], float(t["now"]), float(t["retract_start"]),
                          t["warm_start"])
         where = f"{case} at t = {float(t['now']):.3f} s"
         assert (result.solved, result.aware) == (bool(t["solved"]), bool(t["aware"])), where
-        for field in ("x", "q_next", "v_next", "expected_torque"):
-            np.testing.assert_allclose(getattr(result, field), t[field], rtol=RTOL, atol=ATOL,
-                                       err_msg=f"{field}, {where}")
+        x, expected_x = result.x, t["x"]
+        if form == "robust":  # the slack entry, last
+            np.testing.assert_allclose(x[-1], expected_x[-1], rtol=slack_tol[0],
+                                       atol=slack_tol[1], err_msg=f"slack, {where}")
+            x, expected_x = x[:-1], expected_x[:-1]
+        np.testing.assert_allclose(x, expected_x, rtol=RTOL, atol=qdd_tol, err_msg=where)
+        for field in ("q_next", "v_next", "expected_torque"):
+            np.testing.assert_allclose(getattr(result, field), t[field], rtol=RTOL,
+                                       atol=qdd_tol, err_msg=f"{field}, {where}")
         assert result.normal_velocity == pytest.approx(t["normal_velocity"], rel=RTOL,
-                                                       abs=ATOL), where
+                                                       abs=speed_tol), where
         np.testing.assert_allclose(flat(result.predictions), t["predictions"], rtol=RTOL,
-                                   atol=ATOL, err_msg=f"predictions, {where}")
+                                   atol=prediction_tol, err_msg=f"predictions, {where}")
 
 
 def test_the_slack_unit_leaves_the_exact_solution_unchanged(scene, recorded):

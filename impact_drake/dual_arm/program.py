@@ -5,7 +5,7 @@ ImpactAwareQp (impact_aware_qp.py) plans one arm against one wall; here one
 program holds both arms (14 joints), so that a synchronisation task can couple
 them. The math is the same: the impulse polyhedron's vertices
 (impact.polyhedron.vertex_coefficients), the robust vertex form of eqs. 29-30
-(impact.aware_constraints.vertex_form_rows) for each arm independently, as the
+(impact.aware_constraints.robust_form_rows) for each arm independently, as the
 paper formulates them (Sec. 6.2.2), the normal-velocity slack and the joint
 limits of aware_constraints.
 
@@ -137,14 +137,13 @@ class DualArmImpactAwareQp:
         x = prog.NewContinuousVariables(m, "x")
         self._cost = prog.AddQuadraticCost(np.eye(m), np.zeros(m), x, is_convex=True)
         self._box = prog.AddBoundingBoxConstraint(np.full(m, -np.inf), np.full(m, np.inf), x)
-        self._rows_per_arm = 4 * 7  # the vertex form: 2 x (eq. 29 + eq. 30) rows
+        self._rows_per_arm = 2 * 7 + 1  # the robust form of eqs. 29-30 (robust_form_rows)
         num_rows = n + len(self._arms) * self._rows_per_arm
         self._A = np.zeros((num_rows, m))
         self._lower = np.full(num_rows, -np.inf)
         self._upper = np.full(num_rows, np.inf)
         self._rows = prog.AddLinearConstraint(self._A, self._lower, self._upper, x)
         self._prog = prog
-        self._d_qdd = np.vstack([self.dt * np.eye(7), np.zeros((7, 7))])
         c = self._config
         if c.solver == "osqp":
             self._solver = OsqpSolver()
@@ -291,9 +290,8 @@ class DualArmImpactAwareQp:
         E = J_Delta @ C
         (v_lo, v_hi) = (self._velocity_limits[0][idx], self._velocity_limits[1][idx])
         d = np.concatenate([v[idx], np.zeros(7)])
-        block = rows.vertex_form_rows(d, self._d_qdd, E, c0, g,
-                                      np.concatenate([v_lo, -self._torque_bounds]),
-                                      np.concatenate([v_hi, self._torque_bounds]), 0)
+        block = rows.robust_form_rows(d, E, c0, g, np.concatenate([v_lo, -self._torque_bounds]),
+                                      np.concatenate([v_hi, self._torque_bounds]), self.dt)
         return block, E
 
     def _solve(self, warm_start):

@@ -25,7 +25,8 @@ MAX_CONDITION = 1e8
 
 #: Return codes of robust_aware_block: 0 written; otherwise nothing is
 #: guaranteed and the caller runs the numpy path (which raises or decides).
-OK, INERTIA_NOT_POSITIVE, RAY_NOT_REACHING, JACOBIAN_BOUND_EXCEEDED = 0, 1, 2, 3
+OK, INERTIA_NOT_POSITIVE, RAY_NOT_REACHING, JACOBIAN_BOUND_EXCEEDED, NO_APPROACH_SPEED = \
+    0, 1, 2, 3, 4
 
 _F1 = numba.float64[:]
 _F2 = numba.float64[:, :]
@@ -63,10 +64,11 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
       W = inverse_inertia.rigid_body_inverse_inertia_unchecked (eq. 20),
       C = polyhedron.vertex_coefficients (eqs. 10-12; `scales` = 1 + c_lo, 1 + c_hi),
       J_dq = predictions.task_space_jump_map (eq. 17), E = [J_dq; J^T a / dt] C^T,
-      rows = aware_constraints.vertex_form_rows(d = [v; 0], d_qdd = [dt I; 0]).
+      rows = aware_constraints.robust_form_rows(d = [v; 0]): eq. 29's vertex
+        rows and eq. 30's merged into one approach-speed row.
 
-    Writes A (2 m x n), lower, upper, coefficient (2 m), E (m x 2N), W, J_dq
-    (n x 3); m = 2 n; `lower_maps`, `upper_maps` (m) the bounds of eqs. 37, 30.
+    Writes A (2 n + 1 x n), lower, upper, coefficient (2 n + 1), E (2 n x 2N),
+    W, J_dq (n x 3); `lower_maps`, `upper_maps` (2 n) the bounds of eqs. 37, 30.
     Returns OK, or the code of the first check that fails (nothing complete).
     """
     n, num_generators = J.shape[1], K.shape[1]
@@ -127,20 +129,38 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
                          + J_dq[col, 2] * C[2, j])
             E[n + col, j] = (J[0, col] * peak * C[0, j] + J[1, col] * peak * C[1, j]
                              + J[2, col] * peak * C[2, j])
-    m = 2 * n
-    for i in range(m):
+    for i in range(n):  # eq. 29's vertex rows: the max row i, the min row n + i
         e_max, e_min = E[i, 0], E[i, 0]
         for j in range(1, E.shape[1]):
             e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
         for col in range(n):
-            d_qdd = dt if col == i else 0.0  # eq. 29's dt I (i < n); eq. 30's 0
+            d_qdd = dt if col == i else 0.0
             A[i, col] = d_qdd - e_max * g[col]
-            A[m + i, col] = d_qdd - e_min * g[col]
-        d = v[i] if i < n else 0.0
-        lower[i], upper[m + i] = -np.inf, np.inf
-        upper[i] = upper_maps[i] - d + e_max * c0
-        lower[m + i] = lower_maps[i] - d + e_min * c0
-        coefficient[i], coefficient[m + i] = -e_max, -e_min
+            A[n + i, col] = d_qdd - e_min * g[col]
+        lower[i], upper[n + i] = -np.inf, np.inf
+        upper[i] = upper_maps[i] - v[i] + e_max * c0
+        lower[n + i] = lower_maps[i] - v[i] + e_min * c0
+        coefficient[i], coefficient[n + i] = -e_max, -e_min
+    # Eq. 30's rows (d = 0) as e s <= r in the approach speed s: one interval.
+    s_lo, s_hi = -np.inf, np.inf
+    for i in range(n, 2 * n):
+        e_max, e_min = E[i, 0], E[i, 0]
+        for j in range(1, E.shape[1]):
+            e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
+        for e, r in ((e_max, upper_maps[i] - 0.0), (-e_min, -(lower_maps[i] - 0.0))):
+            if e != e or r != r:  # NaN: the numpy path raises
+                return NO_APPROACH_SPEED
+            if e > 0.0:
+                s_hi = min(s_hi, r / e)
+            elif e < 0.0:
+                s_lo = max(s_lo, r / e)
+            elif r < 0.0:
+                return NO_APPROACH_SPEED
+    if not s_lo <= s_hi:
+        return NO_APPROACH_SPEED
+    for col in range(n):
+        A[2 * n, col] = g[col]
+    lower[2 * n], upper[2 * n], coefficient[2 * n] = -s_hi - c0, -s_lo - c0, 1.0
     return OK
 
 
