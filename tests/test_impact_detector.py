@@ -23,8 +23,10 @@ def _step(detector, context, time, force=(0, 0, 0), tau=None, tau_ref=None):
     detector.GetInputPort("reference_torque").FixValue(
         context, np.zeros(7) if tau_ref is None else np.asarray(tau_ref, float))
     advance_one_tick(detector, context, time)
-    return (detector.GetOutputPort("impact_detected").Eval(context)[0],
-            detector.GetOutputPort("impact_time").Eval(context)[0])
+    detected = detector.GetOutputPort("impact_detected").Eval(context)[0]
+    # The latch's own state group (the `impact_detected` port) is impact_state's row 0.
+    assert detected == detector.GetOutputPort("impact_state").Eval(context)[0]
+    return detected, detector.GetOutputPort("impact_time").Eval(context)[0]
 
 
 def test_force_rule_fires_above_threshold_and_latches():

@@ -69,10 +69,13 @@ class ImpactDetector(LeafSystem):
         self._reference_port = self.DeclareVectorInputPort("reference_torque", num_joints)
         self._state = self.DeclareDiscreteState(
             BasicVector([0.0, -1.0, -1.0, -1.0, 0.0, -1.0, -1.0]))
+        # The latch again, in its own group: `impact_detected` is then a state
+        # output port, which the controllers evaluate every tick without a
+        # Python call.
+        self._latch = self.DeclareDiscreteState(BasicVector([0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("impact_state", self._state)
-        self.DeclareVectorOutputPort("impact_detected", 1, self._calc_detected,
-                                     {self.discrete_state_ticket(self._state)})
+        self.DeclareStateOutputPort("impact_detected", self._latch)
         self.DeclareVectorOutputPort("impact_time", 1, self._calc_time,
                                      {self.discrete_state_ticket(self._state)})
 
@@ -124,6 +127,7 @@ class ImpactDetector(LeafSystem):
                 if rule in self._rules and firing[rule]:
                     state[self._DETECTED], state[self._DETECTION_TIME] = 1.0, time
                     state[self._DETECTION_RULE] = code
+                    discrete_state.set_value(self._latch, np.ones(1))
                     break
         discrete_state.set_value(self._state, state)
 
@@ -149,10 +153,6 @@ class ImpactDetector(LeafSystem):
         """The latched detection time (s) in `context` (this system's); -1
         before an impact is detected (the `impact_time` output)."""
         return float(context.get_discrete_state(self._state).get_value()[self._DETECTION_TIME])
-
-    def _calc_detected(self, context, output):
-        state = context.get_discrete_state(self._state).get_value()
-        output.SetAtIndex(0, state[self._DETECTED])
 
     def _calc_time(self, context, output):
         output.SetAtIndex(0, self.GetDetectionTime(context))
