@@ -2,13 +2,13 @@
 on plain arrays, without a Context. ImpactAwareQpController wraps it in Drake state."""
 
 import dataclasses
-import importlib.util
 
 import numpy as np
 from pydrake.solvers import (
     ClarabelSolver, DaqpSolver, MathematicalProgram, MathematicalProgramResult, OsqpSolver,
     SolverOptions)
 
+from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.linalg import skew, unit_vector
@@ -23,8 +23,6 @@ OSQP_SUCCESS = (1, 2)
 
 SOLVERS = ("osqp", "daqp", "clarabel")
 
-#: Whether impact_drake.impact.compiled (numba) can be imported.
-COMPILED_KERNELS_AVAILABLE = importlib.util.find_spec("numba") is not None
 TASKS = ("contact_velocity", "orientation", "posture", "regularization")
 GAINS = ("contact_velocity", "orientation", "posture_kp", "posture_kd")
 
@@ -190,6 +188,7 @@ class ImpactAwareQp:
             self._position_limits, self._velocity_limits, config.acceleration_limit, self.dt)
         plant.SetPositions(self._plant_context, model_instance, self.q0)
         self._R_WT0 = tool_frame.CalcPoseInWorld(self._plant_context).rotation()
+        self._R_WT0_matrix = self._R_WT0.matrix()
         #: The expected torque at rest: the model's gravity torque at q0.
         self.rest_torque = -plant.CalcGravityGeneralizedForces(self._plant_context)
         self._build_program()
@@ -355,10 +354,9 @@ class ImpactAwareQp:
         point, tool = self._impact_model.CalcFromContextWithFrame(ctx, self._tool_frame)
         # h = C v - tau_g from these two.
         bias_term, gravity = plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
-        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
         v_target = self._target_velocity(now, retract_start)
         plan = (self._compiled_plan if self._kernels is not None else self._numpy_plan)(
-            point, tool, bias_term, gravity, e_R, v_target, q, v)
+            point, tool, bias_term, gravity, v_target, q, v)
         plan.aware = aware = bool(c.impact_aware and retract_start < 0
                                   and plan.distance <= c.aware_distance)
         self._b[n + self._num_lambda:] = SLACK_COST * SLACK_SCALE if aware else 0.0
@@ -372,7 +370,7 @@ class ImpactAwareQp:
         self._aware_rows_written = aware
         return plan
 
-    def _numpy_plan(self, point, tool, bias_term, gravity, e_R, v_target, q, v):
+    def _numpy_plan(self, point, tool, bias_term, gravity, v_target, q, v):
         """_plan's coefficients of every tick in numpy: the task cost (eq. 5),
         the torque rows (eq. 2: -tau_max <= M q_ddot + h <= tau_max), the
         acceleration box and v_n^- = c0 + g . q_ddot; returns the _Plan."""
@@ -381,6 +379,7 @@ class ImpactAwareQp:
         plan.c0, plan.g = rows.normal_velocity_prediction(
             self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
         plan.distance = self._normal @ (point.contact_point_W - self._wall_point)
+        e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
         self._numpy_task_cost(tool, e_R, q, v, v_target)
         self._A[:n, :n] = point.M
         np.subtract(-self._effort, plan.h, out=self._lower[:n])
@@ -388,13 +387,14 @@ class ImpactAwareQp:
         self._box_lower[:n], self._box_upper[:n] = self._acceleration_bounds(q, v)
         return plan
 
-    def _compiled_plan(self, point, tool, bias_term, gravity, e_R, v_target, q, v):
+    def _compiled_plan(self, point, tool, bias_term, gravity, v_target, q, v):
         """_numpy_plan by compiled.tick_coefficients."""
         n, k, bounds = self.n, self._config.task_gains, self._acceleration_bounds
         plan = _Plan(point=point, h=self._compiled_h)
         plan.g = self._compiled_g
         plan.c0, plan.distance = self._kernels.tick_coefficients(
-            tool.J, tool.Jdot_v, e_R, v_target, q, v, self.q0, self._row_weights,
+            tool.J, tool.Jdot_v, self._R_WT0_matrix, tool.X_WF.rotation().matrix(), v_target,
+            q, v, self.q0, self._row_weights,
             self._row_velocity_gains, k["orientation"], k["contact_velocity"],
             k["posture_kp"], k["posture_kd"], self._weights["posture"], self._q_ddot_diagonal,
             point.M, bias_term, gravity, self._effort, self._normal, point.contact_point_W,

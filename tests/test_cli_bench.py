@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from impact_drake import impact_aware_qp
+from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.cli import main
 from impact_drake.paths import DIAGRAMS_DIR
 
@@ -40,7 +40,7 @@ def test_json_has_every_figure(capsys):
         figures["controller_step_us_median"]
     assert figures["solvers"]["osqp"]["real_time_factor"] == figures["real_time_factor"]
     # With numba, the scenario's solver again on numpy alone.
-    assert figures["compiled_kernels"] == impact_aware_qp.COMPILED_KERNELS_AVAILABLE
+    assert figures["compiled_kernels"] == COMPILED_KERNELS_AVAILABLE
     if figures["compiled_kernels"]:
         assert figures["numpy_path"]["qp_failures"] == 0
         assert figures["numpy_path"]["controller_step_us_median"] > 0

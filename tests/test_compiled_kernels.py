@@ -7,21 +7,24 @@ import dataclasses
 
 import numpy as np
 import pytest
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RotationMatrix
 
-from impact_drake import impact_aware_qp
+from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
 from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_aware_qp import ImpactAwareQp
 from impact_drake.paths import DIAGRAMS_DIR
+from impact_drake.robot import orientation_error_W
 from impact_drake.scenario import LoadScenario, ResolvePolyhedronParameters
 from impact_drake.scene import MakeScene
 
 from test_impact_aware_qp_recorded import FIXTURE, flat, ticks
 
 pytestmark = pytest.mark.skipif(
-    not impact_aware_qp.COMPILED_KERNELS_AVAILABLE,
+    not COMPILED_KERNELS_AVAILABLE,
     reason="numba is not installed (the `fast` and `test` extras install it)")
 
 #: Same arithmetic in another order (loops instead of BLAS products).
@@ -252,6 +255,29 @@ def test_a_tick_from_plain_lists_is_the_tick_from_arrays(scene):
     np.testing.assert_array_equal(from_lists.x, from_arrays.x)
 
 
+def random_rotation(rng, max_angle):
+    """A rotation matrix about a random axis by an angle up to `max_angle`."""
+    axis = rng.normal(size=3)
+    return RotationMatrix(AngleAxis(rng.uniform(0.0, max_angle),
+                                    axis / np.linalg.norm(axis))).matrix()
+
+
+def test_orientation_error_kernel_is_drakes_rotation_vector():
+    """Against robot.orientation_error_W (Drake's ToAngleAxis) for relative
+    angles from 0 to pi - 1e-3 (at pi the axis' sign is arbitrary), each
+    branch of the quaternion's construction taken."""
+    from impact_drake.impact import compiled
+    rng = np.random.default_rng(13)
+    for angle in (0.0, 1e-12, 1e-8, 1e-4, 0.1, 1.0, 2.0, 3.0, np.pi - 1e-3):
+        for _ in range(200):
+            R_WT = random_rotation(rng, np.pi)
+            axis = rng.normal(size=3)
+            R_WD = RotationMatrix(AngleAxis(angle, axis / np.linalg.norm(axis))).matrix() @ R_WT
+            expected = orientation_error_W(RotationMatrix(R_WD), RotationMatrix(R_WT))
+            np.testing.assert_allclose(compiled.orientation_error(R_WD, R_WT), expected,
+                                       rtol=0, atol=1e-13)
+
+
 def test_tick_coefficients_is_the_numpy_plan_at_random_states():
     """Every tick's coefficients in one kernel against the numpy functions:
     the task cost kernel (held to eq. 5 above), the torque rows
@@ -269,7 +295,8 @@ def test_tick_coefficients_is_the_numpy_plan_at_random_states():
     n, gains = N_JOINTS, (50.0, 40.0, 10.0, 6.0, 1.0, 2.0)
     for _ in range(200):
         J6, bias = rng.normal(size=(6, n)), rng.normal(size=6)
-        e_R, v_target = rng.normal(size=3), rng.normal(size=3)
+        R_WD, R_WT = random_rotation(rng, np.pi), random_rotation(rng, np.pi)
+        v_target = rng.normal(size=3)
         q, v, q0 = rng.uniform(q_lo, q_hi), rng.normal(size=n), rng.normal(size=n)
         L = rng.normal(size=(n, n))
         M, bias_term, gravity = L @ L.T + np.eye(n), rng.normal(size=n), rng.normal(size=n)
@@ -281,14 +308,14 @@ def test_tick_coefficients_is_the_numpy_plan_at_random_states():
             np.full(n + 5, np.nan)
         box_lower, box_upper, h, g = (np.full(n + 1, np.nan) for _ in range(4))
         c0, distance = compiled.tick_coefficients(
-            J6, bias, e_R, v_target, q, v, q0, weights, velocity_gains, *gains,
+            J6, bias, R_WD, R_WT, v_target, q, v, q0, weights, velocity_gains, *gains,
             M, bias_term, gravity, effort, normal, p, p_wall, DT, bounds.q_limit,
             bounds.v_limit, bounds.acceleration_limit, bounds.two_a_b,
             Q[:n, :n], b[:n], A[:n, :n], lower[:n], upper[:n], box_lower[:n],
             box_upper[:n], h[:n], g[:n])
         Q_task, b_task = np.empty((n, n)), np.empty(n)
-        compiled.task_cost(J6, bias, e_R, v_target, q, v, q0, weights, velocity_gains,
-                           *gains, Q_task, b_task)
+        compiled.task_cost(J6, bias, compiled.orientation_error(R_WD, R_WT), v_target, q, v,
+                           q0, weights, velocity_gains, *gains, Q_task, b_task)
         np.testing.assert_array_equal(Q[:n, :n], Q_task)
         np.testing.assert_array_equal(b[:n], b_task)
         torque = rows.torque_limit_rows(M, bias_term - gravity, effort, 0)

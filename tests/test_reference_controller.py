@@ -1,8 +1,11 @@
 """ToolVelocityReferenceController: approach along -n, retract on detection."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.scene import MakeScene
 from impact_drake.robot import CalcFrameKinematics
 from impact_drake.systems.reference_controller import (
@@ -87,3 +90,37 @@ def test_damped_least_squares_solves_full_rank_and_stays_finite_when_singular():
     np.testing.assert_allclose(J @ damped_least_squares(J, b), b, atol=1e-6)
     singular = np.vstack([J[:5], J[4]])
     assert np.all(np.isfinite(damped_least_squares(singular, b)))
+
+
+@pytest.mark.skipif(not COMPILED_KERNELS_AVAILABLE,
+                    reason="numba is not installed (the `fast` and `test` extras install it)")
+def test_the_compiled_tick_is_the_numpy_tick(scene, reference_scenario):
+    """compiled.reference_joint_velocity against the numpy path, tick by tick
+    from the same state: the ramp, the approach, the detection, the retract and
+    the hold, from a perturbed posture (posture and drift terms non-zero) and
+    at a speed the velocity limits scale down."""
+    config = reference_scenario.controller
+    fast = dataclasses.replace(config, approach_speed=3.0)  # beyond the limits: scaled
+    desired = None
+    for speed_config in (config, fast):
+        scenario = dataclasses.replace(reference_scenario, controller=speed_config)
+        numpy_controller, numpy_context = _controller(
+            scene, dataclasses.replace(scenario, controller=dataclasses.replace(
+                speed_config, compiled=False)))
+        compiled_controller, compiled_context = _controller(scene, scenario)
+        assert compiled_controller.uses_compiled_kernels
+        assert not numpy_controller.uses_compiled_kernels
+        start = np.concatenate([np.asarray(scenario.initial_q) + 0.02, np.zeros(7)])
+        for context in (numpy_context, compiled_context):
+            context.get_mutable_discrete_state(0).SetFromVector(start)
+        scaled = 0
+        for k in range(1, 451):
+            detected = k >= 250
+            expected = _tick(numpy_controller, numpy_context, k * 1e-3, detected)
+            desired = _tick(compiled_controller, compiled_context, k * 1e-3, detected)
+            np.testing.assert_allclose(desired, expected, rtol=1e-12, atol=1e-14,
+                                       err_msg=f"t = {k} ms")
+            scaled += bool(np.isclose(np.abs(desired[7:]) / scene.plant.GetVelocityUpperLimits(),
+                                      1.0).any())
+            numpy_context.get_mutable_discrete_state(0).SetFromVector(desired)
+        assert scaled > 0 or speed_config is config

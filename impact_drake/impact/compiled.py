@@ -1,10 +1,12 @@
-"""Compiled (numba) twins of the impact-aware QP tick's numpy math: every
-tick's coefficients (tick_coefficients: the task cost, the torque rows, the
-joint acceleration box, the normal-velocity prediction), and the robust form's
-aware block and vertex extremes.
+"""Compiled (numba) twins of the controllers' numpy math: the impact-aware QP
+tick's coefficients (tick_coefficients: the orientation error, the task
+cost, the torque rows, the joint acceleration box, the normal-velocity
+prediction), the robust form's aware block and vertex extremes, and the
+reference controller's tick (reference_joint_velocity).
 
-`ImpactAwareQp` (impact_drake.impact_aware_qp) uses them when numba is
-installed (the `fast` extra) and `controller.compiled` is true; the numpy
+`ImpactAwareQp` (impact_drake.impact_aware_qp) and
+`ToolVelocityReferenceController` use them when numba is installed (the `fast`
+extra) and `controller.compiled` is true; the numpy
 functions named in each docstring stay the reference, and
 tests/test_compiled_kernels.py holds the two paths to 1e-12 (the acceleration
 box bit for bit). The aware block takes about 6 us here instead of about
@@ -13,7 +15,7 @@ box bit for bit). The aware block takes about 6 us here instead of about
 The kernels have explicit signatures, with any-layout arrays, so they are
 compiled (or loaded from numba's cache) once, when this module is first
 imported, and never inside the control loop. Importing this module without
-numba raises ImportError (impact_aware_qp.COMPILED_KERNELS_AVAILABLE).
+numba raises ImportError (impact_drake.impact.COMPILED_KERNELS_AVAILABLE).
 """
 
 import numba
@@ -232,25 +234,64 @@ def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains
 
 
 
+@numba.njit(numba.float64[::1](_R2, _R2), cache=True)
+def orientation_error(R_WD, R_WT):
+    """robot.orientation_error_W: the rotation vector (world) of R = R_WD R_WT^T,
+    from R's unit quaternion (Shepperd's method: the largest of 1 + tr R and
+    1 + 2 R_ii - tr R first; w >= 0), angle 2 atan2(|v|, w) along v / |v|."""
+    R = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = R_WD[i, 0] * R_WT[j, 0] + R_WD[i, 1] * R_WT[j, 1] + R_WD[i, 2] * R_WT[j, 2]
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    if trace >= R[0, 0] and trace >= R[1, 1] and trace >= R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        w, x, y, z = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, \
+            (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        w, x, y, z = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, \
+            (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] >= R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        w, x, y, z = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, \
+            (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        w, x, y, z = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, \
+            (R[1, 2] + R[2, 1]) / s, 0.25 * s
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    error = np.zeros(3)
+    norm = np.sqrt(x * x + y * y + z * z)
+    if norm > 0.0:
+        per_norm = 2.0 * np.arctan2(norm, w) / norm
+        error[0], error[1], error[2] = per_norm * x, per_norm * y, per_norm * z
+    return error
+
+
 @numba.njit(numba.types.UniTuple(numba.float64, 2)(
-    _R2, _R1, _R1, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64, numba.float64, numba.float64,
+    _R2, _R1, _R2, _R2, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64, numba.float64,
+    numba.float64,
     numba.float64, numba.float64, numba.float64,
     _R2, _R1, _R1, _R1, _R1, _R1, _R1, numba.float64, _R2, _R2, numba.float64,
     numba.float64, _F2, _F1, _F2, _F1, _F1, _F1, _F1, _F1, _F1), cache=True)
-def tick_coefficients(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
+def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, row_weights,
+                      row_velocity_gains,
                       orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
                       q_ddot_diagonal,
                       M, bias_term, gravity, effort, normal, contact_point, wall_point, dt,
                       q_limit, v_limit, acceleration_limit, two_a_b,
                       Q, b, A, lower, upper, box_lower, box_upper, h, g):
     """ImpactAwareQp._numpy_plan's coefficients of every tick in one call:
-    task_cost (eq. 5) into Q, b; h = C v - tau_g (`bias_term` - `gravity`);
-    the torque rows (eq. 2), M q_ddot within [-effort - h, effort - h], into A,
-    lower, upper; joint_acceleration_bounds into the box; and g = dt J_n of
+    task_cost (eq. 5), with e_R = orientation_error(R_WD, R_WT), into Q, b;
+    h = C v - tau_g (`bias_term` - `gravity`); the torque rows (eq. 2),
+    M q_ddot within [-effort - h, effort - h], into A, lower, upper; joint_acceleration_bounds into the box; and g = dt J_n of
     aware_constraints.normal_velocity_prediction (J_n = n^T J, J and Jdot v
     the translational rows of J6 and `bias`). Returns (c0, distance): c0 =
     J_n v + dt n.Jdot v, and the contact point's distance n.(p - p_wall)."""
     n = len(q)
+    e_R = orientation_error(R_WD, R_WT)
     task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
               orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
               q_ddot_diagonal, Q, b)
@@ -270,3 +311,54 @@ def tick_coefficients(J6, bias, e_R, v_target, q, v, q0, row_weights, row_veloci
     for r in range(3):
         distance += normal[r] * (contact_point[r] - wall_point[r])
     return J_n_v + dt * normal_bias, distance
+
+
+@numba.njit(numba.void(_R2, _R2, _R2, _R1, _R1, _R1, _R1, numba.float64, numba.float64,
+                       numba.float64, _R1, _R1, _R1, numba.float64, numba.float64, _F1),
+            cache=True)
+def reference_joint_velocity(J, R_WD, R_WT, p_WT, p_WT0, direction, motion_direction, speed,
+                             gain, posture_gain, q0, q_d, v_max, damping, dt, desired):
+    """ToolVelocityReferenceController._numpy_desired_state: the twist
+    [gain e_R; speed u - gain (lateral drift of p_WT from p_WT0 off
+    `direction`)], solved for v_d = posture + J^T (J J^T + damping^2 I)^-1
+    (twist - J posture) (linalg.damped_least_squares, by LAPACK's dgesv as
+    numpy's solve), posture = posture_gain (q0 - q_d), scaled into |v_d| <=
+    v_max; writes desired = [q_d + v_d dt; v_d]."""
+    n = len(q_d)
+    e_R = orientation_error(R_WD, R_WT)
+    rx, ry, rz = p_WT[0] - p_WT0[0], p_WT[1] - p_WT0[1], p_WT[2] - p_WT0[2]
+    along = direction[0] * rx + direction[1] * ry + direction[2] * rz
+    twist = np.empty(6)
+    twist[0], twist[1], twist[2] = gain * e_R[0], gain * e_R[1], gain * e_R[2]
+    twist[3] = speed * motion_direction[0] - gain * (rx - direction[0] * along)
+    twist[4] = speed * motion_direction[1] - gain * (ry - direction[1] * along)
+    twist[5] = speed * motion_direction[2] - gain * (rz - direction[2] * along)
+    posture = np.empty(n)
+    for i in range(n):
+        posture[i] = posture_gain * (q0[i] - q_d[i])
+    m = J.shape[0]
+    JJt, b = np.empty((m, m)), np.empty(m)
+    for r in range(m):
+        total = 0.0
+        for c in range(n):
+            total += J[r, c] * posture[c]
+        b[r] = twist[r] - total
+        for k in range(m):
+            total = 0.0
+            for c in range(n):
+                total += J[r, c] * J[k, c]
+            JJt[r, k] = total + (damping * damping if r == k else 0.0)
+    x = np.linalg.solve(JJt, b)
+    scale = 0.0
+    v_d = np.empty(n)
+    for c in range(n):
+        total = 0.0
+        for r in range(m):
+            total += J[r, c] * x[r]
+        v_d[c] = posture[c] + total
+        scale = max(scale, abs(v_d[c]) / v_max[c])
+    for c in range(n):
+        if scale > 1.0:
+            v_d[c] /= scale
+        desired[c] = q_d[c] + v_d[c] * dt
+        desired[n + c] = v_d[c]

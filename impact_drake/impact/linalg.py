@@ -65,7 +65,13 @@ def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t1, t2
 
 
-def damped_least_squares(J: np.ndarray, b: np.ndarray, damping: float = 1e-4) -> np.ndarray:
+#: damped_least_squares' default damping (a singular value of J well below it
+#: is damped, not inverted).
+DLS_DAMPING = 1e-4
+
+
+def damped_least_squares(J: np.ndarray, b: np.ndarray,
+                         damping: float = DLS_DAMPING) -> np.ndarray:
     """J^T (J J^T + damping^2 I)^-1 b: the damped pseudo-inverse of J (finite
     near singular configurations) applied to b, by one LU solve (LAPACK
     dgesv, the routine numpy.linalg.solve wraps, without its per-call

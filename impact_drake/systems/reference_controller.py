@@ -7,7 +7,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from impact_drake.impact.linalg import damped_least_squares, unit_vector
+from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
+from impact_drake.impact.linalg import DLS_DAMPING, damped_least_squares, unit_vector
 from impact_drake.robot import CalcFramePoseAndJacobian, orientation_error_W
 from impact_drake.scenario import ReferenceControllerConfig
 
@@ -51,6 +52,12 @@ class ToolVelocityReferenceController(LeafSystem):
         self._R_WT0 = X_WT0.rotation()
         self._p_WT0 = X_WT0.translation().tolist()
         self._v_max = plant.GetVelocityUpperLimits()
+        self._kernels = None
+        if config.compiled and COMPILED_KERNELS_AVAILABLE:
+            from impact_drake.impact import compiled  # compiles or loads numba's cache once
+            self._kernels = compiled
+            self._R_WT0_matrix = self._R_WT0.matrix()
+            self._p_WT0_array, self._direction_array = np.array(self._p_WT0), direction
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
         # State: the desired state [q_d (n), v_d (n)], the output port as it is,
         # and the retract start time (-1 before).
@@ -72,6 +79,11 @@ class ToolVelocityReferenceController(LeafSystem):
             return -c.retract_speed
         return 0.0
 
+    @property
+    def uses_compiled_kernels(self) -> bool:
+        """Whether the ticks run compiled.reference_joint_velocity (numba)."""
+        return self._kernels is not None
+
     def _update(self, context, discrete_state):
         c, n = self._config, self._n
         q_d = context.get_discrete_state(self._desired).get_value()[:n]
@@ -79,9 +91,28 @@ class ToolVelocityReferenceController(LeafSystem):
         time = context.get_time()
         if retract_start < 0 and self._detected_port.Eval(context)[0] > 0.5:
             retract_start = time
-            discrete_state.set_value(self._retract_start, [time])
+            discrete_state.set_value(self._retract_start, np.array([time]))
         self._plant.SetPositions(self._plant_context, self._instance, q_d)
         X_WT, J = CalcFramePoseAndJacobian(self._plant, self._plant_context, self._tool_frame)
+        speed = self.tool_speed_command(time, retract_start)
+        motion = self._direction if retract_start < 0 else self._negated_retract_direction
+        desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
+        if self._kernels is not None:
+            self._kernels.reference_joint_velocity(
+                J, self._R_WT0_matrix, X_WT.rotation().matrix(), X_WT.translation(),
+                self._p_WT0_array, self._direction_array, np.array(motion), speed,
+                c.orientation_gain, c.posture_gain, self._q0, q_d, self._v_max, DLS_DAMPING,
+                c.control_period, desired)
+        else:
+            self._numpy_desired_state(X_WT, J, q_d, speed, motion, desired)
+
+    def _numpy_desired_state(self, X_WT, J, q_d, speed, motion, desired):
+        """The twist that moves the tool tip at `speed` along `motion` (a unit
+        3-vector) while holding the initial orientation and approach line,
+        solved for the joint velocities v_d = J^+ twist + (I - J^+ J) posture
+        (J^+ damped), scaled into the velocity limits; writes desired =
+        [q_d + v_d dt; v_d]."""
+        c, n = self._config, self._n
         # The 3-vectors in plain floats: numpy's per-call overhead exceeds
         # their arithmetic (the same operations in the same order).
         (x, y, z), (x0, y0, z0) = X_WT.translation().tolist(), self._p_WT0
@@ -89,8 +120,7 @@ class ToolVelocityReferenceController(LeafSystem):
         x, y, z = x - x0, y - y0, z - z0
         along = dx * x + dy * y + dz * z
         x, y, z = x - dx * along, y - dy * along, z - dz * along  # lateral drift
-        ax, ay, az = self._direction if retract_start < 0 else self._negated_retract_direction
-        speed = self.tool_speed_command(time, retract_start)
+        ax, ay, az = motion
         wx, wy, wz = orientation_error_W(self._R_WT0, X_WT.rotation()).tolist()
         twist = np.array([gain * wx, gain * wy, gain * wz,
                           speed * ax - gain * x, speed * ay - gain * y, speed * az - gain * z])
@@ -100,6 +130,5 @@ class ToolVelocityReferenceController(LeafSystem):
         scale = (np.abs(v_d) / self._v_max).max()
         if scale > 1.0:
             v_d /= scale
-        desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
         desired[:n] = q_d + v_d * c.control_period
         desired[n:] = v_d
