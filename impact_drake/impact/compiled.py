@@ -313,17 +313,49 @@ def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, row_weights,
     return J_n_v + dt * normal_bias, distance
 
 
-@numba.njit(numba.void(_R2, _R2, _R2, _R1, _R1, _R1, _R1, numba.float64, numba.float64,
-                       numba.float64, _R1, _R1, _R1, numba.float64, numba.float64, _F1),
+@numba.njit(numba.boolean(_F2, _F1), cache=True)
+def _solve_in_place(A, b):
+    """A x = b by Gaussian elimination with partial pivoting (the LU of
+    LAPACK's dgesv, which linalg.damped_least_squares calls), for the small
+    systems of a controller's tick; x overwrites b, A is destroyed. False
+    (nothing usable) for a zero pivot."""
+    n = len(b)
+    for k in range(n):
+        pivot = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[pivot, k]):
+                pivot = i
+        if A[pivot, k] == 0.0:
+            return False
+        if pivot != k:
+            for j in range(n):
+                A[k, j], A[pivot, j] = A[pivot, j], A[k, j]
+            b[k], b[pivot] = b[pivot], b[k]
+        for i in range(k + 1, n):
+            factor = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= factor * A[k, j]
+            b[i] -= factor * b[k]
+    for i in range(n - 1, -1, -1):
+        total = b[i]
+        for j in range(i + 1, n):
+            total -= A[i, j] * b[j]
+        b[i] = total / A[i, i]
+    return True
+
+
+@numba.njit(numba.boolean(_R2, _R2, _R2, _R1, _R1, _R1, _R1, numba.float64, numba.float64,
+                          numba.float64, _R1, _R1, _R1, numba.float64, numba.float64, _F1),
             cache=True)
 def reference_joint_velocity(J, R_WD, R_WT, p_WT, p_WT0, direction, motion_direction, speed,
                              gain, posture_gain, q0, q_d, v_max, damping, dt, desired):
     """ToolVelocityReferenceController._numpy_desired_state: the twist
     [gain e_R; speed u - gain (lateral drift of p_WT from p_WT0 off
     `direction`)], solved for v_d = posture + J^T (J J^T + damping^2 I)^-1
-    (twist - J posture) (linalg.damped_least_squares, by LAPACK's dgesv as
-    numpy's solve), posture = posture_gain (q0 - q_d), scaled into |v_d| <=
-    v_max; writes desired = [q_d + v_d dt; v_d]."""
+    (twist - J posture) (linalg.damped_least_squares; the solve by
+    _solve_in_place), posture = posture_gain (q0 - q_d), scaled into |v_d| <=
+    v_max; writes desired = [q_d + v_d dt; v_d]. False, with nothing written,
+    when J J^T + damping^2 I is singular: the numpy path then raises."""
     n = len(q_d)
     e_R = orientation_error(R_WD, R_WT)
     rx, ry, rz = p_WT[0] - p_WT0[0], p_WT[1] - p_WT0[1], p_WT[2] - p_WT0[2]
@@ -348,7 +380,9 @@ def reference_joint_velocity(J, R_WD, R_WT, p_WT, p_WT0, direction, motion_direc
             for c in range(n):
                 total += J[r, c] * J[k, c]
             JJt[r, k] = total + (damping * damping if r == k else 0.0)
-    x = np.linalg.solve(JJt, b)
+    if not _solve_in_place(JJt, b):
+        return False
+    x = b
     scale = 0.0
     v_d = np.empty(n)
     for c in range(n):
@@ -362,3 +396,4 @@ def reference_joint_velocity(J, R_WD, R_WT, p_WT, p_WT0, direction, motion_direc
             v_d[c] /= scale
         desired[c] = q_d[c] + v_d[c] * dt
         desired[n + c] = v_d[c]
+    return True

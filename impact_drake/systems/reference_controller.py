@@ -97,13 +97,11 @@ class ToolVelocityReferenceController(LeafSystem):
         speed = self.tool_speed_command(time, retract_start)
         motion = self._direction if retract_start < 0 else self._negated_retract_direction
         desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
-        if self._kernels is not None:
-            self._kernels.reference_joint_velocity(
+        if self._kernels is None or not self._kernels.reference_joint_velocity(
                 J, self._R_WT0_matrix, X_WT.rotation().matrix(), X_WT.translation(),
                 self._p_WT0_array, self._direction_array, np.array(motion), speed,
                 c.orientation_gain, c.posture_gain, self._q0, q_d, self._v_max, DLS_DAMPING,
-                c.control_period, desired)
-        else:
+                c.control_period, desired):
             self._numpy_desired_state(X_WT, J, q_d, speed, motion, desired)
 
     def _numpy_desired_state(self, X_WT, J, q_d, speed, motion, desired):
