@@ -116,20 +116,24 @@ class DualArmQpController(LeafSystem):
                 velocity[arm.velocity_indices] = state.post_impact_velocity_bound
         discrete_state.set_value(self._reference, np.concatenate([tick.q_next, tick.v_next]))
         discrete_state.set_value(self._solution, tick.x)
-        discrete_state.set_value(self._phase, [float(s.aware) for s in tick.arms]
-                                 + list(grasping))
-        discrete_state.set_value(self._normal_velocity, [s.normal_velocity for s in tick.arms])
+        # Vectors enter the state as numpy arrays: pybind converts a Python list
+        # about 7 us slower.
+        discrete_state.set_value(self._phase, np.array([float(s.aware) for s in tick.arms]
+                                                       + list(grasping)))
+        discrete_state.set_value(self._normal_velocity,
+                                 np.array([s.normal_velocity for s in tick.arms]))
         discrete_state.set_value(self._distance,
-                                 [s.distance if np.isfinite(s.distance) else 0.0
-                                  for s in tick.arms])
-        discrete_state.set_value(self._slack, [s.slack for s in tick.arms])
+                                 np.array([s.distance if np.isfinite(s.distance) else 0.0
+                                           for s in tick.arms]))
+        discrete_state.set_value(self._slack, np.array([s.slack for s in tick.arms]))
         discrete_state.set_value(self._torque_bound, torque)
         discrete_state.set_value(self._velocity_bound, velocity)
-        discrete_state.set_value(self._grasp_times, [first, second, lift])
+        discrete_state.set_value(self._grasp_times, np.array([first, second, lift]))
         step_ms = 1e3 * (time.perf_counter() - start)
         self._step_ms.append(step_ms)
-        discrete_state.set_value(self._status, [float(tick.solved),
-                                                failures + (not tick.solved), step_ms])
+        discrete_state.set_value(self._status, np.array([float(tick.solved),
+                                                         failures + (not tick.solved),
+                                                         step_ms]))
 
     def StepTimesMs(self) -> np.ndarray:
         """Wall-clock milliseconds of every update since construction."""

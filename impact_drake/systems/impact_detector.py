@@ -129,7 +129,7 @@ class ImpactDetector(LeafSystem):
                     state[self._DETECTION_RULE] = code
                     discrete_state.set_value(self._latch, np.ones(1))
                     break
-        discrete_state.set_value(self._state, state)
+        discrete_state.set_value(self._state, np.array(state))
 
     @classmethod
     def RuleTimes(cls, impact_state: np.ndarray) -> dict:
