@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from impact_drake.impact.linalg import scaled_identity
+
 
 #: Fraction of the acceleration limit the position-limit braking bound assumes,
 #: leaving the rest for the torque limits and the discretisation.
@@ -215,7 +217,8 @@ def robust_form_rows(d: np.ndarray, vertex_jumps: np.ndarray, c0: float, g: np.n
     if out is None:
         out = LinearRows(np.zeros((2 * n + 1, n)), np.empty(2 * n + 1), np.empty(2 * n + 1),
                          np.empty(2 * n + 1))
-    vertex_form_rows(d[:n], dt * np.eye(n), vertex_jumps[:n], c0, g, lower[:n], upper[:n], 0,
+    vertex_form_rows(d[:n], scaled_identity(n, dt), vertex_jumps[:n], c0, g, lower[:n],
+                     upper[:n], 0,
                      out=LinearRows(out.A[:2 * n], out.lower[:2 * n], out.upper[:2 * n],
                                     out.normal_velocity_coefficient[:2 * n]))
     speed = approach_speed_row(d[n:], vertex_jumps[n:], c0, g, lower[n:], upper[n:])

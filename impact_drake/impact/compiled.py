@@ -53,6 +53,15 @@ def _symmetric_3x3_inverse(A):
     return inverse, det
 
 
+@numba.njit(numba.types.UniTuple(numba.float64, 2)(_R2, numba.int64), cache=True)
+def _row_extremes(E, i):
+    """(max_j E_ij, min_j E_ij): vertex_form_rows' e_max, e_min of row i."""
+    e_max, e_min = E[i, 0], E[i, 0]
+    for j in range(1, E.shape[1]):
+        e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
+    return e_max, e_min
+
+
 @numba.njit(numba.int64(
     _R2, numba.float64, _R2, _R1, _R1, _R2, _R1, numba.float64, _R1, numba.float64,
     _R1, _R1, numba.float64, _R1,
@@ -132,9 +141,7 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
             E[n + col, j] = (J[0, col] * peak * C[0, j] + J[1, col] * peak * C[1, j]
                              + J[2, col] * peak * C[2, j])
     for i in range(n):  # eq. 29's vertex rows: the max row i, the min row n + i
-        e_max, e_min = E[i, 0], E[i, 0]
-        for j in range(1, E.shape[1]):
-            e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
+        e_max, e_min = _row_extremes(E, i)
         for col in range(n):
             d_qdd = dt if col == i else 0.0
             A[i, col] = d_qdd - e_max * g[col]
@@ -146,10 +153,8 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
     # Eq. 30's rows (d = 0) as e s <= r in the approach speed s: one interval.
     s_lo, s_hi = -np.inf, np.inf
     for i in range(n, 2 * n):
-        e_max, e_min = E[i, 0], E[i, 0]
-        for j in range(1, E.shape[1]):
-            e_max, e_min = max(e_max, E[i, j]), min(e_min, E[i, j])
-        for e, r in ((e_max, upper_maps[i] - 0.0), (-e_min, -(lower_maps[i] - 0.0))):
+        e_max, e_min = _row_extremes(E, i)
+        for e, r in ((e_max, upper_maps[i]), (-e_min, -lower_maps[i])):
             if e != e or r != r:  # NaN: the numpy path raises
                 return NO_APPROACH_SPEED
             if e > 0.0:
@@ -233,7 +238,6 @@ def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains
         b[i] = -total - 2.0 * posture_weight * (posture_kp * (q0[i] - q[i]) - posture_kd * v[i])
 
 
-
 @numba.njit(numba.float64[::1](_R2, _R2), cache=True)
 def orientation_error(R_WD, R_WT):
     """robot.orientation_error_W: the rotation vector (world) of R = R_WD R_WT^T,
@@ -286,7 +290,8 @@ def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, row_weights,
     """ImpactAwareQp._numpy_plan's coefficients of every tick in one call:
     task_cost (eq. 5), with e_R = orientation_error(R_WD, R_WT), into Q, b;
     h = C v - tau_g (`bias_term` - `gravity`); the torque rows (eq. 2),
-    M q_ddot within [-effort - h, effort - h], into A, lower, upper; joint_acceleration_bounds into the box; and g = dt J_n of
+    M q_ddot within [-effort - h, effort - h], into A, lower, upper;
+    joint_acceleration_bounds into the box; and g = dt J_n of
     aware_constraints.normal_velocity_prediction (J_n = n^T J, J and Jdot v
     the translational rows of J6 and `bias`). Returns (c0, distance): c0 =
     J_n v + dt n.Jdot v, and the contact point's distance n.(p - p_wall)."""

@@ -78,7 +78,7 @@ def damped_least_squares(J: np.ndarray, b: np.ndarray,
     checks: a controller calls this every tick) instead of forming the
     pseudo-inverse."""
     JJt = J @ J.T
-    JJt += _scaled_identity(JJt.shape[0], damping**2)
+    JJt += scaled_identity(JJt.shape[0], damping**2)
     x, info = lapack.dgesv(JJt, b, overwrite_a=True)[2:]
     if info != 0:
         raise np.linalg.LinAlgError(f"J J^T + damping^2 I is singular (LAPACK dgesv info {info})")
@@ -86,7 +86,7 @@ def damped_least_squares(J: np.ndarray, b: np.ndarray,
 
 
 @functools.lru_cache(maxsize=8)
-def _scaled_identity(size: int, scale: float) -> np.ndarray:
+def scaled_identity(size: int, scale: float) -> np.ndarray:
     """scale I (size x size), read-only: built once per size and scale."""
     identity = scale * np.eye(size)
     identity.flags.writeable = False

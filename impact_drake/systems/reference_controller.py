@@ -58,6 +58,7 @@ class ToolVelocityReferenceController(LeafSystem):
             self._kernels = compiled
             self._R_WT0_matrix = self._R_WT0.matrix()
             self._p_WT0_array, self._direction_array = np.array(self._p_WT0), direction
+            self._negated_retract_array = -retract
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
         # State: the desired state [q_d (n), v_d (n)], the output port as it is,
         # and the retract start time (-1 before).
@@ -99,9 +100,10 @@ class ToolVelocityReferenceController(LeafSystem):
         desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
         if self._kernels is None or not self._kernels.reference_joint_velocity(
                 J, self._R_WT0_matrix, X_WT.rotation().matrix(), X_WT.translation(),
-                self._p_WT0_array, self._direction_array, np.array(motion), speed,
-                c.orientation_gain, c.posture_gain, self._q0, q_d, self._v_max, DLS_DAMPING,
-                c.control_period, desired):
+                self._p_WT0_array, self._direction_array,
+                self._direction_array if retract_start < 0 else self._negated_retract_array,
+                speed, c.orientation_gain, c.posture_gain, self._q0, q_d, self._v_max,
+                DLS_DAMPING, c.control_period, desired):
             self._numpy_desired_state(X_WT, J, q_d, speed, motion, desired)
 
     def _numpy_desired_state(self, X_WT, J, q_d, speed, motion, desired):
