@@ -457,9 +457,15 @@ def LoadTypedYamlFile(path: Path, schema: type, where: str, hints: dict | None =
     its key and line); `hints` maps a word of yaml_load_typed's message to a
     sentence appended to it."""
     text = read_yaml_text(path, where)
-    root = compose_yaml(text, where)
+    return _load_typed(schema, text, schema(), compose_yaml(text, where), where, hints)
+
+
+def _load_typed(schema, data, defaults, root, where, hints):
+    """yaml_load_typed of `data` (YAML text of the node tree `root`) over
+    `defaults`; its errors as one ScenarioError naming `where`, with the first
+    sentence of `hints` ({word: sentence}) whose word is in the message."""
     try:
-        return yaml_load_typed(schema=schema, data=text, defaults=schema())
+        return yaml_load_typed(schema=schema, data=data, defaults=defaults)
     except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
         hint = next((sentence for word, sentence in (hints or {}).items()
                      if word in str(error)), "")
@@ -491,13 +497,9 @@ def _overlay(root, defaults, where):
             if (isinstance(key, yaml.ScalarNode) and key.value == "controller"
                     and isinstance(value, yaml.MappingNode) and value.tag == MAP_TAG):
                 value.tag = f"!{type(defaults.controller).__name__}"
-    try:
-        return yaml_load_typed(schema=type(defaults),
-                               data=yaml.serialize(root) if root else "{}", defaults=defaults)
-    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
-        hint = ("; it looks like a sweep benchmark (impact-drake sweep), not a scenario"
-                if "'configurations'" in str(error) else "")
-        raise ScenarioError(f"{where}: {yaml_error_message(error, root)}{hint}") from None
+    return _load_typed(type(defaults), yaml.serialize(root) if root else "{}", defaults, root,
+                       where, {"'configurations'": "; it looks like a sweep benchmark "
+                                                   "(impact-drake sweep), not a scenario"})
 
 
 def LoadOverlaidFile(path: str | Path, schema: type = None, chain: tuple = ()):
