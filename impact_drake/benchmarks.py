@@ -35,7 +35,7 @@ def median_us(function: Callable[[], object], repeats: int) -> float:
     return float(np.median(samples)) / 1e3
 
 
-def time_prediction(impact_model: RobotImpactModel, q: np.ndarray, velocity_W: np.ndarray,
+def TimePrediction(impact_model: RobotImpactModel, q: np.ndarray, velocity_W: np.ndarray,
                     normal_W: np.ndarray, restitution: float = 0.0, repeats: int = 2000) -> dict:
     """Median time, in microseconds, of one joint-velocity-jump prediction at q.
 
@@ -114,7 +114,7 @@ def _hold_and_compensate(builder, plant, robots, q0, controller_plant, state):
         builder.Connect(torque, plant.get_actuation_input_port(robot))
 
 
-def plant_only_times(scenario, duration: float) -> RunTimes:
+def PlantOnlyTimes(scenario, duration: float) -> RunTimes:
     """Wall-clock and CPU seconds of `duration` simulated seconds of
     `scenario`'s scene alone: the same plant (MakeScene), its joint PD holding
     initial_q and the gravity feed-forward on the controller model (both C++,
@@ -133,15 +133,15 @@ def plant_only_times(scenario, duration: float) -> RunTimes:
     return _advance_timed(simulator, duration)
 
 
-def plant_only_real_time_factor(scenario, duration: float) -> float:
+def PlantOnlyRealTimeFactor(scenario, duration: float) -> float:
     """Simulated over wall-clock seconds of `scenario`'s scene alone
-    (plant_only_times). The closed loop's real-time factor over this one is
+    (PlantOnlyTimes). The closed loop's real-time factor over this one is
     what its Python systems cost."""
-    return duration / plant_only_times(scenario, duration).wall_s
+    return duration / PlantOnlyTimes(scenario, duration).wall_s
 
 
-def dual_arm_plant_only_real_time_factor(scenario, duration: float) -> float:
-    """plant_only_real_time_factor of a dual-arm scenario: its simulated
+def DualArmPlantOnlyRealTimeFactor(scenario, duration: float) -> float:
+    """PlantOnlyRealTimeFactor of a dual-arm scenario: its simulated
     plant (MakeDualArmScene: both arms and the free box), each arm's joint PD
     holding initial_q and the gravity feed-forward on the two-arm controller
     model, wired as the closed loop wires it (dual_arm/diagram.py)."""
@@ -173,11 +173,11 @@ def dual_arm_plant_only_real_time_factor(scenario, duration: float) -> float:
 SWEEP_SAMPLE_IMPACTS = 10
 
 
-def sweep_figures(benchmark_path, impacts: int = SWEEP_SAMPLE_IMPACTS) -> dict:
+def SweepFigures(benchmark_path, impacts: int = SWEEP_SAMPLE_IMPACTS) -> dict:
     """CPU seconds (time.process_time, this process) per impact of the
     sweep's own job code (sweep.measure: SimulateImpact on this process's one
     Diagram, then MeasureImpact) over `impacts` impacts spread evenly over the
-    benchmark's impact indices, and of the plant alone (plant_only_times,
+    benchmark's impact indices, and of the plant alone (PlantOnlyTimes,
     from the impact's initial_q) for the same simulated time. Medians over the
     sample; `cpu_to_plant_only_ratio` is the median of the impacts' own
     ratios. The Diagram's one build (and numba's cache load) happens in an
@@ -199,7 +199,7 @@ def sweep_figures(benchmark_path, impacts: int = SWEEP_SAMPLE_IMPACTS) -> dict:
         MeasureImpact(job, result)
         cpu.append(time.process_time() - start)
         simulated.append(result.sim_duration)
-        plant_cpu.append(plant_only_times(JobScenario(job), result.sim_duration).cpu_s)
+        plant_cpu.append(PlantOnlyTimes(JobScenario(job), result.sim_duration).cpu_s)
     cpu, plant_cpu = np.array(cpu), np.array(plant_cpu)
     return {"impacts": len(sample), "of_impacts": len(jobs),
             "cpu_s_per_impact_median": float(np.median(cpu)),

@@ -9,7 +9,7 @@ these machines are shared and noisy. Under the QP controller it also runs the
 same closed loop with each solver of BENCH_SOLVERS (`solvers`: step median,
 p99, QP failures, real-time factor), with the scenario's solver on numpy alone when the compiled
 kernels are on (`numpy_path`, `compiled_kernels`), and the plant alone
-(`plant_only_real_time_factor`: the median of PLANT_ONLY_RUNS or more runs, one
+(`PlantOnlyRealTimeFactor`: the median of PLANT_ONLY_RUNS or more runs, one
 before each closed loop; the closed loop's real-time factor over it,
 `closed_loop_to_plant_only_ratio`, also per solver).
 A dual-arm scenario (diagrams/experiment2_box.yaml) gets the same closed-loop,
@@ -17,7 +17,7 @@ plant-only and ratio figures, and its controller's step times.
 
 `sweep`: CPU seconds per impact of the sweep's own job code over a sample of
 SWEEP_SAMPLE_IMPACTS impacts of diagrams/benchmark.yaml, in this process,
-beside the plant alone for the same simulated time (benchmarks.sweep_figures).
+beside the plant alone for the same simulated time (benchmarks.SweepFigures).
 """
 
 import dataclasses
@@ -27,8 +27,8 @@ import sys
 import numpy as np
 
 from impact_drake.benchmarks import (
-    SWEEP_SAMPLE_IMPACTS, dual_arm_plant_only_real_time_factor, median_us,
-    plant_only_real_time_factor, sweep_figures, time_prediction)
+    SWEEP_SAMPLE_IMPACTS, DualArmPlantOnlyRealTimeFactor, median_us,
+    PlantOnlyRealTimeFactor, SweepFigures, TimePrediction)
 from impact_drake.commands.common import UsageError, add_set_argument, LoadCommandScenario
 from impact_drake.paths import DIAGRAMS_DIR
 from impact_drake.scenario import MAX_DURATION
@@ -99,11 +99,11 @@ def run(args):
                (_dual_arm_figures(scenario, duration) if dual_arm else
                 _single_arm_figures(scenario, duration)))
     figures["closed_loop_to_plant_only_ratio"] = \
-        figures["real_time_factor"] / figures["plant_only_real_time_factor"]
+        figures["real_time_factor"] / figures["PlantOnlyRealTimeFactor"]
     if args.sweep:
         print(f"Sweep sample: {args.sweep_impacts} impacts of {SWEEP_BENCHMARK.name} ...",
               file=sys.stderr)
-        figures["sweep"] = sweep_figures(SWEEP_BENCHMARK, args.sweep_impacts)
+        figures["sweep"] = SweepFigures(SWEEP_BENCHMARK, args.sweep_impacts)
     if args.json:
         print(json.dumps(figures, indent=2))
     else:
@@ -112,7 +112,7 @@ def run(args):
 
 
 #: The plant-alone runs a bench takes: one before each closed loop and the
-#: rest after, their median the `plant_only_real_time_factor`. These machines'
+#: rest after, their median the `PlantOnlyRealTimeFactor`. These machines'
 #: speed drifts within a minute; the median of runs spread over the closed
 #: loops' time is the yardstick they share.
 PLANT_ONLY_RUNS = 3
@@ -131,7 +131,7 @@ def _dual_arm_figures(scenario, duration):
     plant_runs = []
 
     def plant():
-        return dual_arm_plant_only_real_time_factor(scenario, duration)
+        return DualArmPlantOnlyRealTimeFactor(scenario, duration)
     _plant_alone(plant_runs, plant)
     result = RunDualArmSimulation(scenario, duration=duration, progress=True)
     steps_us = result.built.controller.StepTimesMs() * 1e3
@@ -141,7 +141,7 @@ def _dual_arm_figures(scenario, duration):
                "real_time_factor": result.sim_duration / result.wall_time}
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
-    figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
+    figures["PlantOnlyRealTimeFactor"] = float(np.median(plant_runs))
     return figures
 
 
@@ -153,7 +153,7 @@ def _single_arm_figures(scenario, duration):
     period, plant_runs = scenario.controller.control_period, []
 
     def plant():
-        return plant_only_real_time_factor(scenario, duration)
+        return PlantOnlyRealTimeFactor(scenario, duration)
 
     def closed_loop(closed_scenario):
         _plant_alone(plant_runs, plant)
@@ -184,10 +184,10 @@ def _single_arm_figures(scenario, duration):
                     scenario.controller, compiled=False))))
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
-    figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
+    figures["PlantOnlyRealTimeFactor"] = float(np.median(plant_runs))
     for values in figures.get("solvers", {}).values():
         values["closed_loop_to_plant_only_ratio"] = \
-            values["real_time_factor"] / figures["plant_only_real_time_factor"]
+            values["real_time_factor"] / figures["PlantOnlyRealTimeFactor"]
     q = np.asarray(scenario.initial_q)
     v_minus = -0.15 * built.scene.wall_normal_W
     print("Timing the polyhedron and the prediction ...", file=sys.stderr)
@@ -200,7 +200,7 @@ def _single_arm_figures(scenario, duration):
         impact_model.Calc(q, v), normal, v_minus, parameters), 500)
     figures["polyhedron_math_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
         kinematics, normal, v_minus, parameters), 500)
-    prediction = time_prediction(built.controller_model.impact_model, q, v_minus, built.scene.wall_normal_W,
+    prediction = TimePrediction(built.controller_model.impact_model, q, v_minus, built.scene.wall_normal_W,
                                  repeats=500)
     figures.update({f"prediction_{k.removesuffix('_us')}_us_median": v
                     for k, v in prediction.items()})
@@ -232,7 +232,7 @@ def _print_table(figures):
         ("  validated at every call", "prediction_crb_checked_math_us_median", "us"),
         ("all three predictions (plant + math)", "prediction_all_with_plant_us_median", "us"),
         ("closed-loop real-time factor", "real_time_factor", ""),
-        ("plant-only real-time factor", "plant_only_real_time_factor", ""),
+        ("plant-only real-time factor", "PlantOnlyRealTimeFactor", ""),
         ("  closed loop / plant only", "closed_loop_to_plant_only_ratio", ""),
     ]
     print(f"impact-drake bench: {figures['scenario']}, {figures['steps']} ticks of "
@@ -246,7 +246,7 @@ def _print_table(figures):
     paths = dict(figures.get("solvers", {}))
     if "numpy_path" in figures:
         paths[f"{figures['scenario_solver']}, numpy"] = figures["numpy_path"]
-    plant_only = figures["plant_only_real_time_factor"]
+    plant_only = figures["PlantOnlyRealTimeFactor"]
     for name, values in paths.items():
         print(f"  {name:13s} step median {values['controller_step_us_median']:6.0f} us, "
               f"p99 {values['controller_step_us_p99']:6.0f} us, "

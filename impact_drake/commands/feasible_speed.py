@@ -52,7 +52,7 @@ def add_parser(sub):
 
 def run(args):
     from impact_drake.feasible_speed.plots import PlotFeasibleSpeeds
-    from impact_drake.feasible_speed.study import format_feasible_speed_table, RunFeasibleSpeedStudy
+    from impact_drake.feasible_speed.study import FormatFeasibleSpeedTable, RunFeasibleSpeedStudy
 
     jobs = check_batch_arguments(args)
     if not 1 <= args.postures <= MAX_POSTURES:
@@ -71,7 +71,7 @@ def run(args):
                                       num_workers=jobs, scheduler=args.scheduler,
                                       simulate=not args.no_simulation)
         study["scenario"] = args.scenario
-        table = format_feasible_speed_table(study)
+        table = FormatFeasibleSpeedTable(study)
         staged.WriteJson(json_path, study)
         if table_path is not None:
             staged.WriteText(table_path, table)

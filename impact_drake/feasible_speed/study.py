@@ -127,7 +127,7 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
     return study
 
 
-def format_feasible_speed_table(study: dict) -> str:
+def FormatFeasibleSpeedTable(study: dict) -> str:
     """A Markdown table of the study: one row per form at the impact posture
     and, with postures, the min / median / max of each."""
     safe = study["simulated_safe_speed"]

@@ -158,7 +158,7 @@ def SummarizeSweep(benchmark: Benchmark, cells: list[CellRecord],
                            table_i_reduction_percent=table_i_reduction_percent()))
 
 
-def InsidePolyhedronFraction(records: list[ImpactRecord]) -> dict[str, float]:
+def inside_polyhedron_fraction(records: list[ImpactRecord]) -> dict[str, float]:
     """Per W ('crb': eq. 20, 'gm': eq. 22), the fraction of the impacts whose
     impact-window impulse lies in the benchmark's impulse polyhedron built at
     their pre-impact state (QP paper eq. 12)."""

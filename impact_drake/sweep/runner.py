@@ -3,7 +3,7 @@ then the cells and the summary. Deterministic for a seed, whatever the number
 of workers (each job carries its own perturbation)."""
 
 from impact_drake.batch import BatchResults, MakeJobScene, RunBatch, RunInfo, vector
-from impact_drake.sweep.aggregate import Aggregate, InsidePolyhedronFraction, SummarizeSweep
+from impact_drake.sweep.aggregate import Aggregate, inside_polyhedron_fraction, SummarizeSweep
 from impact_drake.sweep.config import Benchmark
 from impact_drake.sweep.jobs import ImpactJob, MakeImpactJobs
 from impact_drake.sweep.measure import EXTREMUM_RULE, RunImpact
@@ -31,7 +31,7 @@ def CollectSweepResults(benchmark: Benchmark, records: list[ImpactRecord],
         benchmark=benchmark, extremum_rule=EXTREMUM_RULE,
         summary=SummarizeSweep(benchmark, cells, records), cells=tuple(cells),
         impacts=tuple(records), run=run,
-        inside_polyhedron_fraction=InsidePolyhedronFraction(records),
+        inside_polyhedron_fraction=inside_polyhedron_fraction(records),
         models=Models(plant_drive_model=scene.drive_model,
                       reflected_inertia=vector(scene.reflected_inertia),
                       controller_model=scene.controller_model.name,
