@@ -23,11 +23,11 @@ def test_json_has_every_figure(capsys):
     figures = json.loads(capsys.readouterr().out)
     assert figures["steps"] == 20 and figures["control_period_ms"] == 1.0
     assert figures["qp_failures"] == 0
-    for key in TIMES_US + ["real_time_factor", "PlantOnlyRealTimeFactor",
+    for key in TIMES_US + ["real_time_factor", "plant_only_real_time_factor",
                            "closed_loop_to_plant_only_ratio"]:
         assert np.isfinite(figures[key]) and figures[key] > 0, key
     assert figures["closed_loop_to_plant_only_ratio"] == pytest.approx(
-        figures["real_time_factor"] / figures["PlantOnlyRealTimeFactor"])
+        figures["real_time_factor"] / figures["plant_only_real_time_factor"])
     # The same closed loop with each solver; the scenario's (OSQP) is the main run.
     assert set(figures["solvers"]) == {"osqp", "daqp"}
     for solver, values in figures["solvers"].items():
@@ -106,12 +106,12 @@ def test_a_dual_arm_scenario_has_the_closed_loop_and_plant_only_figures(capsys):
                  "--steps", "20", "--no-sweep", "--json"]) == 0
     figures = json.loads(capsys.readouterr().out)
     assert figures["steps"] == 20 and figures["control_period_ms"] == 1.0
-    for key in ["real_time_factor", "PlantOnlyRealTimeFactor",
+    for key in ["real_time_factor", "plant_only_real_time_factor",
                 "closed_loop_to_plant_only_ratio", "controller_step_us_median",
                 "controller_step_us_p99"]:
         assert np.isfinite(figures[key]) and figures[key] > 0, key
     assert figures["closed_loop_to_plant_only_ratio"] == pytest.approx(
-        figures["real_time_factor"] / figures["PlantOnlyRealTimeFactor"])
+        figures["real_time_factor"] / figures["plant_only_real_time_factor"])
     assert figures["scenario_solver"] in ("osqp", "daqp")
     assert "polyhedron_build_us_median" not in figures  # a single arm's figures
 

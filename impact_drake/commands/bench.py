@@ -9,7 +9,7 @@ these machines are shared and noisy. Under the QP controller it also runs the
 same closed loop with each solver of BENCH_SOLVERS (`solvers`: step median,
 p99, QP failures, real-time factor), with the scenario's solver on numpy alone when the compiled
 kernels are on (`numpy_path`, `compiled_kernels`), and the plant alone
-(`PlantOnlyRealTimeFactor`: the median of PLANT_ONLY_RUNS or more runs, one
+(`plant_only_real_time_factor`: the median of PLANT_ONLY_RUNS or more runs, one
 before each closed loop; the closed loop's real-time factor over it,
 `closed_loop_to_plant_only_ratio`, also per solver).
 A dual-arm scenario (diagrams/experiment2_box.yaml) gets the same closed-loop,
@@ -99,7 +99,7 @@ def run(args):
                (_dual_arm_figures(scenario, duration) if dual_arm else
                 _single_arm_figures(scenario, duration)))
     figures["closed_loop_to_plant_only_ratio"] = \
-        figures["real_time_factor"] / figures["PlantOnlyRealTimeFactor"]
+        figures["real_time_factor"] / figures["plant_only_real_time_factor"]
     if args.sweep:
         print(f"Sweep sample: {args.sweep_impacts} impacts of {SWEEP_BENCHMARK.name} ...",
               file=sys.stderr)
@@ -141,7 +141,7 @@ def _dual_arm_figures(scenario, duration):
                "real_time_factor": result.sim_duration / result.wall_time}
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
-    figures["PlantOnlyRealTimeFactor"] = float(np.median(plant_runs))
+    figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
     return figures
 
 
@@ -184,10 +184,10 @@ def _single_arm_figures(scenario, duration):
                     scenario.controller, compiled=False))))
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
-    figures["PlantOnlyRealTimeFactor"] = float(np.median(plant_runs))
+    figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
     for values in figures.get("solvers", {}).values():
         values["closed_loop_to_plant_only_ratio"] = \
-            values["real_time_factor"] / figures["PlantOnlyRealTimeFactor"]
+            values["real_time_factor"] / figures["plant_only_real_time_factor"]
     q = np.asarray(scenario.initial_q)
     v_minus = -0.15 * built.scene.wall_normal_W
     print("Timing the polyhedron and the prediction ...", file=sys.stderr)
@@ -232,7 +232,7 @@ def _print_table(figures):
         ("  validated at every call", "prediction_crb_checked_math_us_median", "us"),
         ("all three predictions (plant + math)", "prediction_all_with_plant_us_median", "us"),
         ("closed-loop real-time factor", "real_time_factor", ""),
-        ("plant-only real-time factor", "PlantOnlyRealTimeFactor", ""),
+        ("plant-only real-time factor", "plant_only_real_time_factor", ""),
         ("  closed loop / plant only", "closed_loop_to_plant_only_ratio", ""),
     ]
     print(f"impact-drake bench: {figures['scenario']}, {figures['steps']} ticks of "
@@ -246,7 +246,7 @@ def _print_table(figures):
     paths = dict(figures.get("solvers", {}))
     if "numpy_path" in figures:
         paths[f"{figures['scenario_solver']}, numpy"] = figures["numpy_path"]
-    plant_only = figures["PlantOnlyRealTimeFactor"]
+    plant_only = figures["plant_only_real_time_factor"]
     for name, values in paths.items():
         print(f"  {name:13s} step median {values['controller_step_us_median']:6.0f} us, "
               f"p99 {values['controller_step_us_p99']:6.0f} us, "
