@@ -293,18 +293,16 @@ def test_dual_arm_parity_all_ticks_failed_exits_2(monkeypatch):
     from impact_drake.running import ControllerFailedError
 
     class Controller:
-        _status = 0
-
+        """Its `qp_status` output reads [solved, failures, step ms, ticks]."""
         def __init__(self, ticks, failures):
-            self.ticks, self.failures = ticks, failures
-
-        def StepTimesMs(self):
-            return [0.1] * self.ticks
+            self.status = [0.0, failures, 0.0, ticks]
 
         def GetMyContextFromRoot(self, context):
-            failures = self.failures
-            return type("C", (), {"get_discrete_state": lambda self, i: type(
-                "S", (), {"get_value": lambda self: [0.0, failures, 0.0]})()})()
+            return context
+
+        def GetOutputPort(self, name):
+            assert name == "qp_status"
+            return type("P", (), {"Eval": lambda port, context: self.status})()
 
     scenario = DualArmScenario()
     for ticks, failures, fails in ((100, 100, True), (100, 99, False), (0, 0, False)):

@@ -134,11 +134,7 @@ def _dual_arm_figures(scenario, duration):
         return DualArmPlantOnlyRealTimeFactor(scenario, duration)
     _plant_alone(plant_runs, plant)
     result = RunDualArmSimulation(scenario, duration=duration, progress=True)
-    steps_us = result.built.controller.StepTimesMs() * 1e3
-    figures = {"scenario_solver": scenario.dual_arm.solver,
-               "controller_step_us_median": float(np.median(steps_us)),
-               "controller_step_us_p99": float(np.percentile(steps_us, 99)),
-               "real_time_factor": result.sim_duration / result.wall_time}
+    figures = {"scenario_solver": scenario.dual_arm.solver, **_step_figures(result)}
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
     figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
@@ -212,9 +208,15 @@ def _controller_figures(result):
     factor of a RunSimulation result."""
     controller = result.built.controller
     stats = controller.GetStatistics(controller.GetMyContextFromRoot(result.root_context))
-    return {"controller_step_us_median": stats.step_ms_median * 1e3,
-            "controller_step_us_p99": stats.step_ms_p99 * 1e3,
-            "qp_failures": stats.failures,
+    return {**_step_figures(result), "qp_failures": stats.failures}
+
+
+def _step_figures(result):
+    """Step median, p99 (us) from the QP's logged step times (either kind's
+    result) and the closed loop's real-time factor."""
+    steps_us = 1e3 * result.controller_step_ms
+    return {"controller_step_us_median": float(np.median(steps_us)),
+            "controller_step_us_p99": float(np.percentile(steps_us, 99)),
             "real_time_factor": result.sim_duration / result.wall_time}
 
 

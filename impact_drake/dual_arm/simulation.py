@@ -9,6 +9,7 @@ from impact_drake.diagram_parts import CommandLimiterActivity
 from impact_drake.dual_arm.diagram import DualArmDiagram, MakeDualArmDiagram
 from impact_drake.scenario import ScenarioError
 from impact_drake.running import AdvanceWithProgress, ControllerFailedError
+from impact_drake.systems.dual_arm_qp_controller import DUAL_ARM_STEP_MS_ROW
 
 
 @dataclasses.dataclass
@@ -26,6 +27,11 @@ class DualArmResult:
     wall_time: float
     sim_duration: float
     command_limiters: list = None    # per arm, diagram_parts.CommandLimiterActivity
+
+    @property
+    def controller_step_ms(self) -> np.ndarray:
+        """The QP's wall-clock step time (ms) of every tick, from its logged `qp_status`."""
+        return self.controller_logs["qp_status"][DUAL_ARM_STEP_MS_ROW]
 
     def arm_state(self, i):
         """(q, v) of arm i, (7, N) each."""
@@ -49,9 +55,9 @@ def _check_controller_ran(scenario, built, context) -> None:
     """ControllerFailedError when the dual-arm QP failed on every tick, as the
     single-arm run's check (simulation._check_controller_ran)."""
     controller = built.controller
-    ticks = len(controller.StepTimesMs())
-    failures = controller.GetMyContextFromRoot(context).get_discrete_state(
-        controller._status).get_value()[1]
+    _, failures, _, ticks = controller.GetOutputPort("qp_status").Eval(
+        controller.GetMyContextFromRoot(context))
+    ticks = int(ticks)
     if ticks > 0 and failures >= ticks:
         raise ControllerFailedError(
             f"the dual-arm QP failed on every one of its {ticks} ticks: the robots only "

@@ -8,6 +8,7 @@ import numpy as np
 from impact_drake.analysis import first_impact_interval, impact_transient, impact_window_impulse
 from impact_drake.verdict import (
     JudgeBounds, JudgePolyhedron, SafetyVerdict, broken_bound_warnings)
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia
 from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.form_limits import CalcFeasibleSpeedLimits
@@ -198,12 +199,12 @@ def ContactRecord(result, i) -> ContactSummary:
     try:
         one_body = CalcPolyhedronSnapshot(kinematics, normal, v_minus, parameters).polyhedron
         polyhedron_verdict = JudgePolyhedron(one_body, impulse, tol=1e-6)
-    except ValueError:
+    except ImpactValueError:  # no impact ahead, a singular J, an unbounded set
         one_body, polyhedron_verdict = None, None
     try:
         two_body, v_rel = TwoBodyPolyhedron(result, kinematics, normal, k0)
         inside_two_body = two_body.contains(impulse, tol=1e-6)
-    except ValueError:
+    except ImpactValueError:  # the same, for the two bodies' relative velocity
         two_body, v_rel, inside_two_body = None, None, None
     # The impulse up to the end of compression: for a rigid-body impact it
     # lies on the c_r = 0 plane of the polyhedron whose W is right.
@@ -276,7 +277,7 @@ def SummarizeDualArm(result) -> DualArmSummary:
     held = bool(lift >= LIFT_REQUIRED and min(squeeze) > HOLD_FORCE)
     times = [c.impact_time for c in contacts]
     status = result.controller_logs["qp_status"]
-    steps = result.built.controller.StepTimesMs()
+    steps = result.controller_step_ms
     return DualArmSummary(**{
         "scenario": "dual_arm",
         "sim_duration": result.sim_duration,

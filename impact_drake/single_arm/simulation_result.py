@@ -5,6 +5,8 @@ import functools
 
 import numpy as np
 
+from impact_drake.systems.impact_aware_qp_controller import STEP_MS_ROW
+
 
 @dataclasses.dataclass
 class SimulationResult:
@@ -60,6 +62,13 @@ class SimulationResult:
     def tool_velocity_W(self) -> np.ndarray:
         """v_WT (3, N): the tool tip's velocity at every sample."""
         return self._tool_kinematics[1]
+
+    @property
+    def controller_step_ms(self) -> np.ndarray | None:
+        """The QP's wall-clock step time (ms) of every tick, from its logged
+        `qp_status` (None for the reference controller)."""
+        status = self.controller_logs.get("qp_status")
+        return None if status is None else status[STEP_MS_ROW]
 
     @property
     def impact_detected(self) -> bool:

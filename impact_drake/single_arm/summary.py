@@ -109,8 +109,8 @@ def _controller_fields(result):
             _list(stats.last_aware.impulsive_torque_bound) if stats.last_aware else None,
         "impulsive_torque_bounds": list(config.impulsive_torque_bounds),
         "qp_failures": stats.failures,
-        "controller_step_ms_median": stats.step_ms_median,
-        "controller_step_ms_p99": stats.step_ms_p99,
+        "controller_step_ms_median": float(np.median(result.controller_step_ms)),
+        "controller_step_ms_p99": float(np.percentile(result.controller_step_ms, 99)),
         "normal_velocity_slack":
             stats.last_aware.normal_velocity_slack if stats.last_aware else None})
     return fields

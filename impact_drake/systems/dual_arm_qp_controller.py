@@ -11,6 +11,9 @@ from impact_drake.control.dual_arm import DualArmImpactAwareQp
 from impact_drake.control.ticks import GraspInputs
 
 #: The output ports besides the two desired states, for loggers.
+#: The row of `qp_status` that holds the tick's wall-clock step time (ms).
+DUAL_ARM_STEP_MS_ROW = 2
+
 DUAL_ARM_DEBUG_PORTS = ("qp_status", "arm_phase", "commanded_normal_velocity",
                         "palm_distance", "normal_velocity_slack",
                         "predicted_impulsive_torque", "predicted_post_impact_velocity")
@@ -30,7 +33,7 @@ class DualArmQpController(LeafSystem):
     controller plant's order), `left_impact_detected`, `right_impact_detected`
     (1 each), `left_contact_force_W`, `right_contact_force_W` (3 each, N).
     Output ports: `left_desired_state`, `right_desired_state` (14 each);
-    `qp_status` (3: solved, failures, step ms); `arm_phase` (4: aware left,
+    `qp_status` (4: solved, failures, step ms, ticks); `arm_phase` (4: aware left,
     aware right, grasping left, grasping right); `commanded_normal_velocity`
     (2); `palm_distance` (2, m, to the expected faces); `normal_velocity_slack`
     (2, m/s); `predicted_impulsive_torque`, `predicted_post_impact_velocity`
@@ -47,7 +50,6 @@ class DualArmQpController(LeafSystem):
         self._arms = controller_model.arms
         self._hold_time = grasp.hold_time
         n = self._n = qp.n
-        self._step_ms = []
 
         def group(value, output=None):
             index = self.DeclareDiscreteState(BasicVector(value))
@@ -61,7 +63,7 @@ class DualArmQpController(LeafSystem):
         self._references = [group(np.concatenate([qp.q0[idx], np.zeros(len(idx))]),
                                   f"{arm.name}_desired_state")
                             for arm, idx in zip(self._arms, self._indices)]
-        self._status = group(np.zeros(3), "qp_status")
+        self._status = group(np.zeros(4), "qp_status")
         self._phase = group(np.zeros(4), "arm_phase")
         self._normal_velocity = group(np.zeros(2), "commanded_normal_velocity")
         self._distance = group(np.zeros(2), "palm_distance")
@@ -108,7 +110,7 @@ class DualArmQpController(LeafSystem):
             forces = [np.zeros(3) for _ in forces]
         tick = self._qp.Step(q, v, now, GraspInputs(tuple(grasping > 0.5), tuple(forces), lift),
                              context.get_discrete_state(self._solution).get_value())
-        failures = context.get_discrete_state(self._status).get_value()[1]
+        _, failures, _, ticks = context.get_discrete_state(self._status).get_value()
         torque = context.get_discrete_state(self._torque_bound).get_value().copy()
         velocity = context.get_discrete_state(self._velocity_bound).get_value().copy()
         for arm, state in zip(self._arms, tick.arms):
@@ -132,11 +134,6 @@ class DualArmQpController(LeafSystem):
         discrete_state.set_value(self._velocity_bound, velocity)
         discrete_state.set_value(self._grasp_times, np.array([first, second, lift]))
         step_ms = 1e3 * (time.perf_counter() - start)
-        self._step_ms.append(step_ms)
         discrete_state.set_value(self._status, np.array([float(tick.solved),
                                                          failures + (not tick.solved),
-                                                         step_ms]))
-
-    def StepTimesMs(self) -> np.ndarray:
-        """Wall-clock milliseconds of every update since construction."""
-        return np.asarray(self._step_ms)
+                                                         step_ms, ticks + 1]))

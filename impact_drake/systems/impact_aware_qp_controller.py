@@ -13,6 +13,9 @@ from impact_drake.control.single_arm import ImpactAwareQp
 from impact_drake.control.ticks import AwarePredictions
 
 #: The output ports besides `desired_state`, for loggers.
+#: The row of `qp_status` that holds the tick's wall-clock step time (ms).
+STEP_MS_ROW = 3
+
 QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
                   "predicted_impulsive_torque", "predicted_post_impact_velocity",
                   "predicted_joint_velocity_jump", "chosen_impulse")
@@ -20,14 +23,12 @@ QP_DEBUG_PORTS = ("expected_torque", "qp_status", "commanded_normal_velocity",
 
 @dataclasses.dataclass(frozen=True)
 class ControllerStatistics:
-    """What one run of the controller did. Step times are wall-clock
-    milliseconds of the whole discrete update (kinematics, assembly, solve);
-    `failures` counts ticks whose command came from the safe fallback;
+    """What one run of the controller did, read from its Context: `steps`
+    ticks, of which `failures` took their command from the safe fallback;
     `last_aware` holds the AwarePredictions of the last tick with the aware
-    constraints on, at `last_aware_time` (both None if there was none)."""
+    constraints on, at `last_aware_time` (both None if there was none). The
+    step times are an output (`qp_status`' STEP_MS_ROW), so a logger holds them."""
     steps: int
-    step_ms_median: float
-    step_ms_p99: float
     failures: int
     last_aware_time: float
     last_aware: AwarePredictions
@@ -113,9 +114,6 @@ class ImpactAwareQpController(LeafSystem):
         self._qp = qp = ImpactAwareQp(controller_model, normal_W, expected_wall_point_W,
                                       initial_q, config, parameters, command_limits)
         n = self._n = qp.n
-        # Step times (ms) of every update since construction: a Python list on the
-        # system, outside the Context (GetStatistics reads it).
-        self._step_ms = []
 
         def group(value: object, output: Optional[str] = None) -> int:
             index = self.DeclareDiscreteState(BasicVector(value))
@@ -136,10 +134,10 @@ class ImpactAwareQpController(LeafSystem):
         # What only this system reads, one group read and written once a tick:
         # [the last x (the warm start); approach speed, normal-velocity slack
         # sigma (of the last aware tick); retract start, last aware time (-1: not
-        # yet); failures (as qp_status holds them)].
+        # yet); failures (as qp_status holds them); ticks].
         self._num_x = qp.num_x
         self._memory = group(np.concatenate([np.zeros(qp.num_x),
-                                             [0.0, 0.0, -1.0, -1.0, 0.0]]))
+                                             [0.0, 0.0, -1.0, -1.0, 0.0, 0.0]]))
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._detected_port = self.DeclareVectorInputPort("impact_detected", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(qp.dt, 0.0, self._update)
@@ -153,7 +151,8 @@ class ImpactAwareQpController(LeafSystem):
         q, v = reference[:n], reference[n:]
         memory = context.get_discrete_state(self._memory).get_value()
         warm_start = memory[:self._num_x]
-        speed, slack, retract_start, last_aware, failures = memory[self._num_x:].tolist()
+        speed, slack, retract_start, last_aware, failures, ticks = \
+            memory[self._num_x:].tolist()
         measured = self._state_port.Eval(context)
         # A sum is finite only if every entry is (an overflowing one is refused too).
         sensor_ok = math.isfinite(measured.sum())
@@ -174,11 +173,10 @@ class ImpactAwareQpController(LeafSystem):
             discrete_state.set_value(self._impulse, p.chosen_impulse)
         discrete_state.set_value(self._reference, np.concatenate([tick.q_next, tick.v_next]))
         discrete_state.set_value(self._memory, np.concatenate(
-            [tick.x, (speed, slack, retract_start, last_aware, failures)]))
+            [tick.x, (speed, slack, retract_start, last_aware, failures, ticks + 1)]))
         discrete_state.set_value(self._expected_torque, tick.expected_torque)
         discrete_state.set_value(self._normal_velocity, np.array([tick.normal_velocity]))
         step_ms = 1e3 * (time.perf_counter() - start)
-        self._step_ms.append(step_ms)
         discrete_state.set_value(self._status, np.array([float(tick.solved), failures,
                                                          float(tick.aware), step_ms]))
 
@@ -198,13 +196,11 @@ class ImpactAwareQpController(LeafSystem):
                             np.asarray(v, float).reshape(self._n)]))
 
     def GetStatistics(self, context: Context) -> ControllerStatistics:
-        """A ControllerStatistics from `context` (this system's) and the step times
-        measured since construction."""
+        """A ControllerStatistics from `context` (this system's)."""
         def value(group: int) -> np.ndarray:
             return context.get_discrete_state(group).get_value().copy()
 
-        times = np.asarray(self._step_ms) if self._step_ms else np.zeros(1)
-        speed, slack, _, last_aware_time, _ = value(self._memory)[self._num_x:]
+        speed, slack, _, last_aware_time, _, ticks = value(self._memory)[self._num_x:]
         seen = last_aware_time >= 0
         last_aware = AwarePredictions(
             approach_speed=float(speed), impulsive_torque_bound=value(self._torque_bound),
@@ -212,8 +208,6 @@ class ImpactAwareQpController(LeafSystem):
             joint_velocity_jump=value(self._jump), chosen_impulse=value(self._impulse),
             normal_velocity_slack=float(slack)) if seen else None
         return ControllerStatistics(
-            steps=len(self._step_ms), step_ms_median=float(np.median(times)),
-            step_ms_p99=float(np.percentile(times, 99)),
-            failures=int(value(self._status)[1]),
+            steps=int(ticks), failures=int(value(self._status)[1]),
             last_aware_time=float(last_aware_time) if seen else None,
             last_aware=last_aware)
