@@ -325,3 +325,18 @@ def test_the_rate_limiter_passes_every_command_the_qp_plans(experiment, solver, 
     assert result.impact_detected
     activity = CommandLimiterActivity(result.built.rate_limiter, result.root_context)
     assert max(activity["largest_velocity_cut"]) <= largest_cut
+
+
+def test_tick_count_lives_in_each_context(scene, experiment):
+    """A reused controller keeps no per-run state of its own: each context
+    counts its own ticks (GetStatistics), so a second run starts at zero."""
+    controller = make_controller(scene, experiment, aware_distance=0.01)
+    q = np.asarray(experiment.initial_q)
+    first = fixed_context(controller, q, approach_velocity(scene, q, 0.1))
+    step(controller, first, ticks=3)
+    second = fixed_context(controller, q, approach_velocity(scene, q, 0.1))
+    assert controller.GetStatistics(first).steps == 3
+    assert controller.GetStatistics(second).steps == 0
+    step(controller, second)
+    assert controller.GetStatistics(second).steps == 1
+    assert controller.GetStatistics(first).steps == 3
