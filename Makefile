@@ -10,6 +10,7 @@ VENV      := .venv
 STAMP     := $(VENV)/.impact_drake_installed
 PIP_LOG   := $(VENV)/pip-install.log
 SCENARIO  ?= diagrams/experiment1.yaml
+MESHCAT_PORT ?= 7000
 PYTEST_ARGS ?=
 
 .PHONY: run test test-fast live setup clean
@@ -24,9 +25,10 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -rs -m "not slow" $(PYTEST_ARGS)
 
-# Serves live Meshcat (prints its URL) while running SCENARIO, then keeps serving.
+# Serves live Meshcat on MESHCAT_PORT (prints its URL), waits until a browser
+# opens it (or Enter is pressed), runs SCENARIO, then keeps serving the replay.
 live: $(STAMP)
-	$(VENV)/bin/impact-drake simulate $(SCENARIO) --out out --meshcat
+	$(VENV)/bin/impact-drake simulate $(SCENARIO) --out out --meshcat --meshcat-port $(MESHCAT_PORT)
 
 setup: $(STAMP)
 

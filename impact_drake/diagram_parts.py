@@ -76,8 +76,10 @@ def AddLoggers(builder, sources: dict, period: float, controller=None,
 
 def AddMeshcatVisualization(builder, scene, meshcat, config):
     """The scene's illustration geometry (and its contact forces when
-    `config.show_contact_forces`) in `meshcat`, with `config`'s camera; returns
-    the MeshcatVisualizer (for recording). """
+    `config.show_contact_forces`) in `meshcat`, with `config`'s camera and
+    without Meshcat's own world axes (at the robot's base they read as stray
+    lines; the grid stays); returns the MeshcatVisualizer (for recording)."""
+    meshcat.SetProperty("/Axes", "visible", False)
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder, scene.scene_graph, meshcat,
         MeshcatVisualizerParams(publish_period=config.publish_period, role=Role.kIllustration))

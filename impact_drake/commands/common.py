@@ -82,9 +82,10 @@ def check_batch_size(tasks_per_repetition: int, repetitions: int, what: str) -> 
                          "repetitions")
 
 
-def MakeMeshcat(host: str = MESHCAT_HOST):
-    """A Meshcat server on a free port of `host` (offline: no CDN, no network).
-    Warns on stderr when `host` is not localhost: Meshcat has no authentication."""
+def MakeMeshcat(host: str = MESHCAT_HOST, port: int = 0):
+    """A Meshcat server on `port` of `host` (0: a free port; offline: no CDN,
+    no network). Warns on stderr when `host` is not localhost: Meshcat has no
+    authentication. UsageError naming the host and port when it cannot listen."""
     from pydrake.geometry import Meshcat, MeshcatParams
     if not host.strip():
         raise UsageError("--meshcat-host is empty; give a host name, e.g. localhost")
@@ -92,8 +93,11 @@ def MakeMeshcat(host: str = MESHCAT_HOST):
         print(f"warning: --meshcat-host {host}: Meshcat listens beyond this machine, "
               "without authentication", file=sys.stderr)
     try:
-        return Meshcat(MeshcatParams(host=host, port=0))
+        return Meshcat(MeshcatParams(host=host, port=port))
     except RuntimeError as error:
+        if port:
+            raise UsageError(f"--meshcat-port {port}: {error} (is the port in use? "
+                             "--meshcat-port picks another)") from None
         raise UsageError(f"--meshcat-host {host}: {error}") from None
 
 

@@ -3,6 +3,8 @@
 import argparse
 import dataclasses
 import logging
+import math
+import select
 import sys
 import time
 from pathlib import Path
@@ -11,6 +13,9 @@ from impact_drake.commands.common import (
     MakeMeshcat, UsageError, add_meshcat_host_argument, add_set_argument, LoadCommandScenario)
 from impact_drake.output import OutputPath, OutputSet
 from impact_drake.scenario import scenario_name
+
+#: The live Meshcat's default port (Drake's own first choice, MeshcatParams).
+MESHCAT_PORT = 7000
 
 
 def add_parser(sub):
@@ -23,8 +28,17 @@ def add_parser(sub):
     simulate.add_argument("scenario", help="scenario YAML, e.g. diagrams/experiment1.yaml")
     simulate.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
     simulate.add_argument("--meshcat", action="store_true",
-                          help="serve live Meshcat, print its URL, keep serving after the run")
+                          help="serve live Meshcat on --meshcat-port and print its URL; the "
+                               "run starts when a browser connects (see --meshcat-wait); "
+                               "keep serving after the run")
     add_meshcat_host_argument(simulate)
+    simulate.add_argument("--meshcat-port", type=int, default=MESHCAT_PORT, metavar="PORT",
+                          help="port of the live Meshcat (default: %(default)s; 0 picks a "
+                               "free one)")
+    simulate.add_argument("--meshcat-wait", type=float, default=None, metavar="SECONDS",
+                          help="with --meshcat, the longest wait for a browser before the "
+                               "run starts (0: start at once; default: at a terminal until "
+                               "a browser connects or Enter is pressed, else no wait)")
     simulate.add_argument("--record", help="Meshcat replay HTML (default: OUT/<scenario>.html)")
     simulate.add_argument("--no-record", action="store_true",
                           help="write no replay; without --meshcat no Meshcat server starts")
@@ -65,10 +79,22 @@ def PlanSimulateOutputs(args: argparse.Namespace, outputs: OutputSet) -> Simulat
     return SimulateOutputs(outputs=outputs, record=record, summary=summary, plots=plots)
 
 
+def check_meshcat_flags(args: argparse.Namespace) -> None:
+    """UsageError naming --meshcat-port (0 or 1024-65535, Meshcat's rule) or
+    --meshcat-wait (a finite number >= 0) when it is out of range."""
+    if args.meshcat_port != 0 and not 1024 <= args.meshcat_port <= 65535:
+        raise UsageError(f"--meshcat-port {args.meshcat_port} must be 0 (a free port) or "
+                         "1024 to 65535")
+    if args.meshcat_wait is not None and not 0.0 <= args.meshcat_wait < math.inf:
+        raise UsageError(f"--meshcat-wait {args.meshcat_wait:g} must be a number of "
+                         "seconds >= 0")
+
+
 def StartMeshcat(args: argparse.Namespace, paths: SimulateOutputs):
-    """The Meshcat server the run needs (live with --meshcat, or to record the
-    replay), else None; prints the live URL, and only with --meshcat (Drake's
-    own 'listening' line is muted for a recording server, which dies with the run)."""
+    """The Meshcat server the run needs (live with --meshcat on --meshcat-port,
+    or on a free port to record the replay), else None; prints the live URL,
+    and only with --meshcat (Drake's own 'listening' line is muted for a
+    recording server, which dies with the run)."""
     if not args.meshcat:
         drake_log = logging.getLogger("drake")
         level = drake_log.level
@@ -77,9 +103,51 @@ def StartMeshcat(args: argparse.Namespace, paths: SimulateOutputs):
             return MakeMeshcat(args.meshcat_host) if paths.record else None
         finally:
             drake_log.setLevel(level)
-    meshcat = MakeMeshcat(args.meshcat_host)
+    meshcat = MakeMeshcat(args.meshcat_host, args.meshcat_port)
     print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
     return meshcat
+
+
+def WaitForBrowser(meshcat, timeout: float | None, stdin=None, poll: float = 0.1) -> str:
+    """Holds the run until a browser has `meshcat` open ("browser"), Enter
+    is pressed on `stdin` when it is a terminal ("key"), or `timeout`
+    seconds pass ("timeout"; None: no limit). Says on stdout what it waits
+    for and why it stopped waiting."""
+    stdin = sys.stdin if stdin is None else stdin
+    terminal = stdin is not None and not stdin.closed and stdin.isatty()
+    print(f"Waiting for a browser at {meshcat.web_url()}"
+          + (" (or press Enter)" if terminal else "")
+          + ("" if timeout is None else f", at most {timeout:g} s")
+          + " before the run starts ...", flush=True)
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while meshcat.GetNumActiveConnections() == 0:
+        left = poll if deadline is None else min(poll, deadline - time.monotonic())
+        if left <= 0:
+            print(f"No browser within {timeout:g} s; starting the run.", flush=True)
+            return "timeout"
+        if terminal and select.select([stdin], [], [], left)[0]:
+            stdin.readline()
+            print("Starting the run.", flush=True)
+            return "key"
+        if not terminal:
+            time.sleep(left)
+    print("A browser is connected; starting the run.", flush=True)
+    return "browser"
+
+
+def WaitBeforeLiveRun(args: argparse.Namespace, meshcat) -> str | None:
+    """With --meshcat, WaitForBrowser for --meshcat-wait seconds; by default
+    without limit at a terminal, and not at all when stdin is not one (a
+    script or CI, where nobody can open a browser or press Enter)."""
+    if not args.meshcat:
+        return None
+    timeout = args.meshcat_wait
+    if timeout is None and not (sys.stdin is not None and not sys.stdin.closed
+                                and sys.stdin.isatty()):
+        print("Not waiting for a browser: stdin is not a terminal (--meshcat-wait SECONDS "
+              "waits).", flush=True)
+        return None
+    return None if timeout == 0 else WaitForBrowser(meshcat, timeout)
 
 
 def StageOutputs(staged, paths: SimulateOutputs, meshcat, summary: dict,
@@ -117,11 +185,13 @@ def run(args):
     kind = ScenarioKindOf(args.scenario)
     scenario = LoadCommandScenario(args, kind)
     name = scenario_name(args.scenario)
+    check_meshcat_flags(args)
     paths = PlanSimulateOutputs(args, OutputSet(inputs=kind.Inputs(args.scenario, scenario)))
     warnings = kind.Check(scenario)
     for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
     meshcat = StartMeshcat(args, paths)
+    WaitBeforeLiveRun(args, meshcat)
     with paths.outputs.Writing() as staged:
         print(f"Simulating {args.scenario} ({kind.name}) ...", file=sys.stderr)
         run = kind.Simulate(scenario, meshcat, args.duration, paths.record is not None,
