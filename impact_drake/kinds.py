@@ -1,7 +1,7 @@
 """What a kind of scenario provides to the commands (ScenarioKind): how to
 load one (with `--set`), the files it reads, its Diagram, and a run's
 summary, plots and console lines. Each kind defines one (single_arm/kind.py,
-dual_arm/kind.py); registry.py finds a file's."""
+dual_arm/kind.py, humanoid/kind.py); registry.py finds a file's."""
 
 import dataclasses
 import typing
@@ -22,14 +22,17 @@ class SimulationRun:
 class ScenarioKind:
     """One kind of scenario.
 
-      name: "single-arm" or "dual-arm";
+      name: "single-arm", "dual-arm" or "humanoid";
       Load(path): the scenario file over its bases, validated (ScenarioError
         naming the file and key);
       Override(scenario, overrides): with each --set applied and validated;
       Inputs(path, scenario): the files a run reads (protected from outputs);
       MakeDiagram(scenario): the built simulation Diagram (pydrake);
       Check(scenario): builds it headless and returns the scenario's warnings;
-      Simulate(scenario, meshcat, duration, record, warnings): a SimulationRun.
+      Simulate(scenario, meshcat, duration, record, warnings): a SimulationRun;
+      lacks: what the kind lacks for the commands that serve one arm's impact
+        state (feasible-speed, faults, predict, ...), a sentence fragment
+        their refusal names; None: each command says what it needs.
     """
     name: str
     Load: typing.Callable
@@ -38,3 +41,4 @@ class ScenarioKind:
     MakeDiagram: typing.Callable
     Check: typing.Callable
     Simulate: typing.Callable
+    lacks: str | None = None

@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.humanoid.diagram import MakeGrabDiagram
 from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
-from impact_drake.humanoid.grab_summary import CalcGrabTracks, SummarizeGrab
+from impact_drake.humanoid.grab_summary import CalcGrabTracks, SummarizeGrab, contact_of
 from impact_drake.humanoid.plots import WriteGrabPlots
 from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS
 
@@ -31,14 +31,14 @@ def grab():
 @pytest.mark.slow
 def test_both_palms_hit_the_box_together_without_slowing_down(grab):
     _, _, summary, _ = grab
-    left, right = summary["palms"]["left"], summary["palms"]["right"]
+    left, right = contact_of(summary, "left"), contact_of(summary, "right")
     assert left["contact"] and right["contact"]
-    assert summary["synchronisation"] <= 0.002  # H-2.2: within two plant steps
+    assert summary["impact_time_difference"] <= 0.002  # H-2.2: within two plant steps
     for palm in (left, right):
-        assert palm["approach_speed"] > 0.9 * APPROACH_SPEED  # H-2.1, 10 % tolerance
+        assert palm["approach_speed_at_impact"] > 0.9 * APPROACH_SPEED  # H-2.1, 10 % tolerance
         assert palm["approach_speed_mean"] > 0.95 * APPROACH_SPEED
-        assert palm["peak_force"] >= DETECTION_FORCE
-        assert palm["detection_time"] - palm["first_contact_time"] <= 0.005
+        assert palm["peak_contact_force"] >= DETECTION_FORCE
+        assert palm["detection_time"] - palm["impact_time"] <= 0.005
 
 
 @pytest.mark.slow
@@ -47,7 +47,7 @@ def test_detection_switches_the_qp_to_its_unaware_form_for_good(grab):
     log = built.loggers["qp"].FindLog(context)
     aware = log.data()[LOG_FIELDS.index("aware")]
     times = log.sample_times()
-    detection = min(p["detection_time"] for p in summary["palms"].values())
+    detection = min(p["detection_time"] for p in summary["contacts"])
     assert np.all(aware[(times > 0.01) & (times < detection)] == 1.0)
     # The switch takes effect at the first 200 Hz tick after detection.
     assert np.all(aware[times > detection + 0.0051] == 0.0)

@@ -2,13 +2,10 @@
 joint PD (SAP, 1 ms step) with the nominal model's static feed-forward, and
 falls without them."""
 
-import json
-
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from impact_drake.humanoid.__main__ import main
 from impact_drake.humanoid.diagram import MakeStandingDiagram
 
 #: Bounds of "standing" (our choice): the pelvis within 2 cm of its initial
@@ -40,10 +37,3 @@ def test_the_g1_stands_for_two_seconds_and_falls_without_its_controller():
     limp = MakeStandingDiagram(stiffness=0.0, damping=0.0, feedforward=False)
     heights, tilts = _pelvis_track(limp, 1.0)
     assert np.abs(heights - z0).max() > HEIGHT_BOUND and tilts.max() > TILT_BOUND
-
-
-def test_the_entry_point_prints_the_standing_figures(capsys):
-    assert main(["stand", "--duration", "0.1"]) == 0
-    figures = json.loads(capsys.readouterr().out)
-    assert abs(figures["pelvis_height_change"]) < HEIGHT_BOUND
-    assert figures["real_time_factor"] > 0.0

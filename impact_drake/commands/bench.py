@@ -13,7 +13,9 @@ kernels are on (`numpy_path`, `compiled_kernels`), and the plant alone
 before each closed loop; the closed loop's real-time factor over it,
 `closed_loop_to_plant_only_ratio`, also per solver).
 A dual-arm scenario (diagrams/experiment2_box.yaml) gets the same closed-loop,
-plant-only and ratio figures, and its controller's step times.
+plant-only and ratio figures, and its controller's step times; so does a
+humanoid one (diagrams/experiment2_humanoid.yaml: its plant alone is the
+same scene with the G1 held standing).
 
 `sweep`: CPU seconds per impact of the sweep's own job code over a sample of
 SWEEP_SAMPLE_IMPACTS impacts of diagrams/benchmark.yaml, in this process,
@@ -86,8 +88,11 @@ def run(args):
     from impact_drake.registry import ScenarioKindOf
     kind = ScenarioKindOf(args.scenario)
     scenario = LoadCommandScenario(args, kind)
-    dual_arm = kind is DUAL_ARM
-    period = (scenario.dual_arm if dual_arm else scenario.controller).control_period
+    dual_arm, humanoid = kind is DUAL_ARM, kind.name == "humanoid"
+    if humanoid:
+        from impact_drake.humanoid.whole_body_qp_controller import CONTROL_PERIOD as period
+    else:
+        period = (scenario.dual_arm if dual_arm else scenario.controller).control_period
     duration = args.steps * period
     if duration > MAX_DURATION:
         raise UsageError(f"--steps {args.steps} x the control period {period:g} s is "
@@ -96,7 +101,8 @@ def run(args):
           file=sys.stderr)
     figures = ({"scenario": args.scenario, "steps": args.steps,
                 "control_period_ms": period * 1e3} |
-               (_dual_arm_figures(scenario, duration) if dual_arm else
+               (_humanoid_figures(scenario, duration, period) if humanoid else
+                _dual_arm_figures(scenario, duration) if dual_arm else
                 _single_arm_figures(scenario, duration)))
     figures["closed_loop_to_plant_only_ratio"] = \
         figures["real_time_factor"] / figures["plant_only_real_time_factor"]
@@ -135,6 +141,30 @@ def _dual_arm_figures(scenario, duration):
     _plant_alone(plant_runs, plant)
     result = RunDualArmSimulation(scenario, duration=duration, progress=True)
     figures = {"scenario_solver": scenario.dual_arm.solver, **_step_figures(result)}
+    while len(plant_runs) < PLANT_ONLY_RUNS:
+        _plant_alone(plant_runs, plant)
+    figures["plant_only_real_time_factor"] = float(np.median(plant_runs))
+    return figures
+
+
+def _humanoid_figures(scenario, duration, period):
+    """The humanoid's closed loop (the whole-body QP at 200 Hz) and its plant
+    alone (the same scene held standing; PLANT_ONLY_RUNS runs, the first
+    before it), with the QP tick's times against the control `period`."""
+    from impact_drake.humanoid.simulation import (
+        HumanoidPlantOnlyRealTimeFactor, RunHumanoidSimulation)
+    plant_runs = []
+
+    def plant():
+        return HumanoidPlantOnlyRealTimeFactor(scenario, duration)
+    _plant_alone(plant_runs, plant)
+    result = RunHumanoidSimulation(scenario, duration=duration)
+    steps_us = result.controller_step_ms * 1e3
+    figures = {"controller_step_us_median": float(np.median(steps_us)),
+               "controller_step_us_p99": float(np.percentile(steps_us, 99)),
+               "real_time_factor": result.sim_duration / result.wall_time}
+    figures["controller_step_fraction_of_period_median"] = \
+        figures["controller_step_us_median"] * 1e-6 / period
     while len(plant_runs) < PLANT_ONLY_RUNS:
         _plant_alone(plant_runs, plant)
     figures["plant_only_real_time_factor"] = float(np.median(plant_runs))

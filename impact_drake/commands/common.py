@@ -170,7 +170,10 @@ def check_duration_flag(args: argparse.Namespace, scenario) -> None:
     if not (isinstance(duration, float) and math.isfinite(duration) and duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {duration}")
     try:
-        if hasattr(scenario, "dual_arm"):
+        if hasattr(scenario, "humanoid"):
+            from impact_drake.humanoid.scenario import ValidateHumanoidScenario
+            ValidateHumanoidScenario(dataclasses.replace(scenario, duration=duration), "")
+        elif hasattr(scenario, "dual_arm"):
             from impact_drake.dual_arm.scenario import ValidateDualArmScenario
             ValidateDualArmScenario(dataclasses.replace(scenario, duration=duration), "")
         else:

@@ -51,8 +51,11 @@ def add_parser(sub):
 def run(args):
     from impact_drake.faults import FormatTable, LoadCampaign, RunCampaign
     from impact_drake.faults.plots import WriteMarginPlot
+    from impact_drake.registry import RequireSingleArm, ScenarioKindOf
 
     jobs = check_batch_arguments(args)
+    if ScenarioKindOf(args.campaign).lacks:  # a scenario of a kind without faults
+        RequireSingleArm(args.campaign, "impact-drake faults", "no fault injection")
     campaign = LoadCampaign(args.campaign)
     if args.repetitions is not None:
         campaign = dataclasses.replace(campaign, repetitions=args.repetitions)

@@ -9,10 +9,12 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from impact_drake.diagram_parts import AddMeshcatVisualization
 from impact_drake.humanoid.grab import ApproachReference
 from impact_drake.humanoid.kinematics import ArmChain
 from impact_drake.humanoid.model import (
     FLOATING_BODY, PALM_BODIES, PALM_FRAMES, MakeG1NominalPlant, StandingPosition)
+from impact_drake.humanoid.scenario import HumanoidScenario
 from impact_drake.humanoid.scene import PD_DAMPING, PD_STIFFNESS, AddHumanoidPlant
 from impact_drake.humanoid.standing_controller import StandingController
 from impact_drake.humanoid.whole_body_qp import SIDES, AwareBounds, G1Bounds
@@ -48,6 +50,13 @@ def MakeStandingDiagram(stiffness: float = PD_STIFFNESS, damping: float = PD_DAM
     scene = AddHumanoidPlant(builder, stiffness=stiffness, damping=damping)
     nominal = MakeG1NominalPlant()
     q0 = StandingPosition(nominal)
+    _ConnectStandingController(builder, scene, nominal, q0, feedforward)
+    return HumanoidDiagram(builder.Build(), scene.plant, scene.g1, q0)
+
+
+def _ConnectStandingController(builder, scene, nominal, q0, feedforward: bool) -> None:
+    """StandingController toward `q0` on `scene`'s G1, with its static
+    feed-forward or none."""
     controller = builder.AddSystem(StandingController(nominal, q0))
     plant, g1 = scene.plant, scene.g1
     builder.Connect(plant.get_state_output_port(g1), controller.GetInputPort("estimated_state"))
@@ -57,47 +66,47 @@ def MakeStandingDiagram(stiffness: float = PD_STIFFNESS, damping: float = PD_DAM
               builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_actuators(g1))))
               .get_output_port())
     builder.Connect(torque, plant.get_actuation_input_port(g1))
-    return HumanoidDiagram(builder.Build(), plant, g1, q0)
 
 
 #: The box's placement: centred between the palms of the standing posture,
 #: level with them, on the table.
 BOX_HALF_HEIGHT = 0.075
-APPROACH_START_TIME = 0.2
 
 
 @dataclasses.dataclass(frozen=True)
 class GrabDiagram(HumanoidDiagram):
-    """The grab Diagram: also the box's pose, the loggers by name, the
-    controller's bounds and its approach reference."""
+    """The grab Diagram: also the box's pose and mass, the loggers by name,
+    the controller's bounds and its approach reference, the Meshcat
+    visualizer (or None) and the controller (WholeBodyQpController)."""
     box_pose: RigidTransform = None
     loggers: dict = None
     bounds: AwareBounds = None
     reference: ApproachReference = None
+    box_mass: float = None
+    visualizer: object = None
+    controller: object = None
 
     def SetInitialState(self, root_context) -> None:
+        """The standing posture, the box on its table with its mass (its
+        inertia scaled with it: the same uniform solid)."""
         super().SetInitialState(root_context)
         plant = self.plant
-        plant.SetFreeBodyPose(plant.GetMyContextFromRoot(root_context),
-                              plant.GetBodyByName("grab_box"), self.box_pose)
+        context = plant.GetMyMutableContextFromRoot(root_context)
+        box = plant.GetBodyByName("grab_box")
+        plant.SetFreeBodyPose(context, box, self.box_pose)
+        box.SetMass(context, self.box_mass)
 
 
-def MakeGrabDiagram(bounds: AwareBounds = None, form: str = "lambda",
-                    log_period: float = 1e-3) -> GrabDiagram:
-    """The G1 standing before the box on its table; both palms approach the
-    box's side faces at 0.25 m/s from APPROACH_START_TIME under the
-    whole-body impact-aware QP (WholeBodyQpController, aware rows in
-    `form`), the wrist sensors feeding the 20 N rule. `bounds` default to
-    G1Bounds(plant). Logs the plant state, the wrist forces and the
-    QP's log every `log_period`."""
-    nominal = MakeG1NominalPlant()
-    q0 = StandingPosition(nominal)
+def _AddGrabScene(builder: DiagramBuilder, nominal: MultibodyPlant, q0: np.ndarray):
+    """Adds the simulated plant with the box centred between the palms of
+    the standing posture `q0` (nominal model) on its table; returns the
+    HumanoidPlant, the box's pose, and the palms' poses with the nominal
+    context at q0."""
     context = nominal.CreateDefaultContext()
     nominal.SetPositions(context, q0)
     palms = {side: nominal.GetFrameByName(PALM_FRAMES[side]).CalcPoseInWorld(context)
              for side in SIDES}
     centre = 0.5 * (palms["left"].translation() + palms["right"].translation())
-    box_pose = RigidTransform(centre)
     table_top = RigidTransform(centre - [0.0, 0.0, BOX_HALF_HEIGHT])
 
     def add_box_and_table(parser):
@@ -105,16 +114,46 @@ def MakeGrabDiagram(bounds: AwareBounds = None, form: str = "lambda",
         (table,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/table.sdf")
         plant = parser.plant()
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table), table_top)
+    return (AddHumanoidPlant(builder, add_models=add_box_and_table), RigidTransform(centre),
+            palms, context)
 
+
+def MakeHeldGrabSceneDiagram(scenario: HumanoidScenario) -> GrabDiagram:
+    """The grab's scene (the box of `scenario` on its table) without its
+    controller: the G1 held standing as MakeStandingDiagram holds it, the
+    plant alone that bench measures the closed loop against."""
     builder = DiagramBuilder()
-    scene = AddHumanoidPlant(builder, add_models=add_box_and_table)
+    nominal = MakeG1NominalPlant()
+    q0 = StandingPosition(nominal)
+    scene, box_pose, _, _ = _AddGrabScene(builder, nominal, q0)
+    _ConnectStandingController(builder, scene, nominal, q0, True)
+    return GrabDiagram(builder.Build(), scene.plant, scene.g1, q0, box_pose,
+                       box_mass=scenario.box_mass)
+
+
+def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = None,
+                    log_period: float = 1e-3, meshcat=None) -> GrabDiagram:
+    """The G1 standing before the box on its table; both palms approach the
+    box's side faces at the scenario's reference speed from its
+    approach_start_time under the whole-body impact-aware QP
+    (WholeBodyQpController, aware rows in its form), the wrist sensors
+    feeding the detection rule. `scenario` defaults to HumanoidScenario(),
+    `bounds` to G1Bounds(plant). Logs the plant state, the wrist forces and
+    the QP's log every `log_period`; draws the scene in `meshcat` if given."""
+    scenario = HumanoidScenario() if scenario is None else scenario
+    config = scenario.humanoid
+    nominal = MakeG1NominalPlant()
+    q0 = StandingPosition(nominal)
+    builder = DiagramBuilder()
+    scene, box_pose, palms, context = _AddGrabScene(builder, nominal, q0)
     plant, g1 = scene.plant, scene.g1
     bounds = G1Bounds(nominal) if bounds is None else bounds
     reference = ApproachReference(
         start={side: palms[side].translation() for side in SIDES},
         direction={side: -ArmChain(nominal, side).PalmNormalWorld(context) for side in SIDES},
-        start_time=APPROACH_START_TIME)
-    controller = builder.AddSystem(WholeBodyQpController(nominal, bounds, reference, q0, form))
+        start_time=config.approach_start_time, speed=config.reference_velocity)
+    controller = builder.AddSystem(WholeBodyQpController(
+        nominal, bounds, reference, q0, config.form, config.detection_force))
     builder.Connect(plant.get_state_output_port(g1), controller.GetInputPort("estimated_state"))
     builder.Connect(controller.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(g1))
@@ -128,4 +167,7 @@ def MakeGrabDiagram(bounds: AwareBounds = None, form: str = "lambda",
         builder.Connect(plant.get_contact_results_output_port(), sensor.get_input_port())
         builder.Connect(sensor.get_output_port(), controller.GetInputPort(f"{side}_wrist_force_W"))
         loggers[f"{side}_force"] = LogVectorOutput(sensor.get_output_port(), builder, log_period)
-    return GrabDiagram(builder.Build(), plant, g1, q0, box_pose, loggers, bounds, reference)
+    visualizer = (None if meshcat is None else
+                  AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization))
+    return GrabDiagram(builder.Build(), plant, g1, q0, box_pose, loggers, bounds, reference,
+                       scenario.box_mass, visualizer, controller)

@@ -41,6 +41,6 @@ class ApproachReference:
         return self.start[side] + s * u, s_dot * u, s_ddot * u
 
 
-def Detected(forces: list) -> bool:
-    """The 20 N rule: some wrist force's magnitude reaches DETECTION_FORCE."""
-    return any(np.linalg.norm(f) >= DETECTION_FORCE for f in forces)
+def Detected(forces: list, threshold: float = DETECTION_FORCE) -> bool:
+    """The 20 N rule: some wrist force's magnitude reaches `threshold`."""
+    return any(np.linalg.norm(f) >= threshold for f in forces)

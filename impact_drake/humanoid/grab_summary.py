@@ -27,6 +27,7 @@ from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.polyhedron import ImpulsePolyhedron
 from impact_drake.impact.projections import DEFAULT_IMPACT_DURATION, impulse_to_torque
+from impact_drake.verdict import JudgeBounds, JudgePolyhedron
 
 #: Beside the impulse over the force transient (analysis.impact_transient, as
 #: the other kinds measure it), the force integrated over this window from
@@ -35,13 +36,19 @@ IMPULSE_WINDOW = DEFAULT_IMPACT_DURATION
 #: The approach speed is also averaged over this time before first contact:
 #: the palm's speed ripples at the 200 Hz command rate.
 APPROACH_MEAN_TIME = 0.05
+#: After the impact window, the post-impact joint velocities are checked
+#: over this much longer (the jump paper's 20 ms jump window, as the dual arm).
+POST_IMPACT_WINDOW = 0.02
 #: Fig. 11's sampling rates that a 1 ms plant step can give (the paper's
 #: 25 kHz needs a 40 us step).
 SAMPLING_RATES = (1000, 500, 200)
 
 
-def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> dict:
-    """The grab's figures as plain numbers (see the module docstring);
+def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
+                  detection_force: float = DETECTION_FORCE) -> dict:
+    """The grab's figures as plain numbers (see the module docstring): one
+    `contacts` entry per palm (its impact against verdict.JudgeBounds and
+    JudgePolyhedron, over the force transient and over IMPULSE_WINDOW);
     `tracks`: the run's CalcGrabTracks, computed here if not given."""
     logs = {name: logger.FindLog(root_context) for name, logger in built.loggers.items()}
     times = logs["state"].sample_times()
@@ -50,13 +57,15 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> d
     tracks = CalcGrabTracks(built, root_context) if tracks is None else tracks
     nominal = MakeG1NominalPlant()
     context = nominal.CreateDefaultContext()
-    summary = {"palms": {}}
+    summary = {"contacts": []}
+    q_index, v_index = ActuatedIndices(nominal)
     for side in SIDES:
+        contact = {"name": f"{side} palm", "contact": False}
+        summary["contacts"].append(contact)
         force_log = logs[f"{side}_force"]
         force, t_force = force_log.data(), force_log.sample_times()
         interval = first_impact_interval(t_force, force, threshold=0.0)
         if interval is None:
-            summary["palms"][side] = {"contact": False}
             continue
         transient = impact_transient(t_force, force, interval)
         iota = transient.impulse_W
@@ -83,30 +92,35 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> d
         J_chain = (chain.palm_frame.CalcPoseInWorld(context).rotation().matrix()
                    @ chain.BodyJacobian(context)[:3])
         torque_map = impulse_to_torque(J_chain, bounds.peak_factor, bounds.impact_duration)[9:]
-        _, arm_v = ActuatedIndices(nominal)
-        arm_actuators = [int(np.flatnonzero(arm_v == v)[0]) for v in chain.velocity_indices[3:]]
+        arm_actuators = [int(np.flatnonzero(v_index == v)[0])
+                         for v in chain.velocity_indices[3:]]
         speed = -float(n @ v_minus)
         compression = _compression_end(nominal, context, chain, n, g1_state, times, before)
         in_compression = (t_force >= t_force[max(first - 1, 0)]) & (t_force <= compression)
         iota_compression = float(n @ np.trapezoid(force[:, in_compression],
                                                   t_force[in_compression], axis=1))
         arm_bounds = bounds.impulsive_torque[arm_actuators]
-        summary["palms"][side] = {
-            "contact": True, "first_contact_time": float(t_force[first]),
-            "detection_time": float(t_force[np.argmax(magnitude >= DETECTION_FORCE)])
-            if magnitude.max() >= DETECTION_FORCE else None,
-            "approach_speed": speed,
+        arm_limits = bounds.joint_velocity[arm_actuators]
+        post = (times >= t_force[first]) & (times <= t_force[first] + IMPULSE_WINDOW
+                                             + POST_IMPACT_WINDOW)
+        post_velocity = np.abs(g1_state[nominal.num_positions() + v_index[arm_actuators]][
+            :, post]).max(axis=1)
+        torque, window_torque = torque_map @ iota, torque_map @ window_iota
+        contact.update({
+            "contact": True, "impact_time": float(t_force[first]),
+            "detection_time": float(t_force[np.argmax(magnitude >= detection_force)])
+            if magnitude.max() >= detection_force else None,
+            "approach_speed_at_impact": speed,
             "approach_speed_mean": float(tracks.approach_speed[side][
                 (times >= t_force[first] - APPROACH_MEAN_TIME) & (times < t_force[first])].mean()),
-            "peak_force": float(magnitude.max()),
-            "impulse": iota.tolist(), "normal_impulse": float(n @ iota),
-            "impulse_duration": transient.duration,
-            "impulse_in_polyhedron": poly.contains(iota, tol=1e-6),
+            "peak_contact_force": float(magnitude.max()),
+            "impulse_W": iota.tolist(), "normal_impulse": float(n @ iota),
+            "impact_duration": transient.duration,
             "polyhedron": {"normal": n.tolist(), "tangents": poly.tangents.tolist(),
                            "vertices": poly.vertices.tolist()},
             "measured_mass": float(n @ iota) / speed,
-            "window_impulse": window_iota.tolist(),
-            "window_impulse_in_polyhedron": poly.contains(window_iota, tol=1e-6),
+            "impact_window_impulse_W": window_iota.tolist(),
+            "impact_window_duration": IMPULSE_WINDOW,
             "window_measured_mass": float(n @ window_iota) / speed,
             "window_normal_impulse_by_rate": _impulse_by_rate(t_force, n @ force,
                                                               interval.start),
@@ -115,14 +129,19 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> d
             "effective_mass": {"chain_crb": 1.0 / float(n @ W_chain @ n),
                                "whole_crb": 1.0 / float(n @ W_whole @ n),
                                "gm": 1.0 / float(n @ W_gm @ n)},
-            "impulsive_torque_ratio": float(np.max(np.abs(torque_map @ iota) / arm_bounds)),
-            "window_impulsive_torque_ratio": float(np.max(np.abs(torque_map @ window_iota)
-                                                          / arm_bounds)),
-        }
-    contacts = [s for s in summary["palms"].values() if s["contact"]]
-    if len(contacts) == 2:
-        summary["synchronisation"] = abs(contacts[0]["first_contact_time"]
-                                         - contacts[1]["first_contact_time"])
+            "measured_impulsive_torque": torque.tolist(),
+            "impulsive_torque_bounds": arm_bounds.tolist(),
+            "max_abs_post_impact_joint_velocity": post_velocity.tolist(),
+            "joint_velocity_limits": arm_limits.tolist(),
+            "verdict": JudgeBounds(torque, arm_bounds, post_velocity, arm_limits).to_json(),
+            "polyhedron_verdict": JudgePolyhedron(poly, iota, tol=1e-6).to_json(),
+            "window_verdict": JudgeBounds(window_torque, arm_bounds, post_velocity,
+                                          arm_limits).to_json(),
+            "window_polyhedron_verdict": JudgePolyhedron(poly, window_iota, tol=1e-6).to_json(),
+        })
+    touched = [c for c in summary["contacts"] if c["contact"]]
+    summary["impact_time_difference"] = (abs(touched[0]["impact_time"] - touched[1][
+        "impact_time"]) if len(touched) == 2 else None)
     summary["pelvis_tilt_max_deg"] = float(tracks.pelvis_tilt_deg.max())
     summary["pelvis_height_range"] = [float(tracks.pelvis_height.min()),
                                       float(tracks.pelvis_height.max())]
@@ -130,7 +149,6 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> d
     qp = logs["qp"].data()
     summary["qp_failures"] = int(np.sum(qp[LOG_FIELDS.index("success")][1:] == 0.0))
     summary["qp_torque_ratio"] = float(qp[LOG_FIELDS.index("torque_ratio")].max())
-    q_index, v_index = ActuatedIndices(nominal)
     velocity_limits = bounds.joint_velocity
     summary["joint_velocity_ratio"] = float(np.max(np.abs(
         g1_state[nominal.num_positions() + v_index]) / velocity_limits[:, None]))
@@ -139,6 +157,12 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None) -> d
                for x in logs["state"].data().T[[0, -1]]]
     summary["box_height_change"] = float(heights[1] - heights[0])
     return summary
+
+
+def contact_of(summary: dict, side: str) -> dict:
+    """`side`'s palm entry of a SummarizeGrab summary's `contacts`."""
+    (contact,) = [c for c in summary["contacts"] if c["name"] == f"{side} palm"]
+    return contact
 
 
 def _impulse_by_rate(times, normal_force, start) -> dict:

@@ -17,6 +17,7 @@ from scipy.spatial import ConvexHull  # noqa: E402
 
 from impact_drake.figures import (  # noqa: E402
     draw_impulse_projection, inside_outside_text, legend_beside, save_figure, tangent_axes)
+from impact_drake.humanoid.grab_summary import contact_of  # noqa: E402
 from impact_drake.humanoid.whole_body_qp import SIDES  # noqa: E402
 from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS  # noqa: E402
 
@@ -49,9 +50,9 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
         reference = built.reference
         ax.plot(times, [reference.direction[side] @ reference.At(t, side)[1] for t in times],
                 "k--", label="reference")
-        palm = summary["palms"][side]
+        palm = contact_of(summary, side)
         if palm["contact"]:
-            ax.axvline(palm["first_contact_time"], color="tab:red", lw=0.8,
+            ax.axvline(palm["impact_time"], color="tab:red", lw=0.8,
                        label="first contact")
         ax.set(title=f"Fig. 13: {side} palm", xlabel="time [s]",
                ylabel="approach speed $-n^\\top v$ [m/s]")
@@ -60,7 +61,7 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
 
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for offset, side in ((-0.1, "left"), (0.1, "right")):
-        palm = summary["palms"][side]
+        palm = contact_of(summary, side)
         if not palm["contact"]:
             continue
         by_rate = palm["window_normal_impulse_by_rate"]
@@ -77,28 +78,30 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
 
     fig, axes = plt.subplots(2, 2, figsize=(9, 7))
     for column, side in enumerate(SIDES):
-        palm = summary["palms"][side]
+        palm = contact_of(summary, side)
         if not palm["contact"]:
             continue
         poly = palm["polyhedron"]
         vertices, normal = np.array(poly["vertices"]), np.array(poly["normal"])
-        impulse = np.array(palm["impulse"])
+        impulse = np.array(palm["impulse_W"])
         for row, (tangent, name) in enumerate(tangent_axes(normal)):
             ax = axes[row, column]
             draw_impulse_projection(ax, vertices, impulse, tangent, normal, name)
-            window = np.array(palm["window_impulse"])
+            window = np.array(palm["impact_window_impulse_W"])
             ax.plot([window @ tangent], [window @ normal], "m+", ms=10, mew=2,
                     label="impulse over 18 ms")
             ax.set_title(f"Fig. 12: {side} palm", fontsize=9)
         axes[1, column].text(0.02, -0.35, inside_outside_text(
-            vertices, impulse, normal, palm["impulse_in_polyhedron"]),
+            vertices, impulse, normal, palm["polyhedron_verdict"]["inside"]),
             transform=axes[1, column].transAxes, fontsize=7, va="top")
     legend_beside(axes[0, 1])
     paths.append(save_figure(fig, directory / "fig12_impulse_polyhedra.png"))
 
-    first = min(p["first_contact_time"] for p in summary["palms"].values() if p["contact"])
-    before = int(np.searchsorted(times, first)) - 1
-    after = int(np.searchsorted(times, first + AFTER_IMPACT))
+    touched = [p["impact_time"] for p in summary["contacts"] if p["contact"]]
+    # Without an impact, both points are the last sample.
+    first = min(touched) if touched else times[-1]
+    before = max(int(np.searchsorted(times, first)) - 1, 0)
+    after = min(int(np.searchsorted(times, first + AFTER_IMPACT)), len(times) - 1)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     # Eq. 3's region: c_dot in omega (S - c), S the support polygon.
     _polygon(axes[0], tracks.omega[before] * (tracks.support_xy - tracks.com_xy[before]),

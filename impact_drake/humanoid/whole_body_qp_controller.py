@@ -1,11 +1,13 @@
 """WholeBodyQpController: the humanoid's 200 Hz whole-body QP, aware until
 the 20 N rule fires, then unaware (Remark 5.1), commanding the joint PD."""
 
+import time
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
-from impact_drake.humanoid.grab import ApproachReference, Detected
+from impact_drake.humanoid.grab import DETECTION_FORCE, ApproachReference, Detected
 from impact_drake.humanoid.model import FLOATING_BODY, PALM_FRAMES
 from impact_drake.humanoid.scene import ActuatedIndices
 from impact_drake.humanoid.whole_body_qp import SIDES, AwareBounds, TaskTargets, WholeBodyQp
@@ -32,11 +34,13 @@ class WholeBodyQpController(LeafSystem):
     """
 
     def __init__(self, nominal: MultibodyPlant, bounds: AwareBounds,
-                 reference: ApproachReference, q_initial: np.ndarray, form: str = "lambda"):
+                 reference: ApproachReference, q_initial: np.ndarray, form: str = "lambda",
+                 detection_force: float = DETECTION_FORCE):
         super().__init__()
         self._plant, self._context = nominal, nominal.CreateDefaultContext()
         self._qp = WholeBodyQp(nominal, bounds, CONTROL_PERIOD, form)
-        self._reference = reference
+        self._reference, self._detection_force = reference, detection_force
+        self._step_ms = []
         actuated_q, self._actuated_v = ActuatedIndices(nominal)
         nu = len(self._actuated_v)
         nominal.SetPositions(self._context, q_initial)
@@ -64,12 +68,23 @@ class WholeBodyQpController(LeafSystem):
         self.DeclareStateOutputPort("feedforward_torque", self._torque)
         self.DeclareStateOutputPort("qp_log", self._log)
 
+    def StepTimesMs(self) -> np.ndarray:
+        """The wall time of each tick so far (ms): this process's timing
+        record for `impact-drake bench`, never part of the controller's state."""
+        return np.array(self._step_ms)
+
     def _update(self, context, state):
+        start = time.perf_counter()
+        self._tick(context, state)
+        self._step_ms.append(1e3 * (time.perf_counter() - start))
+
+    def _tick(self, context, state):
         plant, plant_context, dt = self._plant, self._context, CONTROL_PERIOD
         x = self._state_port.Eval(context)
         plant.SetPositionsAndVelocities(plant_context, x)
         mode = context.get_discrete_state(self._mode).value().copy()
-        if not mode[0] and Detected([port.Eval(context) for port in self._force_ports]):
+        if not mode[0] and Detected([port.Eval(context) for port in self._force_ports],
+                                    self._detection_force):
             mode[0] = 1.0  # Remark 5.1: from eq. 34 to eq. 5, for good
             mode[1:] = np.concatenate([self._frames[s].CalcPoseInWorld(plant_context)
                                        .translation() for s in SIDES])

@@ -1,0 +1,16 @@
+# The QP paper's Experiment 2 (Sec. 6.2) on a floating-base humanoid: the
+# Unitree G1 (example-robot-data's g1_description, 29 DoF; no HRP-4 model is
+# public) stands on a compliant floor before a 1.08 kg box on a table; both
+# palms (mu 0.79) approach the box's side faces at the 0.25 m/s reference
+# contact velocity, synchronised and symmetric, under the 200 Hz whole-body
+# impact-aware QP (eqs. 29-32 through eq. 38's floating-base Jacobian and the
+# pelvis-to-palm chain's CRB); the 20 N wrist rule detects the impacts and the
+# QP switches to its unaware form (Remark 5.1). Bounds: the G1's URDF limits
+# (docs/humanoid.md). The squeeze, lift, toss and second box are not built.
+humanoid:
+  form: lambda
+  reference_velocity: 0.25
+  approach_start_time: 0.2
+  detection_force: 20.0
+box_mass: 1.08
+duration: 0.8

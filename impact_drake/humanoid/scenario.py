@@ -1,0 +1,120 @@
+"""Typed humanoid scenarios (diagrams/experiment2_humanoid*.yaml): the QP
+paper's Experiment 2 on the floating-base G1.
+
+A humanoid scenario file has a top-level `humanoid:` block; that key is what
+the registry dispatches on (`IsHumanoidScenarioFile`). A file may start with
+`base: other.yaml` (relative to it) and override fields, and `--set` applies
+as for every kind."""
+
+import dataclasses
+import math
+import typing
+
+import yaml
+
+from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
+from impact_drake.humanoid.whole_body_qp import AWARE_FORMS
+from impact_drake.scenario import (
+    MAX_DURATION, MIN_PUBLISH_PERIOD, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
+    ValidateDuration, check_period, compose_yaml, describe_value, read_yaml_text)
+
+#: The box's mass bounds (kg): the G1's arms carry a few kg (Unitree gives
+#: no payload figure for the 29-DoF arm; 5 kg is beyond both of the QP
+#: paper's boxes, 1.08 and 0.38 kg, by a factor of 4.6).
+MAX_BOX_MASS = 5.0
+#: Reference speeds above this (m/s) are beyond the paper's Experiment 2
+#: (0.25 m/s) by a factor of 4: legal, but warned about.
+SUSPICIOUS_REFERENCE_VELOCITY = 1.0
+
+
+@dataclasses.dataclass
+class HumanoidConfig:
+    """The whole-body impact-aware QP's task (whole_body_qp.py).
+
+    form: the aware rows' form, "lambda" (the paper's) or "robust";
+    reference_velocity: the palms' reference contact speed along their
+      normals (m/s), Sec. 6.2's 0.25;
+    approach_start_time: when the palms leave the standing posture (s);
+    detection_force: the wrist-force rule's threshold (N), Sec. 6.2.1's 20.
+    """
+    form: str = "lambda"
+    reference_velocity: float = APPROACH_SPEED
+    approach_start_time: float = 0.2
+    detection_force: float = DETECTION_FORCE
+
+
+@dataclasses.dataclass
+class HumanoidScenario:
+    """One humanoid run: the G1 standing before `box_mass` kg on its table."""
+    humanoid: HumanoidConfig = dataclasses.field(default_factory=HumanoidConfig)
+    box_mass: float = 1.08  # the QP paper's first box (Sec. 6.2)
+    duration: float = 1.0
+    visualization: MeshcatConfig = dataclasses.field(default_factory=lambda: MeshcatConfig(
+        camera_position=[1.6, -1.2, 1.3], camera_target=[0.2, 0.0, 0.8]))
+
+
+def IsHumanoidScenarioFile(path) -> bool:
+    """Whether `path` or one of its `base:` files has a top-level `humanoid`
+    key; False for anything unreadable (the caller's loader then reports it)."""
+    try:
+        roots = [compose_yaml(read_yaml_text(file, f"'{file}'"), f"'{file}'")
+                 for file in ScenarioFiles(path)]
+    except (OSError, ScenarioError):
+        return False
+    return any(isinstance(root, yaml.MappingNode) and
+               any(key.value == "humanoid" for key, _ in root.value) for root in roots)
+
+
+def LoadHumanoidScenario(filename) -> HumanoidScenario:
+    """`filename` over its `base` (if any) over the defaults, validated;
+    ScenarioError naming the file and the key."""
+    scenario = LoadOverlaidFile(filename, HumanoidScenario)
+    ValidateHumanoidScenario(scenario, str(filename))
+    return scenario
+
+
+def _finite(value) -> bool:
+    return (not isinstance(value, bool) and isinstance(value, (int, float))
+            and math.isfinite(value))
+
+
+def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario") -> None:
+    """ScenarioError naming the first bad field, its value and what it must be."""
+    c, view = scenario.humanoid, scenario.visualization
+    try:
+        ValidateDuration("duration", scenario.duration)
+        check_period("visualization.publish_period", view.publish_period,
+                     MIN_PUBLISH_PERIOD, scenario.duration)
+    except ScenarioError as error:
+        raise ScenarioError(f"{where}: {error}") from None
+    checks = [
+        ("humanoid.form", c.form, c.form in AWARE_FORMS, f"one of {list(AWARE_FORMS)}"),
+        ("humanoid.reference_velocity", c.reference_velocity,
+         _finite(c.reference_velocity) and c.reference_velocity > 0, "finite and > 0"),
+        ("humanoid.approach_start_time", c.approach_start_time,
+         _finite(c.approach_start_time) and 0 <= c.approach_start_time <= MAX_DURATION,
+         f"within [0, {MAX_DURATION:g}] s"),
+        ("humanoid.detection_force", c.detection_force,
+         _finite(c.detection_force) and c.detection_force > 0, "finite and > 0"),
+        ("box_mass", scenario.box_mass,
+         _finite(scenario.box_mass) and 0 < scenario.box_mass <= MAX_BOX_MASS,
+         f"within (0, {MAX_BOX_MASS:g}] kg"),
+        ("visualization.camera_position", view.camera_position,
+         len(view.camera_position) == 3 and all(map(_finite, view.camera_position)),
+         "3 finite numbers"),
+        ("visualization.camera_target", view.camera_target,
+         len(view.camera_target) == 3 and all(map(_finite, view.camera_target)),
+         "3 finite numbers")]
+    for name, value, ok, requirement in checks:
+        if not ok:
+            raise ScenarioError(f"{where}: '{name}' must be {requirement}, "
+                                f"got {describe_value(value)}")
+
+
+def HumanoidScenarioWarnings(scenario: HumanoidScenario) -> typing.List[str]:
+    """Suspicious-but-legal values of `scenario`."""
+    speed = scenario.humanoid.reference_velocity
+    if speed > SUSPICIOUS_REFERENCE_VELOCITY:
+        return [f"humanoid.reference_velocity {speed:g} m/s is more than "
+                f"{SUSPICIOUS_REFERENCE_VELOCITY:g} m/s, 4x the paper's 0.25 m/s"]
+    return []

@@ -1,0 +1,120 @@
+"""Runs a humanoid scenario's grab Diagram (diagram.MakeGrabDiagram) and
+measures it: the summary of the `simulate` command, with H-2.1, H-2.2 and
+the warnings of the run."""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from impact_drake.humanoid.diagram import GrabDiagram, MakeGrabDiagram, MakeHeldGrabSceneDiagram
+from impact_drake.humanoid.grab_summary import CalcGrabTracks, GrabTracks, SummarizeGrab
+from impact_drake.humanoid.scenario import HumanoidScenario, ValidateHumanoidScenario
+from impact_drake.running import AdvanceWithProgress
+from impact_drake.scenario import ScenarioError
+from impact_drake.verdict import SafetyVerdict, broken_bound_warnings
+
+#: H-2.1 (QP paper Sec. 6.2, "without marking any stop or slow at contacts"):
+#: each palm's approach speed, averaged over the 50 ms before contact (the
+#: 200 Hz command ripples it), is at least this fraction of the reference.
+H21_SPEED_FRACTION = 0.9
+#: H-2.2 (synchronised impacts): the palms' first contacts at most this far
+#: apart (s): two plant steps.
+H22_TIME_DIFFERENCE = 0.002
+#: Where each bound of a verdict comes from, for the warnings.
+BOUND_SOURCES = {"impulsive_torque": "the URDF's <limit effort>",
+                 "post_impact_velocity": "the URDF's <limit velocity>"}
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanoidResult:
+    """One run: its Diagram, the root context after it, the wall time (s),
+    the simulated duration (s) and the run's tracks."""
+    scenario: HumanoidScenario
+    built: GrabDiagram
+    root_context: object
+    wall_time: float
+    sim_duration: float
+    tracks: GrabTracks
+
+    @property
+    def controller_step_ms(self) -> np.ndarray:
+        """The whole-body QP's tick times of the run (ms)."""
+        return self.built.controller.StepTimesMs()
+
+
+def RunHumanoidSimulation(scenario: HumanoidScenario, meshcat=None, duration=None,
+                          progress: bool = True, record: bool = False) -> HumanoidResult:
+    """Simulates `scenario` for its duration (or `duration`, validated as the
+    scenario's), recording the run in `meshcat` when `record`."""
+    if duration is not None:
+        try:
+            ValidateHumanoidScenario(dataclasses.replace(scenario, duration=float(duration)),
+                                     "--duration")
+        except ScenarioError as error:
+            raise ScenarioError(str(error).replace("'duration'", "the duration")) from None
+    duration = scenario.duration if duration is None else float(duration)
+    built = MakeGrabDiagram(scenario, meshcat=meshcat)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.SetInitialState(context)
+    wall = AdvanceWithProgress(simulator, duration, progress,
+                               built.visualizer if record else None)
+    return HumanoidResult(scenario, built, context, wall, duration,
+                          CalcGrabTracks(built, context))
+
+
+def HumanoidPlantOnlyRealTimeFactor(scenario: HumanoidScenario, duration: float) -> float:
+    """The real-time factor of the grab's plant alone (diagram.MakeHeldGrabSceneDiagram:
+    the same plant, box and table, the G1 held standing) over `duration`."""
+    built = MakeHeldGrabSceneDiagram(scenario)
+    simulator = Simulator(built.diagram)
+    built.SetInitialState(simulator.get_mutable_context())
+    return duration / AdvanceWithProgress(simulator, duration, progress=False)
+
+
+def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
+    """The run's summary: its settings, SummarizeGrab's figures (`contacts`
+    with a verdict each), H-2.1 and H-2.2, and `warnings` (the scenario's
+    first, then the run's)."""
+    scenario = result.scenario
+    config = scenario.humanoid
+    grab = SummarizeGrab(result.built, result.root_context, result.built.bounds,
+                         result.tracks, config.detection_force)
+    ratios = [c["approach_speed_mean"] / config.reference_velocity if c["contact"] else None
+              for c in grab["contacts"]]
+    difference = grab["impact_time_difference"]
+    summary = {"scenario_kind": "humanoid", "sim_duration": result.sim_duration,
+               "wall_time": result.wall_time,
+               "real_time_factor": result.sim_duration / result.wall_time,
+               "form": config.form, "reference_velocity": config.reference_velocity,
+               "box_mass": scenario.box_mass, **grab,
+               "hypothesis_h2_1": {"holds": all(r is not None and r >= H21_SPEED_FRACTION
+                                                for r in ratios),
+                                   "approach_speed_mean_ratio": ratios,
+                                   "required_ratio": H21_SPEED_FRACTION},
+               "hypothesis_h2_2": {"holds": difference is not None
+                                   and difference <= H22_TIME_DIFFERENCE,
+                                   "impact_time_difference": difference,
+                                   "required_at_most": H22_TIME_DIFFERENCE}}
+    summary["warnings"] = [*scenario_warnings, *_run_warnings(summary)]
+    return summary
+
+
+def _run_warnings(summary: dict) -> list:
+    """What a reader of the run must not miss: a palm without contact, a
+    broken bound, the capture point out of the feet, a failed QP tick."""
+    warnings = []
+    for contact in summary["contacts"]:
+        if not contact["contact"]:
+            warnings.append(f"{contact['name']}: no contact with the box in "
+                            f"{summary['sim_duration']:g} s")
+            continue
+        warnings += broken_bound_warnings(SafetyVerdict.FromJson(contact["verdict"]),
+                                          BOUND_SOURCES, f"{contact['name']}: ")
+    if summary["capture_margin_min"] < 0.0:
+        warnings.append(f"the LIP capture point left the support polygon by "
+                        f"{-summary['capture_margin_min']:.3f} m: the robot would need a step")
+    if summary["qp_failures"]:
+        warnings.append(f"the whole-body QP failed on {summary['qp_failures']} ticks")
+    return warnings
