@@ -30,8 +30,8 @@ from impact_drake.systems.impact_aware_qp_controller import (
 from impact_drake.systems.impact_detector import ImpactDetector
 from impact_drake.systems.impulse_polyhedron_builder import ImpulsePolyhedronBuilder
 from impact_drake.systems.impulse_polyhedron_visualizer import ImpulsePolyhedronVisualizer
-from impact_drake.systems.joint_torque_sensor import (
-    ElasticJointTorqueSensor, JointTorqueSensor)
+from impact_drake.systems.elastic_joint_torque_sensor import ElasticJointTorqueSensor
+from impact_drake.systems.joint_torque_sensor import JointTorqueSensor
 from impact_drake.systems.measurement_noise import MeasurementNoise
 from impact_drake.systems.reference_controller import ToolVelocityReferenceController
 
