@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _is_number_list(text: str) -> bool:
     try:
         [float(entry) for entry in text.split(",")]
-    except ValueError:
+    except ValueError:  # float()'s own: not a number
         return False
     return True
 
@@ -100,7 +100,7 @@ def _sigterm_raises():
             previous = None
         else:
             signal.signal(signal.SIGTERM, _raise_terminated)
-    except ValueError:  # not the main thread
+    except ValueError:  # signal.signal's own: not the main thread
         previous = None
     try:
         yield

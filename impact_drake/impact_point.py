@@ -72,8 +72,9 @@ def CalcPolyhedronSnapshot(kinematics: ImpactPointKinematics, normal_W: np.ndarr
     """The polyhedron of eq. 12 for the pre-impact contact velocity `v_minus`
     (world) at `kinematics`, with its projections (eqs. 13-18).
 
-    Raises SeparatingVelocityError (a ValueError) when n . v_minus >= 0, and
-    ValueError for an unbounded set or a singular J.
+    Raises SeparatingVelocityError when n . v_minus >= 0, ImpactSetError for
+    an unbounded set, SingularConfigurationError for a singular J (each an
+    ImpactValueError).
     """
     p = parameters
     W = CalcInverseInertia(kinematics, p.inverse_inertia)

@@ -204,7 +204,7 @@ def _standard_output_writable() -> bool:
         return False
     try:
         fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # an in-memory stream
+    except (AttributeError, OSError, ValueError):  # fileno()'s own: an in-memory or closed stream
         return True
     try:
         mode = fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE

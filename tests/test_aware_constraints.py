@@ -5,6 +5,7 @@ against brute force over the polyhedron's vertices."""
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.polyhedron import (
     ImpulsePolyhedron, friction_cone_generators, vertex_coefficients)
@@ -131,7 +132,7 @@ def test_unit_speed_vertices_are_the_rays_cut_by_the_planes():
 def test_unit_speed_vertices_reject_an_unbounded_set():
     K = friction_cone_generators(NORMAL, None, 50.0, 8)  # rays almost tangential
     W_skew = np.array([[1.0, 0.0, 0.9], [0.0, 1.0, 0.0], [0.9, 0.0, 1.0]])
-    with pytest.raises(ValueError, match="unbounded"):
+    with pytest.raises(ImpactValueError, match="unbounded"):
         vertex_coefficients(W_skew, NORMAL, K, RESTITUTION)
 
 
@@ -206,7 +207,7 @@ def test_approach_speed_row_refuses_bounds_no_speed_meets(change):
         E[0], d[0] = 0.0, 2.0
     else:
         E[1, 2] = np.nan
-    with pytest.raises(ValueError, match="admit no approach speed"):
+    with pytest.raises(ImpactValueError, match="admit no approach speed"):
         rows.approach_speed_row(d, E, -0.1, np.ones(N_JOINTS) * DT, lower, upper)
 
 

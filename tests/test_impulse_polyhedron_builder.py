@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.single_arm.diagram import MakeSimulationDiagram
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.impact_point import PolyhedronSnapshot
@@ -119,7 +120,7 @@ def test_zero_normal_input_gives_no_polyhedron_instead_of_raising(scene,
     ({"impact_duration": 0.0}, "impact_duration"),
 ])
 def test_bad_parameters_raise_at_construction(scene, parameters, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ImpactValueError, match=message):
         make_builder(scene, **parameters)
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import (
     SeparatingVelocityError, classical_impulse, normal_component, normal_impulse)
 
@@ -46,11 +47,12 @@ def test_normal_impulse_is_linear_in_normal_velocity_and_one_plus_restitution():
 def test_separating_or_grazing_velocity_raises(v_minus):
     with pytest.raises(SeparatingVelocityError, match="separating.*no impact"):
         normal_impulse(np.eye(3), [0.0, 0.0, 1.0], v_minus, 0.5)
-    assert issubclass(SeparatingVelocityError, ValueError)
+    assert issubclass(SeparatingVelocityError, ImpactValueError)  # reported, and
+    assert not issubclass(SeparatingVelocityError, ValueError)  # no code bug's class
 
 
 def test_zero_normal_raises():
-    with pytest.raises(ValueError, match="zero"):
+    with pytest.raises(ImpactValueError, match="zero"):
         normal_impulse(np.eye(3), [0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 0.5)
 
 
@@ -63,15 +65,15 @@ def test_non_unit_normal_is_normalised():
 
 @pytest.mark.parametrize("restitution", [-0.1, 1.01, np.nan])
 def test_restitution_outside_unit_interval_raises(restitution):
-    with pytest.raises(ValueError, match="restitution"):
+    with pytest.raises(ImpactValueError, match="restitution"):
         normal_impulse(np.eye(3), [0.0, 0.0, 1.0], [0.0, 0.0, -1.0], restitution)
-    with pytest.raises(ValueError, match="restitution"):
+    with pytest.raises(ImpactValueError, match="restitution"):
         classical_impulse(np.eye(3), [0.0, 0.0, -1.0], restitution)
 
 
 def test_normal_impulse_rejects_w_without_positive_normal_inertia():
     W = np.diag([1.0, 1.0, 0.0])
-    with pytest.raises(ValueError, match="n\\^T W n"):
+    with pytest.raises(ImpactValueError, match="n\\^T W n"):
         normal_impulse(W, [0.0, 0.0, 1.0], [0.0, 0.0, -1.0], 0.0)
     with pytest.raises(ValueError, match="W must be a 3 x 3"):
         normal_impulse(np.eye(2), [0.0, 0.0, 1.0], [0.0, 0.0, -1.0], 0.0)
@@ -97,7 +99,7 @@ def test_classical_impulse_has_tangential_part_that_normal_component_drops():
     np.testing.assert_allclose(iota_n, (n @ iota_c) * n, rtol=1e-14)
     np.testing.assert_allclose(np.cross(iota_n, n), 0.0, atol=1e-15)
     assert (iota_c - iota_n) @ n == pytest.approx(0.0, abs=1e-14)
-    with pytest.raises(ValueError, match="zero"):
+    with pytest.raises(ImpactValueError, match="zero"):
         normal_component(iota_c, np.zeros(3))
 
 
@@ -111,7 +113,7 @@ def test_huge_normal_is_normalised_without_overflow():
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
 def test_overflowing_impulses_raise_naming_v_minus():
     v_minus = [0.0, 0.0, -1e308]
-    with pytest.raises(ValueError, match=r"normal impulse: not finite.*v_minus"):
+    with pytest.raises(ImpactValueError, match=r"normal impulse: not finite.*v_minus"):
         normal_impulse(0.5 * np.eye(3), [0.0, 0.0, 1.0], v_minus, 0.9)
-    with pytest.raises(ValueError, match=r"classical impulse: not finite.*v_minus"):
+    with pytest.raises(ImpactValueError, match=r"classical impulse: not finite.*v_minus"):
         classical_impulse(0.5 * np.eye(3), v_minus, 0.9)

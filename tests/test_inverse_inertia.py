@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.inverse_inertia import (
     inverse_inertia_crb, inverse_inertia_gm, rigid_body_inverse_inertia)
 from impact_drake.impact.linalg import skew
@@ -104,11 +105,11 @@ def test_crb_at_com_is_inverse_mass_and_depends_only_on_offset():
 def test_gm_rejects_bad_mass_matrix_and_jacobian():
     M = np.diag([1.0, 2.0, 3.0, 4.0])
     J = np.ones((3, 4)) + np.eye(3, 4)
-    with pytest.raises(ValueError, match="M is not positive definite"):
+    with pytest.raises(ImpactValueError, match="M is not positive definite"):
         inverse_inertia_gm(np.diag([1.0, -2.0, 3.0, 4.0]), J)
     asymmetric = M.copy()
     asymmetric[0, 1] = 0.5
-    with pytest.raises(ValueError, match="M is not symmetric"):
+    with pytest.raises(ImpactValueError, match="M is not symmetric"):
         inverse_inertia_gm(asymmetric, J)
     with pytest.raises(ValueError, match="M must be square"):
         inverse_inertia_gm(np.ones((4, 3)), J)
@@ -116,19 +117,19 @@ def test_gm_rejects_bad_mass_matrix_and_jacobian():
         inverse_inertia_gm(M, np.ones((3, 5)))
     bad = J.copy()
     bad[1, 2] = np.nan
-    with pytest.raises(ValueError, match="J has non-finite"):
+    with pytest.raises(ImpactValueError, match="J has non-finite"):
         inverse_inertia_gm(M, bad)
 
 
 def test_crb_rejects_bad_mass_inertia_and_points():
     I = body_inertia()
-    with pytest.raises(ValueError, match="mass"):
+    with pytest.raises(ImpactValueError, match="mass"):
         inverse_inertia_crb(0.0, np.zeros(3), I, np.ones(3))
-    with pytest.raises(ValueError, match="mass"):
+    with pytest.raises(ImpactValueError, match="mass"):
         inverse_inertia_crb(np.nan, np.zeros(3), I, np.ones(3))
-    with pytest.raises(ValueError, match="not positive definite"):
+    with pytest.raises(ImpactValueError, match="not positive definite"):
         inverse_inertia_crb(1.0, np.zeros(3), -I, np.ones(3))
     with pytest.raises(ValueError, match="com_W"):
         inverse_inertia_crb(1.0, np.zeros(2), I, np.ones(3))
-    with pytest.raises(ValueError, match="contact_point_W"):
+    with pytest.raises(ImpactValueError, match="contact_point_W"):
         inverse_inertia_crb(1.0, np.zeros(3), I, [1.0, np.inf, 0.0])

@@ -4,6 +4,7 @@ and the stick coefficient (eq. 27, Stronge eq. 4.12)."""
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.linalg import skew
 from impact_drake.impact.metrics import (
@@ -36,7 +37,7 @@ def test_prediction_errors_reject_bad_shapes_and_values():
         absolute_prediction_error(np.zeros(7), np.zeros(6))
     with pytest.raises(ValueError, match="dq_predicted"):
         average_prediction_error(np.zeros((7, 1)), np.zeros(7))
-    with pytest.raises(ValueError, match="dq_predicted"):
+    with pytest.raises(ImpactValueError, match="dq_predicted"):
         average_prediction_error([np.nan, 0.0], [0.0, 0.0])
     with pytest.raises(ValueError, match="dq_predicted"):
         average_prediction_error([], [])
@@ -93,9 +94,9 @@ def test_stick_coefficient_does_not_depend_on_tangent_basis(angle):
 def test_stick_coefficient_normalises_normal_and_rejects_bad_input():
     W, n = crb_w(), np.array([0.0, 0.6, 0.8])
     assert stick_coefficient(W, 5.0 * n) == pytest.approx(stick_coefficient(W, n), rel=1e-14)
-    with pytest.raises(ValueError, match="zero"):
+    with pytest.raises(ImpactValueError, match="zero"):
         stick_coefficient(W, np.zeros(3))
-    with pytest.raises(ValueError, match="W_tt is not positive definite"):
+    with pytest.raises(ImpactValueError, match="W_tt is not positive definite"):
         stick_coefficient(np.diag([0.0, 1.0, 1.0]), [0.0, 0.0, 1.0])
     with pytest.raises(ValueError, match="W must be a 3 x 3"):
         stick_coefficient(np.eye(4), [0.0, 0.0, 1.0])

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.linalg import tangent_basis
 from impact_drake.impact.polyhedron import ImpulsePolyhedron, friction_cone_generators
@@ -394,28 +395,28 @@ def test_bounds_are_the_linear_programs_over_the_polyhedron():
 
 @pytest.mark.parametrize("mu", [0.0, -0.2, np.inf, np.nan])
 def test_bad_friction(mu):
-    with pytest.raises(ValueError, match="mu"):
+    with pytest.raises(ImpactValueError, match="mu"):
         make(mu=mu)
-    with pytest.raises(ValueError, match="mu"):
+    with pytest.raises(ImpactValueError, match="mu"):
         friction_cone_generators(NORMAL_TILTED, None, mu, N_GEN)
 
 
 @pytest.mark.parametrize("restitution, named", [((-0.1, 0.3), "-0.1"), ((0.0, 1.2), "1.2"),
                                                 ((0.5, 0.2), "0.5"), ((0.3,), "0.3")])
 def test_bad_restitution(restitution, named):
-    with pytest.raises(ValueError, match="restitution") as info:
+    with pytest.raises(ImpactValueError, match="restitution") as info:
         make(restitution=restitution)
     assert named in str(info.value)
 
 
 @pytest.mark.parametrize("num_generators", [2, 0, -4, 8.0, True])
 def test_bad_num_generators(num_generators):
-    with pytest.raises(ValueError, match=f"num_generators={num_generators!r}"):
+    with pytest.raises(ImpactValueError, match=f"num_generators={num_generators!r}"):
         make(num_generators=num_generators)
 
 
 def test_bad_approximation():
-    with pytest.raises(ValueError, match="'middle'"):
+    with pytest.raises(ImpactValueError, match="'middle'"):
         make(approximation="middle")
 
 
@@ -425,21 +426,23 @@ def test_bad_approximation():
 def test_separating_or_grazing_velocity(normal, v_minus):
     with pytest.raises(SeparatingVelocityError, match="v_n") as info:
         make(normal=normal, v_minus=v_minus)
-    assert isinstance(info.value, ValueError)
+    assert isinstance(info.value, ImpactValueError)
 
 
 def test_zero_normal():
-    with pytest.raises(ValueError, match="normal"):
+    with pytest.raises(ImpactValueError, match="normal"):
         make(normal=[0.0, 0.0, 0.0])
-    with pytest.raises(ValueError, match="normal"):
+    with pytest.raises(ImpactValueError, match="normal"):
         friction_cone_generators([0.0, 0.0, 0.0], None, MU, N_GEN)
 
 
-@pytest.mark.parametrize("W", [np.eye(2), np.diag([1.0, 1.0, -0.1]),
-                               np.array([[1.0, 0.5, 0], [0, 1, 0], [0, 0, 1]]),
-                               np.diag([1.0, np.nan, 1.0])])
-def test_bad_W(W):
-    with pytest.raises(ValueError, match="W"):
+@pytest.mark.parametrize("W, error", [(np.eye(2), ValueError),  # a shape: a caller's bug
+                                      (np.diag([1.0, 1.0, -0.1]), ImpactValueError),
+                                      (np.array([[1.0, 0.5, 0], [0, 1, 0], [0, 0, 1]]),
+                                       ImpactValueError),
+                                      (np.diag([1.0, np.nan, 1.0]), ImpactValueError)])
+def test_bad_W(W, error):
+    with pytest.raises(error, match="W"):
         make(W=W)
 
 
@@ -454,23 +457,23 @@ def test_unbounded_when_friction_beats_the_coupling():
     W = np.array([[1.0, 0.0, 0.9], [0.0, 1.0, 0.0], [0.9, 0.0, 1.0]])
     assert np.all(np.linalg.eigvalsh(W) > 0)
     make(W=W, normal=[0, 0, 1], v_minus=[0, 0, -1], mu=0.5)  # fine
-    with pytest.raises(ValueError, match="unbounded"):
+    with pytest.raises(ImpactValueError, match="unbounded"):
         make(W=W, normal=[0, 0, 1], v_minus=[0, 0, -1], mu=1.5)
 
 
 def test_projection_bad_inputs():
     poly = make()
-    with pytest.raises(ValueError, match="mass"):
+    with pytest.raises(ImpactValueError, match="mass"):
         poly.com_velocity_vertices(0.0)
-    with pytest.raises(ValueError, match="impact_duration"):
+    with pytest.raises(ImpactValueError, match="impact_duration"):
         poly.force_vertices(3.0, 0.0)
-    with pytest.raises(ValueError, match="peak_factor"):
+    with pytest.raises(ImpactValueError, match="peak_factor"):
         poly.torque_vertices(J_PANDA_LIKE, -1.0)
     with pytest.raises(ValueError, match="J"):
         poly.joint_velocity_jump_vertices(J_PANDA_LIKE.T)
     singular = J_PANDA_LIKE.copy()
     singular[2] = singular[0]
-    with pytest.raises(ValueError, match="singular"):
+    with pytest.raises(ImpactValueError, match="singular"):
         poly.joint_velocity_jump_vertices(singular)
     with pytest.raises(ValueError, match="com_W"):
         poly.angular_momentum_vertices(CONTACT_W, [0.0, 0.0])

@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb, inverse_inertia_gm
 from impact_drake.impact.linalg import skew
@@ -110,9 +111,9 @@ def test_predict_jumps_rejects_separating_velocity_and_bad_inputs():
     M, J, W_crb = manipulator(6)
     with pytest.raises(SeparatingVelocityError):
         predict_jumps(M, J, W_crb, NORMAL, -V_MINUS, 0.2)
-    with pytest.raises(ValueError, match="zero"):
+    with pytest.raises(ImpactValueError, match="zero"):
         predict_jumps(M, J, W_crb, np.zeros(3), V_MINUS, 0.2)
-    with pytest.raises(ValueError, match="restitution"):
+    with pytest.raises(ImpactValueError, match="restitution"):
         predict_jumps(M, J, W_crb, NORMAL, V_MINUS, 2.0)
     with pytest.raises(ValueError, match="W_crb"):
         predict_jumps(M, J, np.eye(2), NORMAL, V_MINUS, 0.2)
@@ -137,7 +138,8 @@ def test_parallel_jacobian_rows_are_singular():
     assert "cond(J J^T)" in str(info.value)
     with pytest.raises(SingularConfigurationError, match="singular"):
         predict_jumps(M, J_singular, W_crb, NORMAL, V_MINUS, 0.0)
-    assert issubclass(SingularConfigurationError, ValueError)
+    assert issubclass(SingularConfigurationError, ImpactValueError)
+    assert not issubclass(SingularConfigurationError, ValueError)
 
 
 def test_the_jump_map_honours_its_condition_threshold():
@@ -152,8 +154,8 @@ def test_the_jump_map_honours_its_condition_threshold():
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
 def test_overflowing_predictions_raise_instead_of_returning_nan():
     M, J, W_crb = manipulator(9)
-    with pytest.raises(ValueError, match="not finite.*v_minus"):
+    with pytest.raises(ImpactValueError, match="not finite.*v_minus"):
         predict_jumps(M, J, W_crb, NORMAL, [0.0, 0.0, -1e308], 0.5)
-    with pytest.raises(ValueError, match="dq_.*: not finite.*measured_impulse"):
+    with pytest.raises(ImpactValueError, match="dq_.*: not finite.*measured_impulse"):
         predict_jumps(M, 1e-3 * J, W_crb, NORMAL, V_MINUS, 0.5,
                       measured_impulse=[0.0, 0.0, 1e308])

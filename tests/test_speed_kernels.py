@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.aware_constraints import JointAccelerationBounds
 from impact_drake.impact.impulses import (
     SeparatingVelocityError, classical_impulse_unchecked, normal_impulse_unchecked)
@@ -76,7 +77,7 @@ def test_symmetric_3x3_inverse_and_float_w_crb(rng=np.random.default_rng(4)):
         np.testing.assert_allclose(W, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
         assert np.array_equal(W, W.T)
     not_positive = np.diag([1.0, -1.0, -1.0])  # det > 0, second minor < 0
-    with pytest.raises(ValueError, match="not positive definite"):
+    with pytest.raises(ImpactValueError, match="not positive definite"):
         rigid_body_inverse_inertia_unchecked(1.0, not_positive, np.ones(3))
 
 
@@ -268,7 +269,7 @@ def test_cholesky_solve_3x3_equals_numpy_and_refuses_indefinite(rng=np.random.de
                                    rtol=1e-10)
     for indefinite in (np.diag([-1.0, 1.0, 1.0]), np.diag([1.0, -1.0, 1.0]),
                        np.diag([1.0, 1.0, 0.0])):
-        with pytest.raises(ValueError, match="A is not positive definite"):
+        with pytest.raises(ImpactValueError, match="A is not positive definite"):
             cholesky_solve_3x3(indefinite, np.ones(3), "A")
 
 
@@ -276,11 +277,11 @@ def test_unchecked_impulses_raise_what_the_checked_ones_do():
     W, n = np.diag([0.2, 0.3, 0.4]), np.array([0.0, 0.0, 1.0])
     with pytest.raises(SeparatingVelocityError):
         normal_impulse_unchecked(W, n, np.array([0.0, 0.0, 0.1]), 0.0)
-    with pytest.raises(ValueError, match="not positive definite along the normal"):
+    with pytest.raises(ImpactValueError, match="not positive definite along the normal"):
         normal_impulse_unchecked(-W, n, np.array([0.0, 0.0, -0.1]), 0.0)
-    with pytest.raises(ValueError, match="not finite"):
+    with pytest.raises(ImpactValueError, match="not finite"):
         normal_impulse_unchecked(W * 1e-310, n, np.array([0.0, 0.0, -1e10]), 0.0)
-    with pytest.raises(ValueError, match="W_gm is not positive definite"):
+    with pytest.raises(ImpactValueError, match="W_gm is not positive definite"):
         classical_impulse_unchecked(-W, np.ones(3), 0.0)
 
 
@@ -306,9 +307,9 @@ def test_projection_overflow_bound_holds_and_overflow_is_still_raised_at_once(
         assert projections.as_dict().keys() == set(PROJECTIONS)
     poly = ImpulsePolyhedron.build(np.eye(3), normal, np.array([0.0, 0.0, -1e306]), 0.5)
     assert np.isfinite(poly.vertices).all()  # the polyhedron itself is representable
-    with pytest.raises(ValueError, match=r"^force_vertices: not finite \(overflow\)"):
+    with pytest.raises(ImpactValueError, match=r"^force_vertices: not finite \(overflow\)"):
         project_polyhedron(poly, J, 1.0, np.zeros(3), np.ones(3), 3.0, 0.018)
-    with pytest.raises(ValueError, match=r"^com_velocity_vertices: not finite \(overflow\)"):
+    with pytest.raises(ImpactValueError, match=r"^com_velocity_vertices: not finite \(overflow\)"):
         project_polyhedron(poly, J, 1e-10, np.zeros(3), np.ones(3), 1.0, 1.0)
 
 
@@ -345,5 +346,5 @@ def test_unit_vector_of_a_3_vector_is_numpys_scaled_division_to_round_off():
                                    rtol=4.5e-16, atol=0)
     for bad, words in (([0.0, 0.0, 0.0], "is zero"), ([1e-13, 0.0, 0.0], "is zero"),
                        ([np.nan, 1.0, 0.0], "not finite"), ([np.inf, 1.0, 0.0], "not finite")):
-        with pytest.raises(ValueError, match=f"normal .*{words}"):
+        with pytest.raises(ImpactValueError, match=f"normal .*{words}"):
             unit_vector(bad, "normal")

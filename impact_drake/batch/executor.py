@@ -61,7 +61,7 @@ def _probe_scheduler(address: str, timeout: float) -> dict:
     except (asyncio.TimeoutError, TimeoutError):
         raise SchedulerError(f"--scheduler '{address}': no answer within {timeout:g} s "
                              "(not running, or not a Dask scheduler?)") from None
-    except (OSError, ValueError, TypeError) as error:
+    except (OSError, ValueError, TypeError) as error:  # distributed's parse of the address
         raise SchedulerError(f"--scheduler '{address}': cannot connect ({error})") from None
     except Exception as error:  # a comm that speaks something else
         raise SchedulerError(f"--scheduler '{address}': not a Dask scheduler "
@@ -97,7 +97,7 @@ def _client(num_workers: int, scheduler: str | None):
         _probe_scheduler(scheduler, CONNECT_TIMEOUT)
         try:
             client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT:g}s")
-        except (OSError, TimeoutError, ValueError) as error:
+        except (OSError, TimeoutError, ValueError) as error:  # Client's, as the probe's
             raise SchedulerError(f"--scheduler '{scheduler}': cannot connect "
                                  f"({error})") from None
         try:

@@ -121,7 +121,7 @@ def parse_vector(text, length, flag):
     for entry in entries:
         try:
             values.append(float(entry))
-        except ValueError:
+        except ValueError:  # float()'s own: not a number
             raise UsageError(f"{flag} '{text}': '{entry}' is not a number") from None
     array = np.array(values)
     if not np.all(np.isfinite(array)):
@@ -221,6 +221,7 @@ def ParseImpactState(args):
     or ScenarioError naming a bad flag or file. Warns on stderr when q is
     outside the joint limits (the command still evaluates it)."""
     from impact_drake.scene import MakeControllerModel, MakeScene
+    from impact_drake.impact.errors import ImpactValueError
     from impact_drake.impact.linalg import unit_vector
     from impact_drake.robot import joint_limit_violations
 
@@ -229,7 +230,7 @@ def ParseImpactState(args):
     if args.normal is not None:
         try:
             normal = unit_vector(parse_vector(args.normal, 3, "--normal"), "--normal")
-        except ValueError as error:  # a zero normal: the message names --normal
+        except ImpactValueError as error:  # a zero normal: the message names --normal
             raise UsageError(str(error)) from None
     scenario = LoadCommandScenario(args)
     scene = MakeScene(scenario)

@@ -32,7 +32,7 @@ def parse_offsets(text: str) -> list[float]:
     """--offsets as a list of seconds in [0, MAX_OFFSET]; UsageError naming it."""
     try:
         offsets = [float(x) for x in text.split(",")]
-    except ValueError:
+    except ValueError:  # float()'s own: not a number
         raise UsageError(f"--offsets '{text}' is not a list of numbers") from None
     if len(offsets) > MAX_OFFSETS:
         raise UsageError(f"--offsets has {len(offsets)} entries, more than {MAX_OFFSETS} "

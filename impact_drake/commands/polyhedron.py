@@ -8,6 +8,7 @@ import numpy as np
 
 from impact_drake.commands.common import (
     ParseImpactState, UsageError, add_impact_state_arguments, parse_vector)
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import SeparatingVelocityError
 from impact_drake.impact.polyhedron import APPROXIMATIONS
 from impact_drake.impact.projections import DEFAULT_IMPACT_DURATION, DEFAULT_PEAK_FACTOR, bounds
@@ -102,7 +103,7 @@ def run(args):
                          f"{error}; there is no impact") from None
     except SingularConfigurationError as error:
         raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
-    except ValueError as error:  # the math's check of its input: overflow, unbounded set
+    except ImpactValueError as error:  # the math's check of its input: overflow, unbounded set
         raise UsageError(f"--velocity {velocity.tolist()}, --friction {parameters.friction:g}, "
                          f"--peak-factor {args.peak_factor:g}, --impact-duration "
                          f"{args.impact_duration:g}: {error}") from None

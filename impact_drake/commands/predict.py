@@ -7,6 +7,7 @@ import numpy as np
 
 from impact_drake.commands.common import (
     ParseImpactState, UsageError, add_impact_state_arguments, parse_vector)
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.metrics import condition_number, stick_coefficient
@@ -33,7 +34,7 @@ def run(args):
     restitution = parse_vector(args.restitution, 1, "--restitution")[0]
     try:
         check_restitution(restitution)
-    except ValueError:
+    except ImpactValueError:
         raise UsageError(f"--restitution must be in [0, 1], got {restitution:g}") from None
     state = ParseImpactState(args)
     scenario, scene, q, k = state.scenario, state.scene, state.q, state.kinematics
@@ -49,7 +50,7 @@ def run(args):
         p = predict_jumps(k.M, k.J, W_crb, normal, velocity, restitution)
     except SingularConfigurationError as error:
         raise UsageError(f"--q {q.tolist()} is a singular configuration: {error}") from None
-    except ValueError as error:  # the math's check of its input, e.g. an overflow
+    except ImpactValueError as error:  # the math's check of its input, e.g. an overflow
         raise UsageError(f"--velocity {velocity.tolist()}, --normal {normal.tolist()}: "
                          f"{error}") from None
     joints = k.actuated_velocity_indices

@@ -15,6 +15,7 @@ from pydrake.systems.primitives import (
 from impact_drake.diagram_parts import AddCommandPath, AddLoggers, AddMeshcatVisualization
 from impact_drake.dual_arm.scenario import DualArmScenario, ResolveDualArmPolyhedronParameters
 from impact_drake.dual_arm.scene import DualArmScene, MakeDualArmScene
+from impact_drake.errors import ImpactDrakeError
 from impact_drake.franka_limits import JointCommandLimits
 from impact_drake.robot import describe_limit_violations, joint_limit_violations
 from impact_drake.scenario import ScenarioError
@@ -81,7 +82,7 @@ def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagra
             model, scenario.expected_box_center, scenario.expected_box_width,
             scenario.initial_q, config, scenario.grasp, parameters,
             JointCommandLimits.Panda(2) if scenario.franka_rate_limiter else None))
-    except ValueError as error:
+    except ImpactDrakeError as error:  # a code bug keeps its traceback
         raise ScenarioError(f"'dual_arm': {error}") from None
     controller.set_name("dual_arm_controller")
     builder.Connect(state, controller.GetInputPort("robot_state"))

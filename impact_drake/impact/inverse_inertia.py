@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.linalg import symmetric_3x3_inverse
 
 # Relative tolerance for the symmetry check of matrices that should be
@@ -31,12 +32,13 @@ def _all_finite(array: np.ndarray) -> bool:
 
 
 def as_vector(value: object, size: int, name: str) -> np.ndarray:
-    """`value` as a finite float vector of length `size`; ValueError naming it otherwise."""
+    """`value` as a finite float vector of length `size`; ValueError for another
+    shape, ImpactValueError for a non-finite entry, each naming it."""
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name} must be a vector of length {size}, got shape {array.shape}")
     if not _all_finite(array):
-        raise ValueError(f"{name} {array.tolist()} is not finite")
+        raise ImpactValueError(f"{name} {array.tolist()} is not finite")
     return array
 
 
@@ -49,23 +51,23 @@ def as_matrix(value: object, shape: tuple, name: str) -> np.ndarray:
         wanted = " x ".join("n" if s is None else str(s) for s in shape)
         raise ValueError(f"{name} must be a {wanted} matrix, got shape {array.shape}")
     if not _all_finite(array):
-        raise ValueError(f"{name} has non-finite entries: {array.tolist()}")
+        raise ImpactValueError(f"{name} has non-finite entries: {array.tolist()}")
     return array
 
 
 def as_positive_scalar(value: object, name: str) -> float:
-    """`value` as a finite float > 0; ValueError naming it otherwise."""
+    """`value` as a finite float > 0; ImpactValueError naming it otherwise."""
     scalar = float(value)
     if not math.isfinite(scalar) or scalar <= 0.0:
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
+        raise ImpactValueError(f"{name} must be a finite positive number, got {value!r}")
     return scalar
 
 
 def check_finite_result(value: object, name: str, cause: str) -> object:
     """`value` (an array the math computed from finite inputs) if it is finite;
-    ValueError saying that `name` overflows and naming `cause` otherwise."""
+    ImpactValueError saying that `name` overflows and naming `cause` otherwise."""
     if not np.isfinite(value).all():
-        raise ValueError(f"{name}: not finite (overflow); {cause} is too large")
+        raise ImpactValueError(f"{name}: not finite (overflow); {cause} is too large")
     return value
 
 
@@ -84,21 +86,22 @@ def _check_symmetric_square(A, name):
     scale = max(1.0, float(np.maximum.reduce(A, None)), -float(np.minimum.reduce(A, None)))
     asymmetry = float(np.maximum.reduce(A - A.T, None))
     if asymmetry > _SYMMETRY_RTOL * scale:
-        raise ValueError(f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
+        raise ImpactValueError(
+            f"{name} is not symmetric: max |{name} - {name}^T| = {asymmetry:.3e}")
     return A
 
 
-def _not_positive_definite(A: np.ndarray, name: str) -> ValueError:
+def _not_positive_definite(A: np.ndarray, name: str) -> ImpactValueError:
     eigenvalues = np.linalg.eigvalsh(0.5 * (A + A.T))
-    return ValueError(f"{name} is not positive definite: smallest eigenvalue "
-                      f"{eigenvalues[0]:.3e}")
+    return ImpactValueError(f"{name} is not positive definite: smallest eigenvalue "
+                            f"{eigenvalues[0]:.3e}")
 
 
 def cholesky_factor(A: np.ndarray, name: str) -> np.ndarray:
     """Lower Cholesky factor L (A = L L^T) of a symmetric positive-definite A.
 
-    Raises ValueError naming `A` when it is not square, not symmetric, or not
-    positive definite.
+    Raises ValueError naming `A` when it is not square, ImpactValueError when
+    it is not symmetric or not positive definite.
     """
     A = check_symmetric(A, name)
     try:
@@ -117,7 +120,7 @@ def cholesky_solve_3x3(A: np.ndarray, b: np.ndarray, name: str) -> np.ndarray:
     """A^-1 b for a symmetric 3x3 A and b (3,), by Cholesky A = L L^T in plain
     floats (the lower triangle of A is read), for the 3x3 systems of every
     prediction, where numpy's per-call overhead exceeds the arithmetic. No
-    input validation; ValueError naming `A` when it is not positive definite."""
+    input validation; ImpactValueError naming `A` when it is not positive definite."""
     (a00, _, _), (a10, a11, _), (a20, a21, a22) = A.tolist()
     b0, b1, b2 = b.tolist()
     if not a00 > 0.0:
@@ -182,12 +185,12 @@ def rigid_body_inverse_inertia_unchecked(mass: float, inertia_com: np.ndarray,
     plant computed at every control tick (eq. 20 / the QP paper's eq. 24), in
     plain floats: 1/m 1 + r^T^ P r^ with P = I^-1 (symmetric, adjugate), the
     upper triangle mirrored so that W is symmetric by construction. The one
-    check it keeps, for free: ValueError unless the leading minors of the
+    check it keeps, for free: ImpactValueError unless the leading minors of the
     (symmetric) I are > 0 (Sylvester: I positive definite)."""
     P, det = symmetric_3x3_inverse(inertia_com)
     (a, b, _), (_, d, _), _ = inertia_com.tolist()
     if not (a > 0.0 and a * d - b * b > 0.0 and det > 0.0):
-        raise ValueError("inertia_com is not positive definite: leading minors "
+        raise ImpactValueError("inertia_com is not positive definite: leading minors "
                          f"{a:.3e}, {a * d - b * b:.3e}, {det:.3e}")
     x, y, z = np.asarray(r, float).tolist()
     # T = P r^ (r^ = skew(r)), then W_ij = delta_ij / m + (r^T^ T)_ij.

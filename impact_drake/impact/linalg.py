@@ -6,6 +6,8 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
+from impact_drake.impact.errors import ImpactValueError
+
 
 def skew(p: np.ndarray) -> np.ndarray:
     """The skew-symmetric matrix p^ with p^ x = p cross x."""
@@ -29,7 +31,7 @@ def symmetric_3x3_inverse(A: np.ndarray) -> tuple[list, float]:
 
 
 def unit_vector(v: np.ndarray, name: str = "vector") -> np.ndarray:
-    """v / ||v||; raises ValueError naming `name` if v is zero or not finite.
+    """v / ||v||; raises ImpactValueError naming `name` if v is zero or not finite.
     ||v|| = scale ||v / scale|| with scale = max |v_i|: no overflow for huge
     entries. 3-vectors (normals, approach directions, at every prediction) in
     plain floats, the same operations as numpy's for the other sizes."""
@@ -37,7 +39,7 @@ def unit_vector(v: np.ndarray, name: str = "vector") -> np.ndarray:
     if v.size == 3:
         x, y, z = v.tolist()
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-            raise ValueError(f"{name} {[x, y, z]} is not finite")
+            raise ImpactValueError(f"{name} {[x, y, z]} is not finite")
         scale = max(abs(x), abs(y), abs(z))
         if scale > 0.0:
             x, y, z = x / scale, y / scale, z / scale
@@ -45,13 +47,13 @@ def unit_vector(v: np.ndarray, name: str = "vector") -> np.ndarray:
             if norm >= 1e-12:
                 k = norm / scale
                 return np.array([x / k, y / k, z / k])
-        raise ValueError(f"{name} {v.tolist()} is zero; it has no direction")
+        raise ImpactValueError(f"{name} {v.tolist()} is zero; it has no direction")
     if not np.isfinite(v).all():
-        raise ValueError(f"{name} {v.tolist()} is not finite")
+        raise ImpactValueError(f"{name} {v.tolist()} is not finite")
     scale = float(np.max(np.abs(v))) if v.size else 0.0
     norm = scale * float(np.linalg.norm(v / scale)) if scale > 0.0 else 0.0
     if norm < 1e-12:
-        raise ValueError(f"{name} {v.tolist()} is zero; it has no direction")
+        raise ImpactValueError(f"{name} {v.tolist()} is zero; it has no direction")
     return (v / scale) / (norm / scale)
 
 

@@ -24,6 +24,7 @@ from typing import Optional
 
 import numpy as np
 
+from .errors import ImpactValueError
 from .impulses import ImpactSetError, SeparatingVelocityError, check_restitution
 from .inverse_inertia import (
     as_matrix, as_positive_scalar, as_vector, check_finite_result, cholesky_factor)
@@ -45,24 +46,24 @@ APPROXIMATIONS = ("outer", "inner")
 
 
 def check_num_generators(value):
-    """`value` as an int >= 3 (N_mu of eq. 7); ValueError naming the bad value."""
+    """`value` as an int >= 3 (N_mu of eq. 7); ImpactValueError naming the bad value."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"num_generators={value!r} must be an integer >= 3")
+        raise ImpactValueError(f"num_generators={value!r} must be an integer >= 3")
     if value < 3:
-        raise ValueError(f"num_generators={value!r} must be >= 3 "
+        raise ImpactValueError(f"num_generators={value!r} must be >= 3 "
                          "(fewer rays do not span a 3D cone)")
     return int(value)
 
 
 def check_restitution_bounds(value):
-    """(c_lo, c_hi) with 0 <= c_lo <= c_hi <= 1; ValueError naming the bad value."""
+    """(c_lo, c_hi) with 0 <= c_lo <= c_hi <= 1; ImpactValueError naming the bad value."""
     try:
         c_lo, c_hi = value
-    except (TypeError, ValueError):
-        raise ValueError(f"restitution={value!r} must be a pair (c_lo, c_hi)") from None
+    except (TypeError, ValueError):  # not a pair: unpacking's own errors
+        raise ImpactValueError(f"restitution={value!r} must be a pair (c_lo, c_hi)") from None
     c_lo, c_hi = check_restitution(c_lo), check_restitution(c_hi)
     if c_lo > c_hi:
-        raise ValueError(f"restitution c_lo={c_lo!r} exceeds c_hi={c_hi!r}")
+        raise ImpactValueError(f"restitution c_lo={c_lo!r} exceeds c_hi={c_hi!r}")
     return c_lo, c_hi
 
 
@@ -108,7 +109,7 @@ def friction_cone_generators(normal: np.ndarray, tangent_basis: Optional[tuple],
     mu = as_positive_scalar(mu, "friction coefficient mu")
     N = check_num_generators(num_generators)
     if approximation not in APPROXIMATIONS:
-        raise ValueError(f"approximation={approximation!r} must be one of "
+        raise ImpactValueError(f"approximation={approximation!r} must be one of "
                          f"{APPROXIMATIONS}")
     mu_eff = mu / np.cos(np.pi / N) if approximation == "outer" else mu
     theta = 2.0 * np.pi * np.arange(N) / N
@@ -225,12 +226,12 @@ class ImpulsePolyhedron:
         """Intersects the friction cone (eq. 7) with the restitution planes
         (eqs. 10-11) for the pre-impact contact velocity `v_minus`.
 
-        Raises SeparatingVelocityError (a ValueError) if n . v_minus >= 0, and
-        ValueError for any other bad input, or when some generator ray never
-        reaches the planes (n^T W k_i <= 0: friction so high for this W's
-        coupling that the set is unbounded).
+        Raises SeparatingVelocityError if n . v_minus >= 0, ImpactSetError
+        when some generator ray never reaches the planes (n^T W k_i <= 0:
+        friction so high for this W's coupling that the set is unbounded),
+        ImpactValueError for any other bad value.
         """
-        cholesky_factor(W, "W")  # symmetric positive definite, or ValueError
+        cholesky_factor(W, "W")  # symmetric positive definite, or ImpactValueError
         W = as_matrix(W, (3, 3), "W")
         v_minus = as_vector(v_minus, 3, "v_minus")
         template = PolyhedronTemplate.Make(normal, mu, restitution, num_generators,
@@ -328,7 +329,7 @@ class PolyhedronTemplate:
              num_generators: int = 8,
              approximation: str = "outer",
              tangent_basis: Optional[tuple] = None) -> "PolyhedronTemplate":
-        """Validates the parameters (ValueError naming the bad one) and builds
+        """Validates the parameters (ImpactValueError naming the bad one) and builds
         the cone's generators and faces."""
         n = unit_vector(normal, "normal")
         c_lo, c_hi = check_restitution_bounds(restitution)
@@ -346,8 +347,8 @@ class PolyhedronTemplate:
         """The ImpulsePolyhedron (eq. 12) for inverse inertia W (3x3, symmetric
         positive definite: not checked) and pre-impact velocity v_minus (3,).
 
-        Raises SeparatingVelocityError (a ValueError) if n . v_minus >= 0, and
-        ValueError when some generator ray never reaches the planes or the
+        Raises SeparatingVelocityError (an ImpactValueError) if n . v_minus >= 0,
+        and ImpactSetError when some generator ray never reaches the planes or the
         planes overflow.
         """
         n, K = self.normal, self.generators

@@ -4,6 +4,7 @@ its projections (the QP paper Sec. 4, eqs. 7-14), validated once."""
 from dataclasses import dataclass
 from typing import Tuple
 
+from .errors import ImpactValueError
 from .inverse_inertia import as_positive_scalar
 from .polyhedron import (
     APPROXIMATIONS, DEFAULT_RESTITUTION, check_num_generators, check_restitution_bounds)
@@ -16,7 +17,7 @@ INVERSE_INERTIAS = ("crb", "gm")
 MAX_GENERATORS = 64
 
 
-class PolyhedronParameterError(ValueError):
+class PolyhedronParameterError(ImpactValueError):
     """A bad PolyhedronParameters field; `field` names it."""
 
     def __init__(self, field: str, message: str):
@@ -27,14 +28,14 @@ class PolyhedronParameterError(ValueError):
 def _at_most_max_generators(value):
     value = check_num_generators(value)
     if value > MAX_GENERATORS:
-        raise ValueError(f"num_generators={value} must be <= {MAX_GENERATORS}")
+        raise ImpactValueError(f"num_generators={value} must be <= {MAX_GENERATORS}")
     return value
 
 
 def _one_of(name, choices):
     def check(value: object) -> object:
         if value not in choices:
-            raise ValueError(f"{name}={value!r} must be one of {choices}")
+            raise ImpactValueError(f"{name}={value!r} must be one of {choices}")
         return value
     return check
 
@@ -71,7 +72,7 @@ class PolyhedronParameters:
         for field, check in _CHECKS:
             try:
                 object.__setattr__(self, field, check(getattr(self, field)))
-            except (TypeError, ValueError) as error:
+            except (ImpactValueError, TypeError, ValueError) as error:  # float() of a string
                 raise PolyhedronParameterError(field, str(error)) from None
 
     @property

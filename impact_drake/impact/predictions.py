@@ -10,6 +10,7 @@ from typing import Optional
 
 import numpy as np
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import (
     check_restitution, classical_impulse_unchecked, normal_impulse_unchecked)
 from impact_drake.impact.inverse_inertia import (
@@ -17,7 +18,7 @@ from impact_drake.impact.inverse_inertia import (
 from impact_drake.impact.linalg import symmetric_3x3_inverse, unit_vector
 
 
-class SingularConfigurationError(ValueError):
+class SingularConfigurationError(ImpactValueError):
     """The contact Jacobian is (near) singular: J J^T cannot be solved reliably."""
 
 
@@ -139,7 +140,7 @@ def predict_jumps(M: np.ndarray, J: np.ndarray, W_crb: np.ndarray, normal: np.nd
     of the calculated impulses, and every impulse_* field equals it; v_minus
     is then only validated, and a separating v_minus is not an error.
 
-    Raises ValueError for bad inputs, SingularConfigurationError for a
+    Raises ImpactValueError for bad values, SingularConfigurationError for a
     singular J, SeparatingVelocityError when n . v_minus >= 0 and no
     measured impulse is given.
     """

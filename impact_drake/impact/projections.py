@@ -37,7 +37,7 @@ def impulse_to_joint_velocity(J: np.ndarray, W: np.ndarray) -> np.ndarray:
     """
     J = as_matrix(J, (3, None), "J")
     W = as_matrix(W, (3, 3), "W")
-    return task_space_jump_map(J, W)  # SingularConfigurationError, a ValueError
+    return task_space_jump_map(J, W)  # SingularConfigurationError, an ImpactValueError
 
 
 def impulse_to_torque(J: np.ndarray, peak_factor: float = DEFAULT_PEAK_FACTOR,
@@ -158,7 +158,7 @@ def project_polyhedron(poly, J: np.ndarray, mass: float, com_W: np.ndarray,
                        impact_duration: float = DEFAULT_IMPACT_DURATION) -> PolyhedronProjections:
     """All six projections of `poly` (an ImpulsePolyhedron, polyhedron.py;
     eqs. 13-18) as a PolyhedronProjections;
-    ValueError for a bad input or if one overflows. The inputs are checked
+    ImpactValueError for a bad value or if one overflows. The inputs are checked
     once here; the projections are computed when first read."""
     J = as_matrix(J, (3, None), "J")
     mass = as_positive_scalar(mass, "mass")
@@ -176,7 +176,7 @@ def project_polyhedron_unchecked(poly, J: np.ndarray, mass: float,
     computed (J 3 x n, the CRB's mass and the offset p - c: arrays the
     projections keep, uncopied, until read) and a validated a / dt.
 
-    Raises ValueError if a projection overflows and SingularConfigurationError
+    Raises ImpactValueError if a projection overflows and SingularConfigurationError
     for a singular J, both here, although the projections are computed when
     first read."""
     projections = PolyhedronProjections(poly.vertices, poly.W, J, contact_gram_inverse(J), mass,

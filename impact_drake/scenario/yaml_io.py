@@ -199,7 +199,7 @@ def _load_typed(schema, data, defaults, root, where, hints):
     _check_collections(root, schema, "", where)
     try:
         return yaml_load_typed(schema=schema, data=data, defaults=defaults)
-    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:
+    except (RuntimeError, TypeError, ValueError, yaml.YAMLError) as error:  # yaml_load_typed's own
         hint = next((sentence for word, sentence in (hints or {}).items()
                      if word in str(error)), "")
         raise ScenarioError(f"{where}: {yaml_error_message(error, root)}{hint}") from None

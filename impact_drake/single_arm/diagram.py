@@ -14,6 +14,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     DiscreteTimeDelay, DiscreteTimeIntegrator)
 
+from impact_drake.errors import ImpactDrakeError
 from impact_drake.diagram_parts import AddCommandPath, AddLoggers, AddMeshcatVisualization
 from impact_drake.franka_limits import JointCommandLimits
 from impact_drake.impact.polyhedron import max_bounded_friction
@@ -130,12 +131,12 @@ def _add_controller(builder, scene, scenario, parameters):
             retract_direction_W=normal_W))
     else:
         believed_offset = config.expected_wall_offset - scenario.faults.wall_shift
-        try:  # the controller checks its weights and gains
+        try:  # the controller checks its config and the impact math its posture
             controller = builder.AddSystem(ImpactAwareQpController(
                 model, normal_W, scene.wall_point_W + believed_offset * normal_W,
                 scenario.initial_q, config, parameters,
                 JointCommandLimits.Panda() if scenario.franka_rate_limiter else None))
-        except ValueError as error:
+        except ImpactDrakeError as error:  # a code bug keeps its traceback
             raise ScenarioError(f"'controller': {error}") from None
         faults, n = scenario.faults, len(scenario.initial_q)
         state = _measured(builder, scene.plant.get_state_output_port(scene.robot),

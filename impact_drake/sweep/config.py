@@ -11,6 +11,7 @@ import numpy as np
 
 from impact_drake.batch import CalcJobKinematics, LoadJobScenario, MakeJobScene
 from impact_drake.errors import ImpactDrakeError
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
 from impact_drake.scenario import NUM_JOINTS, LoadTypedYamlFile, ScenarioError
@@ -166,7 +167,7 @@ def ValidateBenchmark(benchmark: Benchmark) -> Benchmark:
     p = benchmark.prediction
     try:
         check_restitution(p.restitution)
-    except ValueError as error:
+    except ImpactValueError as error:
         raise BenchmarkError(f"'prediction.restitution': {error}") from None
     if len(p.polyhedron_restitution) != 2 or not \
             0 <= p.polyhedron_restitution[0] <= p.polyhedron_restitution[1] <= 1:

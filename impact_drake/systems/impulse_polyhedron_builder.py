@@ -5,6 +5,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.impact_point import CalcPolyhedronSnapshot, PolyhedronSnapshot
@@ -69,6 +70,6 @@ class ImpulsePolyhedronBuilder(LeafSystem):
         try:
             snapshot = CalcPolyhedronSnapshot(
                 kinematics, normal, kinematics.contact_velocity_W, self._parameters)
-        except ValueError as error:  # no impact ahead, or no bounded set here
+        except ImpactValueError as error:  # no impact ahead, or no bounded set here
             snapshot = PolyhedronSnapshot(None, None, kinematics, str(error))
         output.set_value(snapshot)
