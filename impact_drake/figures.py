@@ -60,13 +60,18 @@ def draw_impulse_projection(ax, vertices, impulse, tangent, normal, label):
            ylabel="normal impulse $n^\\top\\iota$ [N s]")
 
 
-def inside_outside_text(vertices, impulse, normal, inside, duration=None):
+def inside_outside_text(vertices, impulse, normal, inside, duration=None, verdict=None):
     """The sentence a polyhedron figure carries: inside or outside, and the
     measured normal impulse against the polyhedron's normal range; with the
-    measured impulse's `duration` (s), the window it is integrated over."""
+    measured impulse's `duration` (s), the window it is integrated over; with
+    the run's `verdict` (verdict.PolyhedronVerdict), past which face and by
+    how much, in its words."""
     lo, hi = (vertices @ normal).min(), (vertices @ normal).max()
     where = "INSIDE" if inside else "OUTSIDE"
     window = ("" if duration is None else
               f" (the contact's force transient, {duration * 1e3:.1f} ms)")
+    if verdict is not None:
+        return (f"measured impulse{window}:\n$n^\\top\\iota$ = {impulse @ normal:.3f} N s, "
+                f"polyhedron {lo:.3f} to {hi:.3f} N s;\n{verdict.sentence()}")
     return (f"measured impulse{window} {where} the 3-D polyhedron:\n$n^\\top\\iota$ = "
             f"{impulse @ normal:.3f} N s, polyhedron {lo:.3f} to {hi:.3f} N s")

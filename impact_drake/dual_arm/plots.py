@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from impact_drake.dual_arm.summary import controller_state  # noqa: E402
 from impact_drake.figures import (  # noqa: E402
     save_figure, draw_impulse_projection, inside_outside_text, legend_beside, legend_below)
+from impact_drake.verdict import PolyhedronVerdict  # noqa: E402
 
 
 def _shade(ax, times, mask, label):
@@ -60,9 +61,11 @@ def WriteDualArmPlots(result, directory, name, summary) -> list:
             continue
         V, iota = np.asarray(contact.polyhedron_vertices_W), np.asarray(contact.impulse_W)
         draw_impulse_projection(ax, V, iota, np.eye(3)[2], normals[i], "world z")
+        verdict = (None if contact.polyhedron_verdict is None
+                   else PolyhedronVerdict(**contact.polyhedron_verdict))
         ax.set_title(f"{arms[i].name} palm\n" + inside_outside_text(
-            V, iota, normals[i], contact.impulse_inside_polyhedron, contact.impact_duration),
-            fontsize=8)
+            V, iota, normals[i], contact.impulse_inside_polyhedron, contact.impact_duration,
+            verdict), fontsize=8)
     legend_below(fig, axes[0], ncol=2)
     fig.suptitle("Impulses and impulse polyhedra, projected onto (world z, normal) "
                  "(cf. QP paper Fig. 12)")

@@ -63,20 +63,25 @@ def plot_average_error(results: SweepResults, out: str | Path) -> Path:
     return save_figure(fig, Path(out) / "fig4_average_error.png")
 
 
-def _per_joint(results, out, filename, values, ylabel, suptitle, note=None):
-    """One line per joint in each panel; `note`, when given, written on each."""
+def _per_joint(results, out, filename, values, ylabel, suptitle, empty_note=None):
+    """One line per joint in each panel; with `empty_note` no lines (there is
+    no data to draw), the note written on each panel instead."""
     fig, pairs = _figure(results, height=3.8)
     for ax, (title, xlabel, x, group) in pairs:
+        ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
+        if empty_note:
+            ax.set_xlim(min(x), max(x))
+            ax.set_yticks([])
+            ax.text(0.5, 0.5, empty_note, ha="center", va="center", transform=ax.transAxes,
+                    fontsize=9, bbox=dict(facecolor="white", edgecolor="0.6"))
+            continue
         data = np.array([values(c) for c in group])
         for i in range(data.shape[1]):
             ax.plot(x, data[:, i], "o-", ms=3, color=JOINT_COLORS[i], label=f"joint {i + 1}")
         ax.axhline(0.0, color="k", lw=0.5)
-        ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
-        if note:
-            ax.text(0.5, 0.7, note, ha="center", va="center", transform=ax.transAxes,
-                    fontsize=8, bbox=dict(facecolor="white", edgecolor="0.6"))
     fig.suptitle(suptitle, fontsize=10)
-    legend_below(fig, pairs[0][0], ncol=7)
+    if not empty_note:
+        legend_below(fig, pairs[0][0], ncol=7)
     return save_figure(fig, Path(out) / filename)
 
 
@@ -88,25 +93,29 @@ def plot_measured_jumps(results: SweepResults, out: str | Path) -> Path:
 
 
 def plot_measured_std(results: SweepResults, out: str | Path) -> Path:
-    """Fig. 9: the standard deviation of dq° across the repetitions (zero,
-    and the figure says so, with one repetition)."""
+    """Fig. 9: the standard deviation of dq° across the repetitions; with one
+    repetition there is none, and the figure says so instead of drawing zeros."""
     repetitions = results.benchmark.repetitions
     return _per_joint(results, out, "fig9_dq_std.png",
                       lambda c: c.dq_measured_std, "std of Δq̇° [rad/s]",
                       f"Standard deviation of the measured joint velocity jump over "
                       f"{repetitions} repetition{'s' if repetitions != 1 else ''}",
-                      note="one repetition per cell:\nno spread to show (run\n"
-                           "--repetitions 2 or more)" if repetitions == 1 else None)
+                      empty_note="one repetition per cell: no spread\nto measure; "
+                                 "run --repetitions 2\nor more for this figure"
+                      if repetitions == 1 else None)
 
 
-def plot_absolute_errors(results: SweepResults, out: str | Path) -> list[Path]:
-    """Figs. 10-12: the absolute prediction error (25) per joint, per model."""
+def plot_prediction_errors(results: SweepResults, out: str | Path) -> list[Path]:
+    """Figs. 10-12: the prediction error (25) per joint, per model: signed,
+    e = dq* - dq°, which the paper calls "absolute" (per joint, not relative)."""
     paths = []
     for number, m in ((10, "classical"), (11, "crb"), (12, "gm")):
         paths.append(_per_joint(
             results, out, f"fig{number}_error_{m}.png",
             lambda c, m=m: c.predictions.calculated_impulse[m].absolute_error,
-            "Δq̇* - Δq̇° [rad/s]", f"Absolute prediction error (25) of {LABELS[m]}"))
+            "e = Δq̇* - Δq̇° [rad/s]",
+            f"Prediction error (25) of {LABELS[m]}, signed: e = Δq̇* - Δq̇° "
+            "(> 0: predicted above measured; the paper's \"absolute\" error)"))
     return paths
 
 
@@ -153,5 +162,5 @@ def WriteSweepPlots(results: SweepResults, out: str | Path) -> list[Path]:
     """All the sweep's figures into `out`; returns their paths."""
     Path(out).mkdir(parents=True, exist_ok=True)
     return [plot_average_error(results, out), plot_measured_jumps(results, out),
-            plot_measured_std(results, out), *plot_absolute_errors(results, out),
+            plot_measured_std(results, out), *plot_prediction_errors(results, out),
             plot_impulse_robustness(results, out)]
