@@ -34,7 +34,7 @@ EXIT_INTERRUPTED = 128 + signal.SIGINT
 EXIT_TERMINATED = 128 + signal.SIGTERM
 EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep", "faults", "desync",
-            "feasible_speed")
+            "feasible_speed", "calibrate")
 # Flags whose value is a comma-separated number list, which may start with "-".
 VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 

@@ -19,13 +19,15 @@ from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coef
 from impact_drake.impact.polyhedron_parameters import PolyhedronParameters
 from impact_drake.impact.predicted_impulses import predicted_impulse_coefficients
 from impact_drake.impact.predictions import task_space_jump_map
+from impact_drake.impact.calibrated_impulses import CalibratedSet
 from impact_drake.impact.speed_limits import (
-    QUANTITIES, SpeedLimit, effective_mass, frictionless_normal_coefficients,
-    vertex_speed_limit)
+    CALIBRATION_MAX_SPEED, QUANTITIES, SpeedLimit, effective_mass,
+    frictionless_normal_coefficients, vertex_speed_limit)
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.postures import ImpactPostureSolver
 from impact_drake.robot import ImpactPointKinematics, joint_velocity_limits
-from impact_drake.scenario import ResolvePolyhedronParameters
+from impact_drake.scenario import (
+    ImpactAwareQpConfig, ResolveCalibratedSet, ResolvePolyhedronParameters)
 from impact_drake.verdict import impact_bounds
 
 #: The forms whose limits are reported, in table order.
@@ -127,14 +129,18 @@ def LambdaSpeedLimit(maps: PostureMaps, W: np.ndarray, normal: np.ndarray, K: np
 def CalcFeasibleSpeedLimits(kinematics: ImpactPointKinematics, tool_jacobian: np.ndarray,
                             normal: np.ndarray, parameters: PolyhedronParameters,
                             torque_bounds: np.ndarray, velocity_limits: tuple,
-                            plant_effective_mass: float | None = None) -> FeasibleSpeedLimits:
+                            plant_effective_mass: float | None = None,
+                            calibrated: CalibratedSet | None = None) -> FeasibleSpeedLimits:
     """Each form's limit at the posture of `kinematics` (the controller model):
 
       - frictionless_normal: eq. 12's normal impulse with c_lo and the
         polyhedron's W (no friction, no restitution plane);
       - robust: every vertex of the polyhedron (eq. 12);
       - lambda: the LP of LambdaSpeedLimit;
-      - predicted: every impulse of predicted_impulse_coefficients.
+      - predicted: every impulse of predicted_impulse_coefficients;
+      - calibrated, given a `calibrated` set: every impulse of it (its offset
+        box plus s times its slope box), and at most its max_speed (binding
+        CALIBRATION_MAX_SPEED there).
 
     `factors`: robust = frictionless_normal / (restitution x friction), where
     restitution is the frictionless limit at c_lo over that at c_hi and
@@ -146,9 +152,10 @@ def CalcFeasibleSpeedLimits(kinematics: ImpactPointKinematics, tool_jacobian: np
     W = maps.W_crb if parameters.inverse_inertia == "crb" else maps.W_gm
     c_lo, c_hi = parameters.restitution
 
-    def limit_of(coefficients):
+    def limit_of(coefficients, offsets=None):
         return vertex_speed_limit(coefficients, maps.torque_map, maps.velocity_map,
-                                  maps.unit_approach_velocity, torque_bounds, velocity_limits)
+                                  maps.unit_approach_velocity, torque_bounds, velocity_limits,
+                                  offsets)
 
     K = friction_cone_generators(n, None, parameters.friction, parameters.num_generators,
                                  parameters.approximation)
@@ -159,6 +166,10 @@ def CalcFeasibleSpeedLimits(kinematics: ImpactPointKinematics, tool_jacobian: np
         "predicted": limit_of(predicted_impulse_coefficients(
             maps.W_crb, maps.W_gm, n, parameters.friction, parameters.restitution)),
     }
+    if calibrated is not None:
+        limit = limit_of(calibrated.per_speed_vertices(), calibrated.offset_vertices())
+        limits["calibrated"] = (limit if limit.speed <= calibrated.max_speed else
+                                SpeedLimit(calibrated.max_speed, None, CALIBRATION_MAX_SPEED))
     frictionless_hi = limit_of(frictionless_normal_coefficients(W, n, c_hi)).speed
     masses = {"crb": effective_mass(maps.W_crb, n), "gm": effective_mass(maps.W_gm, n),
               "plant": plant_effective_mass}
@@ -195,13 +206,19 @@ def PlantEffectiveMass(scene, q: np.ndarray) -> float | None:
 
 def CalcPostureLimits(scenario, scene, q: np.ndarray) -> dict:
     """The model limits at posture q as a JSON-ready dict (limits.py's
-    to_json keys), with the simulated plant's effective mass."""
+    to_json keys), with the simulated plant's effective mass; the calibrated
+    form's too when the scenario's controller has a calibrated_set."""
     model = scene.controller_model
+    config = scenario.controller
+    calibrated = (ResolveCalibratedSet(config.calibrated_set)
+                  if isinstance(config, ImpactAwareQpConfig) and config.calibrated_set
+                  else None)
     solver = ImpactPostureSolver(model)
     _, J6 = solver.ToolPose(q)
     kinematics = model.impact_model.Calc(q, np.zeros(len(q)))
     limits = CalcFeasibleSpeedLimits(
         kinematics, J6, scene.wall_normal_W, ResolvePolyhedronParameters(scenario),
         np.asarray(impact_bounds(scenario).impulsive_torque_bounds, float),
-        joint_velocity_limits(model.plant, model.robot), PlantEffectiveMass(scene, q))
+        joint_velocity_limits(model.plant, model.robot), PlantEffectiveMass(scene, q),
+        calibrated)
     return limits.to_json()

@@ -132,6 +132,7 @@ def test_the_package_graph_has_no_cycle():
 
 KINDS = ("impact_drake.single_arm", "impact_drake.dual_arm", "impact_drake.humanoid")
 STUDIES = ("impact_drake.feasible_speed", "impact_drake.sweep", "impact_drake.faults",
+           "impact_drake.calibration",
            "impact_drake.batch")
 
 

@@ -16,7 +16,7 @@ from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_point import CalcInverseInertia, CalcPredictedImpulseSet
 from impact_drake.robot import (
     joint_effort_limits, joint_position_limits, joint_velocity_limits, orientation_error_W)
-from impact_drake.scenario import ValidateQpConfig, controller_form
+from impact_drake.scenario import ResolveCalibratedSet, ValidateQpConfig, controller_form
 
 class _Plan:
     """One tick's kinematics and program coefficients (see `ImpactAwareQp._plan`):
@@ -59,11 +59,19 @@ class ImpactAwareQp:
         self.q0 = np.asarray(initial_q, float).reshape(n)
         self.dt = float(config.control_period)
         ValidateQpConfig(config)
-        #: robust, lambda or predicted (scenario.controller_form).
+        #: robust, lambda, predicted or calibrated (scenario.controller_form).
         self.form = controller_form(config)
         # The vertex forms hold eqs. 29-32 at every impulse of a set: the
-        # polyhedron's vertices (robust) or the predicted set (predicted).
+        # polyhedron's vertices (robust), the predicted set (predicted) or the
+        # calibrated set's vertices (calibrated), whose approach speed is held
+        # to the set's max_speed (its extrapolation rule).
         self._vertex_form = self.form != "lambda"
+        self._calibrated, self._max_speed = None, np.inf
+        if self.form == "calibrated":
+            self._calibrated = ResolveCalibratedSet(config.calibrated_set)
+            self._calibrated_C = self._calibrated.per_speed_vertices().T
+            self._calibrated_offsets = self._calibrated.offset_vertices().T
+            self._max_speed = self._calibrated.max_speed
         self._restitution = parameters.restitution
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
         self._peak_force_per_impulse = parameters.peak_force_per_impulse
@@ -332,8 +340,8 @@ class ImpactAwareQp:
     def _aware_rows(self, plan, v):
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and
         eqs. 29-32 (lambda form), or eqs. 29-32 at the polyhedron's vertices
-        (robust form) or at the predicted set (predicted form), with the
-        slack's column."""
+        (robust form), at the predicted set (predicted form) or at the
+        calibrated set's vertices (calibrated form), with the slack's column."""
         coefficient = self._compiled_aware_rows(plan, v) if self._compiled_block else None
         if coefficient is None:
             coefficient = self._numpy_aware_rows(plan, v)
@@ -368,11 +376,18 @@ class ImpactAwareQp:
             J_Delta[2 * n + 3:] = np.eye(3)[:2] / point.mass
         if self.form == "predicted":
             C = CalcPredictedImpulseSet(point, self._normal, self._parameters, W).T
+        lower, upper = self._maps_lower, self._maps_upper
+        if self.form == "calibrated":
+            # B_P + s B_m (impact/calibrated_impulses.py): the vertex rows on the
+            # slope box B_m, the bounds moved by the offset box's extremes.
+            C, offsets = self._calibrated_C, J_Delta @ self._calibrated_offsets
+            lower, upper = lower - offsets.min(axis=1), upper - offsets.max(axis=1)
+            plan.J_Delta = J_Delta
         if self._vertex_form:
             E = J_Delta @ C
             plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
-            block = rows.robust_form_rows(d, E, plan.c0, plan.g, self._maps_lower,
-                                          self._maps_upper, self.dt, out=self._aware_block)
+            block = rows.robust_form_rows(d, E, plan.c0, plan.g, lower, upper, self.dt,
+                                          out=self._aware_block, max_speed=self._max_speed)
         else:
             plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
             planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
@@ -434,6 +449,10 @@ class ImpactAwareQp:
             velocity_bound, torque_bound = np.empty(self.n), np.empty(self.n)
             self._kernels.vertex_extremes_pair(self._compiled_E, v_next, speed,
                                                velocity_bound, torque_bound)
+        elif self._calibrated is not None:  # the set's vertices at this speed
+            E = plan.J_Delta[:2 * self.n] @ self._calibrated.vertices_at(speed).T
+            torque_bound = rows.vertex_extremes(np.zeros(self.n), E[self.n:], 1.0)
+            velocity_bound = rows.vertex_extremes(v_next, E[:self.n], 1.0)
         else:
             torque_bound = rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed)
             velocity_bound = rows.vertex_extremes(v_next, plan.E_dq, speed)

@@ -218,13 +218,14 @@ def vertex_form_rows(d: np.ndarray, d_qdd: np.ndarray, vertex_jumps: np.ndarray,
 
 def robust_form_rows(d: np.ndarray, vertex_jumps: np.ndarray, c0: float, g: np.ndarray,
                      lower: np.ndarray, upper: np.ndarray, dt: float,
-                     out: "LinearRows" = None) -> "LinearRows":
+                     out: "LinearRows" = None, max_speed: float = np.inf) -> "LinearRows":
     """The robust form of a stacked template whose first n = len(g) quantities
     are the joint velocities (eq. 29: d = q_dot, d_qdd = dt I) and the rest do
     not change with q_ddot (eq. 30 and, if stacked, eqs. 31-32): eq. 29's 2 n
     vertex_form_rows, then the rest's rows merged into one
-    (approach_speed_row): 2 n + 1 rows in q_ddot. `out`: LinearRows of that
-    shape to write into instead of new arrays."""
+    (approach_speed_row, with the approach speed at most `max_speed`): 2 n + 1
+    rows in q_ddot. `out`: LinearRows of that shape to write into instead of
+    new arrays."""
     n = len(g)
     if out is None:
         out = LinearRows(np.zeros((2 * n + 1, n)), np.empty(2 * n + 1), np.empty(2 * n + 1),
@@ -233,14 +234,16 @@ def robust_form_rows(d: np.ndarray, vertex_jumps: np.ndarray, c0: float, g: np.n
                      upper[:n], 0,
                      out=LinearRows(out.A[:2 * n], out.lower[:2 * n], out.upper[:2 * n],
                                     out.normal_velocity_coefficient[:2 * n]))
-    speed = approach_speed_row(d[n:], vertex_jumps[n:], c0, g, lower[n:], upper[n:])
+    speed = approach_speed_row(d[n:], vertex_jumps[n:], c0, g, lower[n:], upper[n:],
+                               max_speed)
     out.A[2 * n], out.normal_velocity_coefficient[2 * n] = speed.A[0], 1.0
     out.lower[2 * n], out.upper[2 * n] = speed.lower[0], speed.upper[0]
     return out
 
 
 def approach_speed_row(d: np.ndarray, vertex_jumps: np.ndarray, c0: float, g: np.ndarray,
-                       lower: np.ndarray, upper: np.ndarray) -> "LinearRows":
+                       lower: np.ndarray, upper: np.ndarray,
+                       max_speed: float = np.inf) -> "LinearRows":
     """The robust form's rows of the quantities that do not change with q_ddot
     until t_k+1 (d_qdd = 0: the impulsive torque, eq. 30, and the centroidal
     momentum and velocity, eqs. 31-32), merged into one row.
@@ -253,15 +256,17 @@ def approach_speed_row(d: np.ndarray, vertex_jumps: np.ndarray, c0: float, g: np
       -s_hi - c0 <= g . q_ddot <= -s_lo - c0    (normal_velocity_coefficient 1):
 
     the same feasible set in one row instead of 2 m (OSQP's iterations and
-    their cost grow with the rows). ImpactSetError when the interval is empty:
-    then no q_ddot satisfies the rows.
+    their cost grow with the rows). `max_speed` lowers s_hi to it (the
+    calibrated form's extrapolation limit, impact/calibrated_impulses.py).
+    ImpactSetError when the interval is empty: then no q_ddot satisfies the
+    rows.
     """
     E, d = np.asarray(vertex_jumps, float), np.asarray(d, float)
     # Each row as e s <= r: the max rows as they are, the min rows negated.
     e = np.concatenate([E.max(axis=1), -E.min(axis=1)])
     r = np.concatenate([np.asarray(upper, float) - d, -(np.asarray(lower, float) - d)])
     rising, falling = e > 0, e < 0
-    s_hi = np.min(r[rising] / e[rising], initial=np.inf)
+    s_hi = np.min(r[rising] / e[rising], initial=max_speed)
     s_lo = np.max(r[falling] / e[falling], initial=-np.inf)
     if not s_lo <= s_hi or np.isnan(e).any() or np.any(r[e == 0] < 0):
         raise ImpactSetError(f"the aware bounds of eqs. 30-32 admit no approach speed "

@@ -17,19 +17,23 @@ from dataclasses import dataclass
 import numpy as np
 
 QUANTITIES = ("impulsive_torque", "joint_velocity")
+#: The binding quantity of a calibrated limit held by its set's max_speed.
+CALIBRATION_MAX_SPEED = "calibration_max_speed"
 
 
 @dataclass(frozen=True)
 class SpeedLimit:
     """The highest safe approach speed (m/s; inf when nothing binds) and what
-    binds there: joint (1-based) and quantity (one of QUANTITIES)."""
+    binds there: joint (1-based) and quantity (one of QUANTITIES), or no
+    joint and the quantity CALIBRATION_MAX_SPEED where the calibrated set's
+    extrapolation limit binds."""
     speed: float
     joint: int | None
     quantity: str | None
 
     def to_json(self) -> dict:
         return {"speed": self.speed if np.isfinite(self.speed) else None,
-                "binding": None if self.joint is None else
+                "binding": None if self.quantity is None else
                 {"joint": self.joint, "quantity": self.quantity}}
 
 
@@ -42,18 +46,35 @@ def _ratio_bound(values: np.ndarray, upper: np.ndarray, lower: np.ndarray) -> np
     return np.minimum(up, down).min(axis=1)
 
 
+def _offset_ratio_bound(values: np.ndarray, offsets: np.ndarray, upper: np.ndarray,
+                        lower: np.ndarray) -> np.ndarray:
+    """_ratio_bound of the rows offsets_j + s values_k (every j, k): the bounds
+    moved by the offsets' extremes; 0 where the offsets alone break them."""
+    moved_upper, moved_lower = upper - offsets.max(axis=1), lower - offsets.min(axis=1)
+    broken = (moved_upper < 0) | (moved_lower > 0)
+    return np.where(broken, 0.0, _ratio_bound(values, np.maximum(moved_upper, 0.0),
+                                              np.minimum(moved_lower, 0.0)))
+
+
 def vertex_speed_limit(per_speed_impulses: np.ndarray, torque_map: np.ndarray,
                        velocity_map: np.ndarray, unit_approach_velocity: np.ndarray,
-                       torque_bounds: np.ndarray, velocity_limits: tuple) -> SpeedLimit:
+                       torque_bounds: np.ndarray, velocity_limits: tuple,
+                       offset_impulses: np.ndarray | None = None) -> SpeedLimit:
     """The limit of eqs. 29-30 over the set: `torque_map` J^T a / dt (n x 3,
     eqs. 14, 16), `velocity_map` J_dq (n x 3, eq. 15), `unit_approach_velocity`
-    v1 (n,), `torque_bounds` (n,), `velocity_limits` (lo, hi) with lo < 0 < hi."""
+    v1 (n,), `torque_bounds` (n,), `velocity_limits` (lo, hi) with lo < 0 < hi.
+    With `offset_impulses` (k0 x 3) the set is their box plus s times the
+    per-speed one (the calibrated form's, impact/calibrated_impulses.py): each
+    bound is moved by the offsets' extremes, and a bound the offsets alone
+    break gives the limit 0 there."""
     C = np.asarray(per_speed_impulses, float).T                   # 3 x k
+    O = np.zeros((3, 1)) if offset_impulses is None else np.asarray(offset_impulses, float).T
     bounds = np.asarray(torque_bounds, float)
     lo, hi = (np.asarray(x, float) for x in velocity_limits)
-    torque = _ratio_bound(np.asarray(torque_map, float) @ C, bounds, -bounds)
-    velocity = _ratio_bound(np.asarray(unit_approach_velocity, float)[:, None]
-                            + np.asarray(velocity_map, float) @ C, hi, lo)
+    T, V = np.asarray(torque_map, float), np.asarray(velocity_map, float)
+    torque = _offset_ratio_bound(T @ C, T @ O, bounds, -bounds)
+    velocity = _offset_ratio_bound(np.asarray(unit_approach_velocity, float)[:, None] + V @ C,
+                                   V @ O, hi, lo)
     candidates = np.concatenate([torque, velocity])
     i = int(np.argmin(candidates))
     if not np.isfinite(candidates[i]):

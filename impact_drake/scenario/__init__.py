@@ -3,10 +3,11 @@ overlays and `--set` (yaml_io.py) and the checks every config shares
 (validate.py). The package exports their public names."""
 
 from impact_drake.scenario.schema import (  # noqa: F401
-    CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, DRIVE_MODELS, ELASTIC, MAX_YAML_BYTES,
-    NUM_JOINTS, SINGLE_ARM_DRIVE_MODELS, SOLVERS, FaultInjectionConfig, ImpactAwareQpConfig,
-    ImpactBoundsConfig, ImpactDetectorConfig, MeshcatConfig, ReferenceControllerConfig,
+    CalibratedSetConfig, CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, DRIVE_MODELS, ELASTIC,
+    MAX_YAML_BYTES, NUM_JOINTS, SINGLE_ARM_DRIVE_MODELS, SOLVERS, FaultInjectionConfig,
+    ImpactAwareQpConfig, ImpactBoundsConfig, ImpactDetectorConfig, MeshcatConfig, ReferenceControllerConfig,
     Scenario, ScenarioError, WallConfig)
+from impact_drake.scenario.calibrated_set import ResolveCalibratedSet  # noqa: F401
 from impact_drake.scenario.validate import (  # noqa: F401
     CONTACT_MODELS, CONTACT_SURFACE_REPRESENTATIONS, MASS_SCALE_RANGE, MAX_CONTROL_PERIOD,
     MAX_DETECTION_DELAY, MAX_DURATION, MAX_FRICTION, MAX_STEPS, MAX_TIME_STEP,

@@ -71,6 +71,30 @@ class ImpactBoundsConfig:
 
 
 @dataclasses.dataclass
+class CalibratedSetConfig:
+    """The calibrated form's impulse set as `impact-drake calibrate` fits it
+    (impact/calibrated_impulses.py): along the wall normal, a tangent and
+    their cross product, the impulse at approach speed s lies in
+    [lo, hi] of offset_impulse (N s) plus s times [lo, hi] of
+    impulse_per_speed (N s per m/s), for s up to max_speed; then where it was
+    taken."""
+    normal_W: typing.List[float] = dataclasses.field(default_factory=list)
+    tangent_W: typing.List[float] = dataclasses.field(default_factory=list)
+    offset_impulse: typing.List[typing.List[float]] = dataclasses.field(default_factory=list)
+    impulse_per_speed: typing.List[typing.List[float]] = dataclasses.field(
+        default_factory=list)
+    max_speed: float = 0.0
+    # Where it was taken: the impact posture, the wall, the simulated plant's
+    # drives, the form of the loop, and each impact's speed and impulse.
+    q_contact: typing.List[float] = dataclasses.field(default_factory=list)
+    wall: WallConfig = dataclasses.field(default_factory=WallConfig)
+    plant_drive_model: str = ""
+    loop_form: str = ""
+    speeds: typing.List[float] = dataclasses.field(default_factory=list)
+    impulses_W: typing.List[typing.List[float]] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class ImpactAwareQpConfig(ImpactBoundsConfig):
     """The impact-aware task-space QP (the QP paper eqs. 34-36); the
     polyhedron and bound fields are ImpactBoundsConfig's."""
@@ -89,8 +113,12 @@ class ImpactAwareQpConfig(ImpactBoundsConfig):
     # Which impulses the aware constraints (eqs. 29-32) hold for: robust (every
     # vertex of the polyhedron), lambda (the paper's: one impulse K lambda the
     # QP chooses, eq. 33) or predicted (every impulse of the model's predicted
-    # set, impact/predicted_impulses.py). None: from `robust`, else lambda.
+    # set, impact/predicted_impulses.py) or calibrated (every impulse of
+    # `calibrated_set`, impact/calibrated_impulses.py). None: from `robust`,
+    # else lambda.
     form: typing.Optional[str] = None
+    # The calibrated form's set (`impact-drake calibrate` writes it).
+    calibrated_set: typing.Optional[CalibratedSetConfig] = None
     # Deprecated spelling of form: true is robust, false lambda.
     robust: typing.Optional[bool] = None
     # The MathematicalProgram's solver: osqp (ADMM), daqp (dual active set) or
@@ -116,7 +144,7 @@ class ImpactAwareQpConfig(ImpactBoundsConfig):
 SOLVERS = ("osqp", "daqp", "clarabel")
 
 #: The forms of the impact-aware constraints (`controller.form`).
-CONTROLLER_FORMS = ("robust", "lambda", "predicted")
+CONTROLLER_FORMS = ("robust", "lambda", "predicted", "calibrated")
 
 
 @dataclasses.dataclass

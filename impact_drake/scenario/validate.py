@@ -11,6 +11,7 @@ import yaml
 from impact_drake.impact.polyhedron_parameters import (
     PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.paths import MODELS_DIR, PACKAGE_NAME, REPO_ROOT
+from impact_drake.scenario.calibrated_set import ResolveCalibratedSet
 from impact_drake.scenario.schema import (
     CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, MAX_YAML_BYTES, NUM_JOINTS, SINGLE_ARM_DRIVE_MODELS,
     SOLVERS, ImpactAwareQpConfig, ReferenceControllerConfig, Scenario, ScenarioError)
@@ -328,7 +329,8 @@ def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") ->
     ScenarioError naming the key. ValidateScenario calls it, and so does the
     program itself for a config that did not come from a file."""
     _require_choice(f"{prefix}.solver", config.solver, SOLVERS)
-    controller_form(config)
+    if controller_form(config) == "calibrated":
+        ResolveCalibratedSet(config.calibrated_set, f"{prefix}.calibrated_set")
     require_exact_keys(f"{prefix}.weights", config.weights, QP_TASKS)
     require_exact_keys(f"{prefix}.task_gains", config.task_gains, QP_GAINS)
     _require_numbers(prefix, config, positive=(

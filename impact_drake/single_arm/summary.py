@@ -8,6 +8,7 @@ import typing
 import numpy as np
 
 from impact_drake.analysis import first_impact_interval
+from impact_drake.single_arm.calibration_check import CalibrationCheck
 from impact_drake.diagram_parts import CommandLimiterActivity
 from impact_drake.single_arm.feasible_speed_block import (
     FeasibleSpeedBlock, lambda_cancellation_warnings)
@@ -81,6 +82,7 @@ class RunSummary:
     command_limiter: typing.Optional[dict]
     verdict: typing.Optional[dict]
     polyhedron_verdict: typing.Optional[dict]
+    calibration: typing.Optional[dict]
 
     def to_json(self) -> dict:
         return to_json(self)
@@ -201,8 +203,13 @@ def Summarize(result: SimulationResult, report: ImpactReport | None = None,
                   if report and report.snapshot and report.snapshot.polyhedron else None)
     summary["verdict"] = verdict.to_json() if verdict else None
     summary["polyhedron_verdict"] = polyhedron.to_json() if polyhedron else None
+    calibration, calibration_warnings = (
+        CalibrationCheck(result.scenario, report)
+        if report and summary["form"] == "calibrated" else (None, []))
+    summary["calibration"] = calibration
     summary = RunSummary(**summary)
     summary.warnings.extend(RunWarnings(result, summary))
+    summary.warnings.extend(calibration_warnings)
     if summary.form == "lambda":
         stats = result.built.controller.GetStatistics(
             result.built.controller.GetMyContextFromRoot(result.root_context))

@@ -1,0 +1,181 @@
+"""`impact-drake calibrate`'s study: the calibration impacts at the scenario's
+impact posture (impacts.py), the fitted set (impact/calibrated_impulses.py),
+its model limit, and the scenario overlay that runs the calibrated form
+(`calibration.yaml`)."""
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from impact_drake.calibration.impacts import (
+    CALIBRATION_LOOP_FORM, CEILING_FORMS, SPEED_FRACTION_LOW, RunCalibrationImpact,
+    calibration_speeds)
+from impact_drake.errors import ImpactDrakeError
+from impact_drake.form_limits import CalcPostureLimits
+from impact_drake.impact import calibrated_impulses as fit
+from impact_drake.postures import ImpactPosture, ImpactPostureSolver, ImpactTarget
+from impact_drake.scenario import CalibratedSetConfig, LoadScenario
+
+#: The rules as calibration.json states them.
+RULES = {
+    "speeds": f"evenly spaced over [{SPEED_FRACTION_LOW:g}, 1] x the lower of the "
+              f"{' and '.join(CEILING_FORMS)} forms' model limits at the impact posture",
+    "loop": f"the scenario's own QP (aware rows of the {CALIBRATION_LOOP_FORM} form, "
+            "reference_velocity = the speed), rate limiter, detector and switch",
+    "model": "along n, t, l the impulse is offset + slope x approach speed (least squares)",
+    "margin": f"offsets +- (max({fit.MARGIN_SIGMAS:g} x the prediction spread at "
+              f"max_speed, largest residual) + {fit.MARGIN_FLOOR:g} |offset|), "
+              f"slopes +- {fit.MARGIN_FLOOR:g} |slope|, on each axis",
+    "extrapolation": f"the fitted lines up to {fit.EXTRAPOLATION_FACTOR:g} x the fastest "
+                     "calibration speed; no faster approach",
+}
+
+
+class OverlayError(ImpactDrakeError):
+    """A --set override that calibration.yaml cannot record."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Calibration:
+    """The study's JSON (`calibration.json`, docs/calibration.md) and the
+    text of `calibration.yaml`."""
+    report: dict
+    overlay: str
+
+
+def _impact_json(impact, normal, restitution) -> dict:
+    verdict = impact.verdict
+    return {"commanded_speed": impact.commanded_speed, "contact_speed": impact.contact_speed,
+            "impulse_W": impact.impulse_W, "impulse_duration": impact.impulse_duration,
+            "normal_impulse_per_speed": float(np.asarray(impact.impulse_W) @ normal
+                                              / impact.contact_speed),
+            "restitution": float(restitution), "safe": verdict["safe"],
+            "tightest": verdict["tightest"], "broken": verdict["broken"]}
+
+
+def _overrides_mapping(overrides) -> dict:
+    """The --set overrides (dotted.key=VALUE, in order) as one nested mapping."""
+    merged = {}
+    for override in overrides:
+        key, _, value = override.partition("=")
+        try:
+            entry = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise OverlayError(f"--set {override}: a value with a YAML tag cannot be "
+                               "recorded in calibration.yaml; put it in the scenario file") \
+                from None
+        names = key.strip().split(".")
+        for name in reversed(names):
+            entry = {name: entry}
+        _merge(merged, entry)
+    return merged
+
+
+def _merge(into: dict, entry: dict) -> None:
+    for key, value in entry.items():
+        if isinstance(value, dict) and isinstance(into.get(key), dict):
+            _merge(into[key], value)
+        else:
+            into[key] = value
+
+
+def CalibrationOverlay(scenario_path: str, overrides, scenario, config) -> str:
+    """calibration.yaml: `scenario_path` (absolute) with the --set overrides
+    and the calibrated form with its set; loaded once here (ScenarioError
+    when it would not load)."""
+    controller = {"form": "calibrated", "calibrated_set": dataclasses.asdict(config)}
+    if scenario.controller.robust is not None:  # the deprecated spelling would contradict
+        controller["robust"] = None
+    overlay = {"base": scenario_path}
+    _merge(overlay, _overrides_mapping(overrides))
+    _merge(overlay, {"controller": controller})
+    text = ("# The calibrated form of the impact-aware QP, written by `impact-drake calibrate`"
+            " (docs/calibration.md).\n" + yaml.safe_dump(overlay, sort_keys=False))
+    LoadScenario(data=text)
+    return text
+
+
+def RunCalibration(scenario_path: str, overrides: tuple, scenario, scene, impacts: int,
+                   progress: bool = True) -> Calibration:
+    """The calibration of `scenario` (loaded from the absolute `scenario_path`
+    with `overrides`; its Scene `scene`) from `impacts` impacts."""
+    solver = ImpactPostureSolver(scene.controller_model)
+    initial_q = np.asarray(scenario.initial_q, float)
+    n = scene.wall_normal_W
+    target, R_WT = ImpactTarget(solver, initial_q, n, scene.wall_point_W)
+    q_contact = ImpactPosture(solver, initial_q, target, R_WT)
+    limits = CalcPostureLimits(scenario, scene, q_contact)["limits"]
+    ceiling = min(limits[form]["speed"] for form in CEILING_FORMS)
+    runs = []
+    for i, speed in enumerate(calibration_speeds(ceiling, impacts)):
+        if progress:
+            print(f"calibration impact {i + 1}/{impacts} at {speed:.4f} m/s", file=sys.stderr)
+        runs.append(RunCalibrationImpact(scenario, scene, q_contact, speed))
+    impulses = np.array([run.impulse_W for run in runs])
+    speeds = np.array([run.contact_speed for run in runs])
+    calibrated, fits = fit.FitCalibratedSet(impulses, speeds, n)
+    restitution = fit.restitution_estimates(
+        impulses, np.array([run.compression_impulse_W for run in runs]), n)
+    config = CalibratedSetConfig(
+        normal_W=calibrated.normal.tolist(), tangent_W=calibrated.tangent.tolist(),
+        offset_impulse=calibrated.offset.tolist(),
+        impulse_per_speed=calibrated.per_speed.tolist(), max_speed=calibrated.max_speed,
+        q_contact=q_contact.tolist(), wall=scenario.wall,
+        plant_drive_model=scenario.plant_drive_model, loop_form=CALIBRATION_LOOP_FORM,
+        speeds=speeds.tolist(), impulses_W=impulses.tolist())
+    overlay = CalibrationOverlay(scenario_path, overrides, scenario, config)
+    calibrated_limits = CalcPostureLimits(LoadScenario(data=overlay), scene, q_contact)
+    broken = sum(len(run.verdict["broken"]) for run in runs)
+    warnings = [f"calibration impact {i + 1} at {run.contact_speed:.4f} m/s broke "
+                f"{len(run.verdict['broken'])} bound(s) (worst: joint "
+                f"{run.verdict['tightest']['joint']} at {run.verdict['tightest']['ratio']:.2f}x)"
+                for i, run in enumerate(runs) if not run.verdict["safe"]]
+    report = {
+        "scenario": scenario_path, "overrides": list(overrides), "rules": RULES,
+        "posture": {"q": q_contact.tolist(), "contact_point_W": target.point_W.tolist(),
+                    "normal_W": n.tolist()},
+        "plant_drive_model": scenario.plant_drive_model, "wall": dataclasses.asdict(scenario.wall),
+        "ceiling": {"speed": ceiling, "limits": {f: limits[f] for f in CEILING_FORMS}},
+        "impacts": [_impact_json(run, n, c) for run, c in zip(runs, restitution)],
+        "bounds_broken": broken,
+        "fit": {name: dataclasses.asdict(f) for name, f in zip(fit.AXES, fits)},
+        "set": {"axes": dict(zip(fit.AXES, calibrated.axes.tolist())),
+                "offset_impulse": calibrated.offset.tolist(),
+                "impulse_per_speed": calibrated.per_speed.tolist(),
+                "max_speed": calibrated.max_speed},
+        "restitution": {"min": float(restitution.min()), "max": float(restitution.max())},
+        "model_limits": {**{f: limits[f] for f in CEILING_FORMS},
+                         "calibrated": calibrated_limits["limits"]["calibrated"]},
+        "warnings": warnings,
+    }
+    return Calibration(report=report, overlay=overlay)
+
+
+def calibration_table(report: dict) -> str:
+    """The console's summary of a calibration (Markdown)."""
+    lines = [f"# Calibration: {Path(report['scenario']).name}", "",
+             "| impact | commanded, m/s | contact, m/s | n . iota, N s | per speed, kg | "
+             "c_r | verdict |", "|---|---|---|---|---|---|---|"]
+    for i, impact in enumerate(report["impacts"]):
+        t = impact["tightest"]
+        verdict = ("safe" if impact["safe"] else "UNSAFE") + f", joint {t['joint']} {t['ratio']:.2f}"
+        normal = impact["normal_impulse_per_speed"] * impact["contact_speed"]
+        lines.append(f"| {i + 1} | {impact['commanded_speed']:.4f} | "
+                     f"{impact['contact_speed']:.4f} | {normal:.4f} | "
+                     f"{impact['normal_impulse_per_speed']:.2f} | {impact['restitution']:.2f} | "
+                     f"{verdict} |")
+    normal = report["fit"]["normal"]
+    limits = report["model_limits"]
+    calibrated = limits["calibrated"]
+    binding = calibrated["binding"] or {}
+    lines += ["", f"normal impulse fit: {normal['offset']:.4f} N s + {normal['slope']:.2f} kg x s "
+              f"(residual spread {normal['spread']:.2g} N s); set valid up to "
+              f"{report['set']['max_speed']:.4f} m/s",
+              "model limits: " + ", ".join(f"{f} {limits[f]['speed']:.4f}" for f in limits)
+              + f" m/s (calibrated binds at {binding.get('quantity')}"
+              + (f", joint {binding['joint']})" if binding.get("joint") else ")"),
+              f"bounds broken by the calibration impacts: {report['bounds_broken']}"]
+    return "\n".join(lines) + "\n"
