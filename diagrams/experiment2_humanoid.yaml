@@ -5,12 +5,21 @@
 # contact velocity, synchronised and symmetric, under the 200 Hz whole-body
 # impact-aware QP (eqs. 29-32 through eq. 38's floating-base Jacobian and the
 # pelvis-to-palm chain's CRB); the 20 N wrist rule detects the impacts and the
-# QP switches to its unaware form (Remark 5.1). Bounds: the G1's URDF limits
-# (docs/humanoid.md). The squeeze, lift, toss and second box are not built.
+# QP switches to its unaware form (Remark 5.1), then squeezes the box with
+# 25 N per palm (a known palm force in eq. 1 and an admittance on the palm
+# target). Bounds: the G1's URDF limits (docs/humanoid.md). The lift
+# (grasp.lift_height) loses the box as measured in docs/humanoid.md; the toss,
+# the ramp and the second box are not built.
 humanoid:
   form: lambda
   reference_velocity: 0.25
   approach_start_time: 0.2
   detection_force: 20.0
+grasp:
+  squeeze_force: 25.0
+  admittance_gain: 0.001
+  hold_time: 0.2
+  lift_speed: 0.1
+  lift_height: 0.0
 box_mass: 1.08
-duration: 0.8
+duration: 1.0

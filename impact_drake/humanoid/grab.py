@@ -28,17 +28,23 @@ class ApproachReference:
 
     def At(self, t: float, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(position, velocity, acceleration) of `side`'s palm reference at t."""
-        tau = t - self.start_time
-        accel = self.speed / RAMP_TIME
-        if tau <= 0.0:
-            s, s_dot, s_ddot = 0.0, 0.0, 0.0
-        elif tau <= RAMP_TIME:
-            s, s_dot, s_ddot = 0.5 * accel * tau ** 2, accel * tau, accel
-        else:
-            s, s_dot, s_ddot = (0.5 * self.speed * RAMP_TIME + self.speed * (tau - RAMP_TIME),
-                                self.speed, 0.0)
+        s, s_dot, s_ddot = ramp_profile(t - self.start_time, self.speed)
         u = self.direction[side]
         return self.start[side] + s * u, s_dot * u, s_ddot * u
+
+
+def ramp_profile(tau: float, speed: float, distance: float = np.inf) -> tuple:
+    """(s, s_dot, s_ddot) of a move at `speed` started `tau` ago: uniform
+    acceleration over RAMP_TIME, then the speed, stopping at `distance` (a
+    velocity step there)."""
+    accel = speed / RAMP_TIME
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau <= RAMP_TIME:
+        s, s_dot, s_ddot = 0.5 * accel * tau ** 2, accel * tau, accel
+    else:
+        s, s_dot, s_ddot = 0.5 * speed * RAMP_TIME + speed * (tau - RAMP_TIME), speed, 0.0
+    return (distance, 0.0, 0.0) if s >= distance else (s, s_dot, s_ddot)
 
 
 def Detected(forces: list, threshold: float = DETECTION_FORCE) -> bool:

@@ -13,6 +13,7 @@ import typing
 import yaml
 
 from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
+from impact_drake.humanoid.grasp import GraspConfig
 from impact_drake.humanoid.whole_body_qp import AWARE_FORMS
 from impact_drake.scenario import (
     MAX_DURATION, MIN_PUBLISH_PERIOD, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
@@ -22,6 +23,10 @@ from impact_drake.scenario import (
 #: no payload figure for the 29-DoF arm; 5 kg is beyond both of the QP
 #: paper's boxes, 1.08 and 0.38 kg, by a factor of 4.6).
 MAX_BOX_MASS = 5.0
+#: The squeeze's cap (N per palm): the wrist yaw's 5 N m (URDF) over the
+#: pad's 0.11 m lever from the yaw axis is 45 N; twice that is refused.
+WRIST_YAW_SQUEEZE = 45.0
+MAX_SQUEEZE_FORCE = 2 * WRIST_YAW_SQUEEZE
 #: Reference speeds above this (m/s) are beyond the paper's Experiment 2
 #: (0.25 m/s) by a factor of 4: legal, but warned about.
 SUSPICIOUS_REFERENCE_VELOCITY = 1.0
@@ -47,6 +52,7 @@ class HumanoidConfig:
 class HumanoidScenario:
     """One humanoid run: the G1 standing before `box_mass` kg on its table."""
     humanoid: HumanoidConfig = dataclasses.field(default_factory=HumanoidConfig)
+    grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
     box_mass: float = 1.08  # the QP paper's first box (Sec. 6.2)
     duration: float = 1.0
     visualization: MeshcatConfig = dataclasses.field(default_factory=lambda: MeshcatConfig(
@@ -80,7 +86,7 @@ def _finite(value) -> bool:
 
 def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario") -> None:
     """ScenarioError naming the first bad field, its value and what it must be."""
-    c, view = scenario.humanoid, scenario.visualization
+    c, g, view = scenario.humanoid, scenario.grasp, scenario.visualization
     try:
         ValidateDuration("duration", scenario.duration)
         check_period("visualization.publish_period", view.publish_period,
@@ -96,6 +102,17 @@ def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario"
          f"within [0, {MAX_DURATION:g}] s"),
         ("humanoid.detection_force", c.detection_force,
          _finite(c.detection_force) and c.detection_force > 0, "finite and > 0"),
+        ("grasp.squeeze_force", g.squeeze_force,
+         _finite(g.squeeze_force) and 0 <= g.squeeze_force <= MAX_SQUEEZE_FORCE,
+         f"within [0, {MAX_SQUEEZE_FORCE:g}] N"),
+        ("grasp.admittance_gain", g.admittance_gain,
+         _finite(g.admittance_gain) and g.admittance_gain >= 0, "finite and >= 0"),
+        ("grasp.hold_time", g.hold_time, _finite(g.hold_time) and g.hold_time >= 0,
+         "finite and >= 0"),
+        ("grasp.lift_speed", g.lift_speed, _finite(g.lift_speed) and g.lift_speed > 0,
+         "finite and > 0"),
+        ("grasp.lift_height", g.lift_height,
+         _finite(g.lift_height) and 0 <= g.lift_height <= 0.5, "within [0, 0.5] m"),
         ("box_mass", scenario.box_mass,
          _finite(scenario.box_mass) and 0 < scenario.box_mass <= MAX_BOX_MASS,
          f"within (0, {MAX_BOX_MASS:g}] kg"),
@@ -113,8 +130,12 @@ def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario"
 
 def HumanoidScenarioWarnings(scenario: HumanoidScenario) -> typing.List[str]:
     """Suspicious-but-legal values of `scenario`."""
-    speed = scenario.humanoid.reference_velocity
+    speed, squeeze = scenario.humanoid.reference_velocity, scenario.grasp.squeeze_force
+    warnings = []
     if speed > SUSPICIOUS_REFERENCE_VELOCITY:
-        return [f"humanoid.reference_velocity {speed:g} m/s is more than "
-                f"{SUSPICIOUS_REFERENCE_VELOCITY:g} m/s, 4x the paper's 0.25 m/s"]
-    return []
+        warnings.append(f"humanoid.reference_velocity {speed:g} m/s is more than "
+                        f"{SUSPICIOUS_REFERENCE_VELOCITY:g} m/s, 4x the paper's 0.25 m/s")
+    if squeeze > WRIST_YAW_SQUEEZE:
+        warnings.append(f"grasp.squeeze_force {squeeze:g} N is more than the "
+                        f"{WRIST_YAW_SQUEEZE:g} N the wrist yaw's 5 N m holds at the pad")
+    return warnings

@@ -9,6 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.humanoid.diagram import GrabDiagram, MakeGrabDiagram, MakeHeldGrabSceneDiagram
 from impact_drake.humanoid.grab_summary import CalcGrabTracks, GrabTracks, SummarizeGrab
+from impact_drake.humanoid.whole_body_qp import SIDES
 from impact_drake.humanoid.scenario import HumanoidScenario, ValidateHumanoidScenario
 from impact_drake.running import AdvanceWithProgress
 from impact_drake.scenario import ScenarioError
@@ -97,8 +98,35 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                                    and difference <= H22_TIME_DIFFERENCE,
                                    "impact_time_difference": difference,
                                    "required_at_most": H22_TIME_DIFFERENCE}}
+    summary["grasp"] = _grasp_figures(result, grab["box_height_change"])
     summary["warnings"] = [*scenario_warnings, *_run_warnings(summary)]
     return summary
+
+
+#: The box counts as held when it rose this fraction of the lift height...
+HELD_FRACTION = 0.8
+#: ...and both palms still press it with more than this (N).
+HOLD_FORCE = 1.0
+
+
+def _grasp_figures(result: HumanoidResult, lift: float) -> dict:
+    """The grasp after the impacts: the box's rise, each palm's normal force
+    (n . f, n out of the box) at the end and its range over the last
+    100 ms, and whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
+    plan, built = result.scenario.grasp, result.built
+    final, spread = [], []
+    for side in SIDES:
+        log = built.loggers[f"{side}_force"].FindLog(result.root_context)
+        normal = -built.reference.direction[side]
+        f_n = normal @ log.data()
+        last = log.sample_times() >= log.sample_times()[-1] - 0.1
+        final.append(float(f_n[-1]))
+        spread.append([float(f_n[last].min()), float(f_n[last].max())])
+    return {"squeeze_force": plan.squeeze_force, "lift_height": plan.lift_height,
+            "box_lift_height": lift, "final_normal_force": final,
+            "normal_force_range_last_100ms": spread,
+            "box_held": bool(lift >= HELD_FRACTION * plan.lift_height > 0.0
+                             and min(final) > HOLD_FORCE)}
 
 
 def _run_warnings(summary: dict) -> list:

@@ -22,7 +22,8 @@ sigma_L; sigma_R]:
   the current speed; else the palm brakes as hard as the rest allows).
 
 Rows: the floating base's equations of motion (eq. 1, 6 rows) and the joint
-torque limits (eq. 2, 29 rows) with the sole forces; the soles' spatial
+torque limits (eq. 2, 29 rows) with the sole forces (and, while the palms
+squeeze a box, its expected forces on the palms, known); the soles' spatial
 accelerations zero; while aware, per arm eq. 33, eq. 29 on the arm's 7 joint
 velocities and eq. 30 on its 7 impulsive torques through eq. 38's Jacobian
 (never on the floating base or the waist, Sec. 6.2.2), in the lambda or the
@@ -89,7 +90,9 @@ class AwareBounds:
 class TaskTargets:
     """What the tasks track at one tick (world frame): per side the palm's
     position, velocity and acceleration and its orientation; the CoM
-    position; the pelvis orientation; the posture q (nq)."""
+    position; the pelvis orientation; the posture q (nq); and per side the
+    force the box is expected to apply on the palm (the squeeze's, in eq. 1
+    as a known contact force J_p^T f_p; None: no palm contact)."""
     palm_position: dict
     palm_velocity: dict
     palm_acceleration: dict
@@ -97,6 +100,7 @@ class TaskTargets:
     com: np.ndarray
     pelvis_orientation: object
     posture: np.ndarray
+    palm_force: dict = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -190,6 +194,11 @@ class WholeBodyQp:
             context, JacobianWrtVariable.kV, frame, points, world, world)
             for frame, points in self._soles])
         JcK = J_c.T @ self._K_foot  # generalized force per beta
+        palm_kinematics = {side: CalcFrameKinematics(plant, context, self._chains[side].palm_frame)
+                           for side in SIDES}
+        if targets.palm_force is not None:  # eq. 1's palm contact forces, known: into h
+            h = h - sum(palm_kinematics[side].J[3:].T @ targets.palm_force[side]
+                        for side in SIDES)
         A_rows, lower, upper = [], [], []
 
         def rows(A_parts, lo, up):
@@ -223,8 +232,7 @@ class WholeBodyQp:
 
         palm_J, approach = {}, {}
         for side in SIDES:
-            frame = self._chains[side].palm_frame
-            k = CalcFrameKinematics(plant, context, frame)
+            k = palm_kinematics[side]
             p, V = k.X_WF.translation(), k.J @ v
             kp = GAINS["palm"]
             task(k.J[3:], targets.palm_acceleration[side]

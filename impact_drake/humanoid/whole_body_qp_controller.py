@@ -8,6 +8,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
 from impact_drake.humanoid.grab import DETECTION_FORCE, ApproachReference, Detected
+from impact_drake.humanoid.grasp import GraspConfig, GraspTargets, admittance_rate
 from impact_drake.humanoid.model import FLOATING_BODY, PALM_FRAMES
 from impact_drake.humanoid.scene import ActuatedIndices
 from impact_drake.humanoid.whole_body_qp import SIDES, AwareBounds, TaskTargets, WholeBodyQp
@@ -21,9 +22,10 @@ LOG_FIELDS = ("aware", "success", "sigma_left", "sigma_right", "approach_left",
 
 class WholeBodyQpController(LeafSystem):
     """Each tick: the nominal plant at the measured state, the tasks'
-    targets (the palms on `reference` until detection, then held where
-    they were at detection; the CoM, pelvis orientation, palm orientations
-    and posture of `q_initial`), one WholeBodyQp solve, and the command
+    targets (the palms on `reference` until detection, then `grasp`'s
+    squeeze and lift from where they were at detection, grasp.py; the CoM,
+    pelvis orientation, palm orientations and posture of `q_initial`), one
+    WholeBodyQp solve, and the command
     integrated from its q_ddot (v_d += q_ddot dt, q_d += v_d dt) for the
     plant's joint PD, with the QP's torques as feed-forward. `form`: the
     aware rows' form (whole_body_qp.AWARE_FORMS).
@@ -35,11 +37,12 @@ class WholeBodyQpController(LeafSystem):
 
     def __init__(self, nominal: MultibodyPlant, bounds: AwareBounds,
                  reference: ApproachReference, q_initial: np.ndarray, form: str = "lambda",
-                 detection_force: float = DETECTION_FORCE):
+                 detection_force: float = DETECTION_FORCE, grasp: GraspConfig = None):
         super().__init__()
         self._plant, self._context = nominal, nominal.CreateDefaultContext()
         self._qp = WholeBodyQp(nominal, bounds, CONTROL_PERIOD, form)
         self._reference, self._detection_force = reference, detection_force
+        self._grasp = GraspConfig() if grasp is None else grasp
         self._step_ms = []
         actuated_q, self._actuated_v = ActuatedIndices(nominal)
         nu = len(self._actuated_v)
@@ -61,7 +64,7 @@ class WholeBodyQpController(LeafSystem):
         self._command = self.DeclareDiscreteState(
             np.concatenate([np.asarray(q_initial)[actuated_q], np.zeros(nu)]))
         self._torque = self.DeclareDiscreteState(nu)
-        self._mode = self.DeclareDiscreteState(np.zeros(7))  # detected, hold positions (2 x 3)
+        self._mode = self.DeclareDiscreteState(np.zeros(10))  # see _tick
         self._log = self.DeclareDiscreteState(len(LOG_FIELDS))
         self.DeclarePeriodicDiscreteUpdateEvent(CONTROL_PERIOD, 0.0, self._update)
         self.DeclareStateOutputPort("desired_state", self._command)
@@ -82,24 +85,32 @@ class WholeBodyQpController(LeafSystem):
         plant, plant_context, dt = self._plant, self._context, CONTROL_PERIOD
         x = self._state_port.Eval(context)
         plant.SetPositionsAndVelocities(plant_context, x)
-        mode = context.get_discrete_state(self._mode).value().copy()
-        if not mode[0] and Detected([port.Eval(context) for port in self._force_ports],
-                                    self._detection_force):
-            mode[0] = 1.0  # Remark 5.1: from eq. 34 to eq. 5, for good
-            mode[1:] = np.concatenate([self._frames[s].CalcPoseInWorld(plant_context)
-                                       .translation() for s in SIDES])
-        aware = not mode[0]
         t = context.get_time()
-        position, velocity, acceleration = {}, {}, {}
-        for i, side in enumerate(SIDES):
-            if aware:
+        forces = [port.Eval(context) for port in self._force_ports]
+        # mode: [detected, hold positions (2 x 3), detection time, offsets (2)]
+        mode = context.get_discrete_state(self._mode).value().copy()
+        if not mode[0] and Detected(forces, self._detection_force):
+            mode[0] = 1.0  # Remark 5.1: from eq. 34 to eq. 5, for good
+            mode[1:7] = np.concatenate([self._frames[s].CalcPoseInWorld(plant_context)
+                                        .translation() for s in SIDES])
+            mode[7] = t
+        aware = not mode[0]
+        position, velocity, acceleration, palm_force = {}, {}, {}, None
+        if aware:
+            for side in SIDES:
                 position[side], velocity[side], acceleration[side] = self._reference.At(t, side)
-            else:
-                position[side], velocity[side], acceleration[side] = (
-                    mode[1 + 3 * i:4 + 3 * i], np.zeros(3), np.zeros(3))
+        else:
+            palm_force = {}
+            for i, side in enumerate(SIDES):
+                normal = -self._reference.direction[side]
+                (position[side], velocity[side], acceleration[side],
+                 palm_force[side]) = GraspTargets(self._grasp, t - mode[7],
+                                                  mode[1 + 3 * i:4 + 3 * i], normal, mode[8 + i])
+                mode[8 + i] += dt * admittance_rate(self._grasp, forces[i], normal)
         targets = TaskTargets(position, velocity, acceleration,
                               self._targets.palm_orientation, self._targets.com,
-                              self._targets.pelvis_orientation, self._targets.posture)
+                              self._targets.pelvis_orientation, self._targets.posture,
+                              palm_force)
         solution = self._qp.Solve(plant_context, targets, aware)
         command = context.get_discrete_state(self._command).value().copy()
         nu = len(self._actuated_v)
