@@ -2,12 +2,21 @@
 limits it (the model limit of each form against the simulated safe speed)."""
 
 import json
+import os
 import sys
 from pathlib import Path
 
 from impact_drake.commands.common import (
     UsageError, add_set_argument, check_batch_arguments, LoadCommandScenario, scenario_outputs)
+from impact_drake.form_limits import FORMS
 from impact_drake.output import OutputPath
+
+#: The forms --optimize-posture can maximise (form_limits.FORMS less the
+#: frictionless normal, a reference figure rather than a controller form).
+OPTIMIZED_FORMS = tuple(form for form in FORMS if form != "frictionless_normal")
+
+#: The overlay --optimize-posture writes into --out.
+OVERLAY_NAME = "optimized_posture.yaml"
 
 #: Most postures a study takes (each one a scan of 12 and a bisection of about
 #: 8 impacts per oracle).
@@ -31,12 +40,24 @@ def add_parser(sub):
                     "the reference controller's baseline beside it. Efficiency: a form's "
                     "limit over an oracle's safe speed. Writes "
                     "OUT/feasible_speed.json; with --postures also OUT/table.md and "
-                    "OUT/feasible_speed.png.")
+                    "OUT/feasible_speed.png; with --optimize-posture also OUT/table.md, "
+                    f"OUT/posture_profile.png and OUT/{OVERLAY_NAME}, an overlay of the "
+                    "scenario that starts the arm so that it meets the wall at the "
+                    "optimised posture.")
     parser.add_argument("scenario", help="scenario YAML, e.g. diagrams/experiment1.yaml")
     add_set_argument(parser)
     parser.add_argument("--postures", type=int, default=1, metavar="N",
-                        help="N seeded tool-horizontal postures with the same contact point "
-                             "and normal (default 1: the scenario's impact posture only)")
+                        help="N postures with the same contact point, normal and tool "
+                             "orientation, spread over the arm's whole self-motion (default "
+                             "1: the scenario's impact posture only)")
+    parser.add_argument("--optimize-posture", action="store_true",
+                        help="search the self-motion at the contact point for the feasible "
+                             "posture (joint margins, wall clearance, no self-collision) with "
+                             "the highest model limit of --form, simulate it with both "
+                             f"oracles and write OUT/{OVERLAY_NAME}")
+    parser.add_argument("--form", choices=OPTIMIZED_FORMS, default="predicted",
+                        help="the form whose limit --optimize-posture maximises "
+                             "(default: predicted)")
     parser.add_argument("--jobs", type=int, default=None,
                         help="local worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -51,7 +72,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from impact_drake.feasible_speed.plots import PlotFeasibleSpeeds
+    from impact_drake.feasible_speed.plots import PlotFeasibleSpeeds, PlotPostureProfile
     from impact_drake.feasible_speed.study import FormatFeasibleSpeedTable, RunFeasibleSpeedStudy
 
     jobs = check_batch_arguments(args)
@@ -60,23 +81,36 @@ def run(args):
     scenario = LoadCommandScenario(  # checks the file and every --set first
         args, lacks="no single impact posture; each contacts[] entry of a dual-arm summary "
                     "(impact-drake simulate) carries its arm's feasible_speed block")
+    if args.form != "predicted" and not args.optimize_posture:
+        raise UsageError(f"--form {args.form} needs --optimize-posture")
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
     json_path = outputs.File("--out", out / "feasible_speed.json")
-    table_path = outputs.File("--out", out / "table.md") if args.postures > 1 else None
-    plots_dir = outputs.Directory("--out", out) if args.postures > 1 else None
+    tables = args.postures > 1 or args.optimize_posture
+    table_path = outputs.File("--out", out / "table.md") if tables else None
+    plots_dir = outputs.Directory("--out", out) if tables else None
+    overlay_path = outputs.File("--out", out / OVERLAY_NAME) if args.optimize_posture else None
     path = str(Path(args.scenario).resolve())
     with outputs.Writing() as staged:
         study = RunFeasibleSpeedStudy(path, tuple(args.overrides), args.postures,
                                       num_workers=jobs, scheduler=args.scheduler,
-                                      simulate=not args.no_simulation)
+                                      simulate=not args.no_simulation,
+                                      optimize_form=args.form if args.optimize_posture
+                                      else None)
         study["scenario"] = args.scenario
+        if overlay_path is not None:
+            study["optimized_posture"]["overlay"]["file"] = str(overlay_path)
+            staged.WriteText(overlay_path, OptimizedPostureOverlay(
+                path, overlay_path, args.overrides, study["optimized_posture"]))
         table = FormatFeasibleSpeedTable(study)
         staged.WriteJson(json_path, study)
         if table_path is not None:
             staged.WriteText(table_path, table)
             with staged.Directory(plots_dir) as staging:
-                PlotFeasibleSpeeds(study, staging / "feasible_speed.png")
+                if args.postures > 1:
+                    PlotFeasibleSpeeds(study, staging / "feasible_speed.png")
+                if args.optimize_posture:
+                    PlotPostureProfile(study, staging / "posture_profile.png")
     for warning in study["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     if args.json:
@@ -84,7 +118,59 @@ def run(args):
     else:
         print(table, end="")
     print(f"Results: {json_path}", file=sys.stderr if args.json else sys.stdout)
+    stream = sys.stderr if args.json else sys.stdout
     if table_path is not None:
-        print(f"Table:   {table_path}\nPlot:    {plots_dir / 'feasible_speed.png'}",
-              file=sys.stderr if args.json else sys.stdout)
+        print(f"Table:   {table_path}", file=stream)
+    if args.postures > 1:
+        print(f"Plot:    {plots_dir / 'feasible_speed.png'}", file=stream)
+    if overlay_path is not None:
+        print(f"Plot:    {plots_dir / 'posture_profile.png'}\nOverlay: {overlay_path}",
+              file=stream)
     return 0
+
+
+def _nested(overrides) -> dict:
+    """--set's "dotted.key=VALUE" entries as nested mappings of VALUE texts,
+    a later entry replacing an earlier one of the same key (or a key inside a
+    mapping an earlier one set whole)."""
+    root = {}
+    for override in overrides:
+        key, _, value = override.partition("=")
+        *parents, leaf = key.strip().split(".")
+        node = root
+        for name in parents:
+            if not isinstance(node.get(name), dict):
+                node[name] = {}
+            node = node[name]
+        node[leaf] = value.strip()
+    return root
+
+
+def _yaml_lines(mapping: dict, indent: str = "") -> list[str]:
+    lines = []
+    for key, value in mapping.items():
+        if isinstance(value, dict):
+            lines += [f"{indent}{key}:"] + _yaml_lines(value, indent + "  ")
+        else:
+            lines.append(f"{indent}{key}: {value}")
+    return lines
+
+
+def OptimizedPostureOverlay(scenario_path: str, overlay_path: Path, overrides,
+                            block: dict) -> str:
+    """The scenario overlay of --optimize-posture: `base:` the scenario
+    (relative to the overlay), its --set overrides, and the initial_q from
+    which the tool meets the wall at the optimised posture."""
+    base = os.path.relpath(scenario_path, Path(overlay_path).resolve().parent)
+    q = ", ".join(f"{x:.6f}" for x in block["overlay"]["initial_q"])
+    return "\n".join([
+        f"# Written by impact-drake feasible-speed --optimize-posture --form {block['form']}:",
+        f"# the posture along the self-motion at the contact point with the highest "
+        f"{block['form']} limit,",
+        f"# {block['speed']:.4f} m/s against {block['scenario_speed']:.4f} at the scenario's "
+        "posture. The arm starts as far",
+        "# from the wall as the scenario's initial_q puts it, in the optimised posture's "
+        "branch; the QP's posture",
+        "# task holds it near there while the tool approaches along the normal.",
+        f"base: {base}", *_yaml_lines(_nested(overrides)),
+        f"initial_q: [{q}]", ""])

@@ -1,10 +1,12 @@
 """`impact-drake feasible-speed`'s study: at a scenario's impact posture (and
-optionally a seeded set of tool-horizontal postures), each form's model limit
-(limits.py) against the simulated safe speeds (safe_speed.py): the closed
-loop of the controller under test (`simulated_safe_speed`) and the reference
-controller's baseline (`reference_safe_speed`), each form's efficiency
-against each."""
+optionally postures sampled along the arm's self-motion at the same contact
+point, normal and tool orientation, and the posture optimised for one form's
+limit), each form's model limit (form_limits.py) against the simulated safe
+speeds (safe_speed.py): the closed loop of the controller under test
+(`simulated_safe_speed`) and the reference controller's baseline
+(`reference_safe_speed`), each form's efficiency against each."""
 
+import dataclasses
 import sys
 import time
 
@@ -12,8 +14,9 @@ import numpy as np
 
 from impact_drake.batch import LoadJobScenario, MakeJobScene
 from impact_drake.form_limits import FORMS, CalcPostureLimits
+from impact_drake.posture_optimizer import OptimizeImpactPosture
 from impact_drake.postures import (
-    SEED_SPREAD, ImpactPosture, ImpactPostureSolver, ImpactTarget, SampleImpactPostures)
+    TRACE_STEP, ImpactPosture, ImpactPostureSolver, ImpactTarget, SampleImpactPostures)
 from impact_drake.feasible_speed.safe_speed import FindSimulatedSafeSpeeds
 from impact_drake.scenario import ImpactAwareQpConfig
 
@@ -68,12 +71,41 @@ def _stats(values) -> dict:
             "max": float(np.max(values))}
 
 
+def OptimizedPostureBlock(scenario, scene, solver, q_impact, target, form: str) -> dict:
+    """feasible_speed.json's `optimized_posture` without its safe speeds
+    (docs/output.md): the best posture of `form`, its model limits, its
+    clearances, the search's profile, and the overlay's start posture."""
+    best = OptimizeImpactPosture(scenario, scene, q_impact, target, form)
+    start = best.start
+    X_WT, _ = solver.ToolPose(best.q)
+    return {
+        "form": form, "q": best.q.tolist(), "speed": best.speed,
+        "scenario_speed": best.scenario_speed, "gain": best.speed / best.scenario_speed,
+        "branch": best.branch, "swivel_deg": best.swivel_deg,
+        "scenario_swivel_deg": solver.SwivelAngle(q_impact),
+        "contact_point_error_m": float(np.linalg.norm(X_WT.translation() - target.point_W)),
+        "normal_error": float(np.linalg.norm(X_WT.rotation() @ target.tool_axis_T
+                                             + target.normal_W)),
+        **CalcPostureLimits(scenario, scene, best.q),
+        "clearances": best.check.to_json(),
+        "search": {"evaluations": best.evaluations, "trace_step_rad": TRACE_STEP,
+                   "profiles": [dataclasses.asdict(p) for p in best.profiles]},
+        "overlay": {"initial_q": start.q.tolist(), "impact_q": start.impact_q.tolist(),
+                    "impact_q_error_rad": float(np.linalg.norm(start.impact_q - best.q)),
+                    "impact_q_limit": start.impact_speed, "start_check": start.check.to_json()},
+    }
+
+
 def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: int = 1,
                           num_workers: int = 1, scheduler: str | None = None,
-                          simulate: bool = True, progress: bool = True) -> dict:
+                          simulate: bool = True, progress: bool = True,
+                          optimize_form: str | None = None) -> dict:
     """The study's JSON (docs/output.md, `feasible_speed.json`). The first
-    posture is the scenario's impact posture; `num_postures` > 1 adds seeded
-    ones (postures.SampleImpactPostures)."""
+    posture is the scenario's impact posture; `num_postures` > 1 adds ones
+    along the self-motion (postures.SampleImpactPostures); `optimize_form`
+    (a name of form_limits.FORMS) adds `optimized_posture`, the posture with
+    that form's highest limit (OptimizedPostureBlock), simulated with the
+    others."""
     start = time.perf_counter()
     scenario = LoadJobScenario(scenario_path, tuple(overrides))
     scene = MakeJobScene(scenario_path, tuple(overrides))
@@ -84,6 +116,14 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
     postures = (SampleImpactPostures(solver, q_impact, target, num_postures, POSTURE_SEED)
                 if num_postures > 1 else [q_impact])
     per_posture = [{"q": q.tolist(), **CalcPostureLimits(scenario, scene, q)} for q in postures]
+    optimized = None
+    if optimize_form is not None:
+        if progress:
+            print(f"Searching the self-motion for the highest {optimize_form} limit ...",
+                  file=sys.stderr)
+        optimized = OptimizedPostureBlock(scenario, scene, solver, q_impact, target,
+                                          optimize_form)
+    simulated = postures + ([np.asarray(optimized["q"])] if optimized else [])
     if simulate:
         # The closed loop of the form under test, and the reference baseline
         # (a reference-controller scenario's closed loop is that baseline).
@@ -93,11 +133,11 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
         for key, efficiency_key, oracle in oracles:
             if progress:
                 print(f"Scanning and bisecting the safe speed ({oracle.replace('_', ' ')}) "
-                      f"at {len(postures)} posture(s) ...", file=sys.stderr)
-            safe = FindSimulatedSafeSpeeds(scenario_path, tuple(overrides), postures,
+                      f"at {len(simulated)} posture(s) ...", file=sys.stderr)
+            safe = FindSimulatedSafeSpeeds(scenario_path, tuple(overrides), simulated,
                                            num_workers=num_workers, scheduler=scheduler,
                                            progress=progress, oracle=oracle)
-            for entry, result in zip(per_posture, safe):
+            for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
                 entry[key] = result.to_json()
                 entry[efficiency_key] = _efficiency(entry, result.contact_speed)
     first = per_posture[0]
@@ -114,10 +154,13 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
         "reference_efficiency": first.get("reference_efficiency"),
     }
     study["warnings"] = StudyWarnings(study)
+    if optimized is not None:
+        study["optimized_posture"] = optimized
+        study["warnings"] += [f"optimized posture: {w}" for w in StudyWarnings(optimized)]
     if num_postures > 1:
         spread = np.std(np.array(postures), axis=0)
         study["postures"] = {
-            "count": len(postures), "seed": POSTURE_SEED, "seed_spread_rad": SEED_SPREAD,
+            "count": len(postures), "seed": POSTURE_SEED, "sampling": "self_motion",
             "q_std_rad": spread.tolist(), "per_posture": per_posture,
             "stats": {**{form: _stats(p["limits"][form]["speed"] for p in per_posture)
                          for form in FORMS},
@@ -184,7 +227,36 @@ def FormatFeasibleSpeedTable(study: dict) -> str:
             s = stats[key]
             lines.append(f"| {key} | {_fmt(s['min'], '.4f')} | {_fmt(s['median'], '.4f')} | "
                          f"{_fmt(s['max'], '.4f')} |")
+    if "optimized_posture" in study:
+        lines += [""] + _optimized_posture_lines(study["optimized_posture"])
     return "\n".join(lines) + "\n"
+
+
+def _optimized_posture_lines(block: dict) -> list[str]:
+    """The table's section on the optimised posture."""
+    c = block["clearances"]
+    lines = [f"Optimised impact posture for the {block['form']} form (branch "
+             f"{block['branch']}, swivel {block['swivel_deg']:.1f} deg; the scenario's "
+             f"{block['scenario_swivel_deg']:.1f}): q = "
+             + "[" + ", ".join(f"{x:.3f}" for x in block["q"]) + "]", "",
+             f"- {block['form']} limit {block['speed']:.4f} m/s against "
+             f"{block['scenario_speed']:.4f} at the scenario's posture (x{block['gain']:.2f}); "
+             + ", ".join(f"{form} {limit['speed']:.4f}" for form, limit
+                         in block["limits"].items()),
+             f"- clearances: joint {c['margin_joint']} {c['joint_margin_rad']:.3f} rad from its "
+             f"limit (>= {c['required']['joint_margin_rad']}), {c['wall_body']} "
+             f"{c['wall_clearance_m']:.3f} m from the wall (>= "
+             f"{c['required']['wall_clearance_m']}), {' / '.join(c['self_pair'])} "
+             f"{c['self_clearance_m']:.3f} m apart (>= {c['required']['self_clearance_m']})"]
+    for name, key in (("closed loop", "simulated_safe_speed"), ("reference", "reference_safe_speed")):
+        oracle = block.get(key)
+        if oracle:
+            binding = oracle.get("binding")
+            lines.append(f"- simulated safe speed ({name}): {_fmt(oracle['speed'], '.4f')} "
+                         f"m/s commanded, {_fmt(oracle['contact_velocity'], '.4f')} at contact"
+                         + (f"; binding joint {binding['joint']} {binding['quantity']} "
+                            f"{binding['ratio']:.2f}" if binding else ""))
+    return lines
 
 
 def _fmt(value, spec: str = "") -> str:
