@@ -4,6 +4,7 @@ one sign convention, and a run without contact says so on every time plot.
 Each figure is caught before it is saved (save_figure replaced)."""
 
 import types
+import warnings
 
 import numpy as np
 import pytest
@@ -123,3 +124,12 @@ def test_a_run_without_contact_says_so_on_every_time_plot(figures):
 def test_a_run_with_contact_carries_no_such_note(figures):
     plots.plot_contact_force(_result(), "unused.png")
     assert not figures[0].axes[0].texts
+
+
+def test_the_polyhedron_figure_is_written_without_a_layout_warning(tmp_path):
+    # tight_layout warns (on the user's stderr) for a grid with fixed spacing.
+    report, summary, _ = _report([0.0, 0.0, 0.8])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        path = plots.plot_impulse_polyhedron(report, summary, tmp_path / "p.png")
+    assert path.stat().st_size > 10_000

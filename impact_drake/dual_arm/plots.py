@@ -38,7 +38,7 @@ def WriteDualArmPlots(result, directory, name, summary) -> list:
         speeds = [-normals[i] @ arms[i].impact_model.Calc(*controller_state(result, k))
                   .contact_velocity_W for k in ks]
         _shade(ax, result.controller_times, phase[i] > 0.5, "aware constraints on")
-        ax.plot(t, speeds, label="palm velocity along its normal")
+        ax.plot(t, speeds, label="palm velocity toward the box $-n^\\top v$")
         ax.axhline(result.scenario.dual_arm.reference_velocity, color="k", ls="--", lw=0.8,
                    label="reference")
         impact = summary.contacts[i].impact_time
@@ -47,7 +47,8 @@ def WriteDualArmPlots(result, directory, name, summary) -> list:
         ax.set_ylabel(f"{arms[i].name} palm [m/s]")
     legend_beside(axes[0])
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle("Palm velocities along their normals (cf. QP paper Fig. 13)")
+    fig.suptitle("Palm velocities along their normals ($-n^\\top v$, > 0: approaching; "
+                 "cf. QP paper Fig. 13)")
     paths.append(save_figure(fig, directory / f"{name}.contact_velocity.png"))
     # Fig. 12: each impulse and its polyhedron, in (tangential z, normal) axes.
     # Projected onto the (world z, normal) plane; a point inside a projection

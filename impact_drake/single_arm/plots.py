@@ -193,7 +193,7 @@ def plot_impulse_polyhedron(report: ImpactReport, summary, path: str | Path) -> 
     verdict = PolyhedronVerdict(**summary.polyhedron_verdict)
     row = _verdict_row(verdict, poly.num_generators)
     fig = plt.figure(figsize=(16, 9.5))
-    grid = fig.add_gridspec(2, 3, width_ratios=(1.7, 1, 1), hspace=0.35, wspace=0.45)
+    grid = fig.add_gridspec(2, 3, width_ratios=(1.7, 1, 1))  # spaced by tight_layout
     _draw_polyhedron_3d(fig.add_subplot(grid[:, 0], projection="3d"), poly, iota, row)
     for k, (tangent, name) in enumerate(tangent_axes(n)):
         panel = fig.add_subplot(grid[0, k + 1])
@@ -245,7 +245,8 @@ def plot_impulsive_torques(report: ImpactReport, summary, path: str | Path) -> P
     scale = np.asarray(bounds, float) if bounds is not None else np.ones(len(joints))
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.bar(joints - 0.2, np.abs(report.measured_impulsive_torque) / scale, 0.4,
-           label="measured $|J^\\top a \\iota^\\circ / \\delta t|$")
+           label="measured $|J^\\top a \\iota^\\circ / \\delta t|$,\n$\\iota^\\circ$ over the "
+                 f"force transient\n({report.impact_impulse_duration * 1e3:.1f} ms)")
     if summary.predicted_impulsive_torque_bound is not None:
         ax.bar(joints + 0.2, np.asarray(summary.predicted_impulsive_torque_bound) / scale,
                0.4, label="QP: max over\n" + ("the predicted set" if summary.form ==
