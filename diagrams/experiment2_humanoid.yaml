@@ -7,9 +7,8 @@
 # pelvis-to-palm chain's CRB); the 20 N wrist rule detects the impacts and the
 # QP switches to its unaware form (Remark 5.1), then squeezes the box with
 # 25 N per palm (a known palm force in eq. 1 and an admittance on the palm
-# target). Bounds: the G1's URDF limits (docs/humanoid.md). The lift
-# (grasp.lift_height) loses the box as measured in docs/humanoid.md; the toss,
-# the ramp and the second box are not built.
+# target) and lifts it by 0.1 m. Bounds: the G1's URDF limits
+# (docs/humanoid.md).
 humanoid:
   form: lambda
   reference_velocity: 0.25
@@ -20,6 +19,6 @@ grasp:
   admittance_gain: 0.001
   hold_time: 0.2
   lift_speed: 0.1
-  lift_height: 0.0
+  lift_height: 0.1
 box_mass: 1.08
-duration: 1.0
+duration: 2.0

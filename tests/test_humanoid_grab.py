@@ -9,7 +9,9 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.humanoid.diagram import MakeGrabDiagram
 from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
+from impact_drake.humanoid.grasp import GraspConfig
 from impact_drake.humanoid.grab_summary import CalcGrabTracks, SummarizeGrab, contact_of
+from impact_drake.humanoid.scenario import HumanoidScenario
 from impact_drake.humanoid.plots import WriteGrabPlots
 from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS
 
@@ -18,7 +20,8 @@ DURATION = 0.8  # contact near 0.49 s, then 0.3 s of holding
 
 @pytest.fixture(scope="module")
 def grab():
-    built = MakeGrabDiagram()
+    # No lift: the box must stay on its table (tests/test_humanoid_grasp.py lifts it).
+    built = MakeGrabDiagram(HumanoidScenario(grasp=GraspConfig(lift_height=0.0)))
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     built.SetInitialState(context)

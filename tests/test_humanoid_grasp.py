@@ -1,38 +1,34 @@
-"""The squeeze after the impacts (grasp.py): with it, each palm's normal
-force moves from where the held position left it toward the squeeze force
-and below the 45 N the wrist yaw's 5 N m holds at the pad; without it (a
-squeeze force of 0, the palms only held where they were at detection) the
-force stays above that cap. Negating the squeeze fails this test."""
+"""The grasp after the impacts (grasp.py): with the squeeze the palms lift
+the box by most of the lift height and still press it with about the
+squeeze force; without it (squeeze force 0: the palms only move where the
+plan says) the box stays on the table. Negating the squeeze fails this
+test."""
 
-import numpy as np
 import pytest
 
 from impact_drake.humanoid.grasp import GraspConfig
-from impact_drake.humanoid.scenario import WRIST_YAW_SQUEEZE, HumanoidScenario
-from impact_drake.humanoid.simulation import RunHumanoidSimulation
-from impact_drake.humanoid.whole_body_qp import SIDES
+from impact_drake.humanoid.scenario import HumanoidScenario
+from impact_drake.humanoid.simulation import RunHumanoidSimulation, SummarizeHumanoid
 
-SQUEEZE = 25.0
-#: Detection near 0.49 s; the force is read over the 100 ms from 0.75 s.
-WINDOW = (0.75, 0.85)
+SQUEEZE, LIFT = 25.0, 0.05
+#: Detection near 0.49 s, the lift 0.2 s later, 0.55 s to rise 5 cm at
+#: 0.1 m/s with its ramp, then 0.1 s held.
+DURATION = 1.35
 
 
-def _mean_normal_forces(squeeze_force: float) -> list:
-    scenario = HumanoidScenario(duration=WINDOW[1], grasp=GraspConfig(
-        squeeze_force=squeeze_force, lift_height=0.0))
-    result = RunHumanoidSimulation(scenario, progress=False)
-    built, forces = result.built, []
-    for side in SIDES:
-        log = built.loggers[f"{side}_force"].FindLog(result.root_context)
-        f_n = -built.reference.direction[side] @ log.data()
-        t = log.sample_times()
-        forces.append(float(f_n[(t >= WINDOW[0]) & (t < WINDOW[1])].mean()))
-    return forces
+def _grasp(squeeze_force: float) -> dict:
+    scenario = HumanoidScenario(duration=DURATION, grasp=GraspConfig(
+        squeeze_force=squeeze_force, lift_height=LIFT))
+    return SummarizeHumanoid(RunHumanoidSimulation(scenario, progress=False))
 
 
 @pytest.mark.slow
-def test_the_squeeze_regulates_the_palm_force_that_holding_alone_leaves_too_high():
-    squeezed, held = _mean_normal_forces(SQUEEZE), _mean_normal_forces(0.0)
-    assert all(f > WRIST_YAW_SQUEEZE for f in held)
-    assert all(0.0 < f < WRIST_YAW_SQUEEZE for f in squeezed)
-    assert np.all(np.abs(np.array(squeezed) - SQUEEZE) < np.abs(np.array(held) - SQUEEZE))
+def test_the_squeeze_lifts_the_box_and_without_it_the_box_stays():
+    squeezed, unsqueezed = _grasp(SQUEEZE), _grasp(0.0)
+    assert squeezed["grasp"]["box_held"]
+    assert squeezed["grasp"]["box_lift_height"] > 0.8 * LIFT
+    assert all(abs(f - SQUEEZE) < 0.5 * SQUEEZE for f in squeezed["grasp"]["final_normal_force"])
+    assert not unsqueezed["grasp"]["box_held"]
+    assert unsqueezed["grasp"]["box_lift_height"] < 0.2 * LIFT
+    for summary in (squeezed, unsqueezed):
+        assert summary["capture_margin_min"] > 0.0 and summary["qp_failures"] == 0

@@ -160,7 +160,9 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
     builder.Connect(controller.GetOutputPort("feedforward_torque"),
                     plant.get_actuation_input_port(g1))
     loggers = {"state": LogVectorOutput(plant.get_state_output_port(), builder, log_period),
-               "qp": LogVectorOutput(controller.GetOutputPort("qp_log"), builder, log_period)}
+               "qp": LogVectorOutput(controller.GetOutputPort("qp_log"), builder, log_period),
+               "actuation": LogVectorOutput(plant.get_net_actuation_output_port(g1), builder,
+                                            log_period)}
     for side in SIDES:
         sensor = builder.AddSystem(ContactForceSensor(plant, [plant.GetBodyByName(
             PALM_BODIES[side])]))

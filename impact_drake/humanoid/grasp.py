@@ -27,8 +27,7 @@ class GraspConfig:
     admittance_gain: float = 0.001  # (m/s) / N, the dual-arm kind's
     hold_time: float = 0.2          # s from detection to the lift
     lift_speed: float = 0.1         # m/s
-    lift_height: float = 0.0        # m; 0: no lift (a 0.1 m lift was measured to
-                                    # lose the box, docs/humanoid.md)
+    lift_height: float = 0.10       # m
 
 
 def GraspTargets(plan: GraspConfig, since_detection: float, hold_position: np.ndarray,

@@ -25,9 +25,12 @@ class WholeBodyQpController(LeafSystem):
     targets (the palms on `reference` until detection, then `grasp`'s
     squeeze and lift from where they were at detection, grasp.py; the CoM,
     pelvis orientation, palm orientations and posture of `q_initial`), one
-    WholeBodyQp solve, and the command
-    integrated from its q_ddot (v_d += q_ddot dt, q_d += v_d dt) for the
-    plant's joint PD, with the QP's torques as feed-forward. `form`: the
+    WholeBodyQp solve, and the command integrated from its q_ddot
+    (v_d += q_ddot dt, q_d += v_d dt) for the plant's joint PD, with the
+    QP's torques as feed-forward. Until detection the command integrates on
+    its own; in the grasp it restarts from the measured state each tick, so
+    that the PD does not wind up against the box and the squeeze is the
+    QP's torques'. `form`: the
     aware rows' form (whole_body_qp.AWARE_FORMS).
 
     Input ports: `estimated_state` (nq + nv), `left_wrist_force_W`,
@@ -45,6 +48,7 @@ class WholeBodyQpController(LeafSystem):
         self._grasp = GraspConfig() if grasp is None else grasp
         self._step_ms = []
         actuated_q, self._actuated_v = ActuatedIndices(nominal)
+        self._actuated_q = actuated_q
         nu = len(self._actuated_v)
         nominal.SetPositions(self._context, q_initial)
         frames = {side: nominal.GetFrameByName(PALM_FRAMES[side]) for side in SIDES}
@@ -114,6 +118,9 @@ class WholeBodyQpController(LeafSystem):
         solution = self._qp.Solve(plant_context, targets, aware)
         command = context.get_discrete_state(self._command).value().copy()
         nu = len(self._actuated_v)
+        if not aware:  # the grasp: integrated from the measured state (no windup on the box)
+            command = np.concatenate([x[self._actuated_q],
+                                      x[plant.num_positions() + self._actuated_v]])
         command[nu:] += dt * solution.q_ddot[self._actuated_v]
         command[:nu] += dt * command[nu:]
         state.get_mutable_vector(self._command).SetFromVector(command)
