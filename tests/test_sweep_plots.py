@@ -65,3 +65,8 @@ def test_figs_10_to_12_are_titled_signed_and_plot_signed_errors(figures):
     # Joint 5 of the classical model is negative in every cell, and drawn so.
     joint5 = figures[0].axes[0].get_lines()[4]
     assert np.all(np.asarray(joint5.get_ydata()) < 0)
+
+
+def test_fig8_says_how_many_repetitions_its_mean_is_over(figures):
+    plots.plot_measured_jumps(_results(1), "unused")
+    assert "over 1 repetition" in figures[0]._suptitle.get_text()

@@ -85,24 +85,29 @@ def _per_joint(results, out, filename, values, ylabel, suptitle, empty_note=None
     return save_figure(fig, Path(out) / filename)
 
 
+def _over_repetitions(results):
+    """'over N repetition(s)' of the benchmark, for a title."""
+    repetitions = results.benchmark.repetitions
+    return f"over {repetitions} repetition{'s' if repetitions != 1 else ''}"
+
+
 def plot_measured_jumps(results: SweepResults, out: str | Path) -> Path:
     """Fig. 8 (and Fig. 6 for the tangential set): mean measured dq° per joint."""
     return _per_joint(results, out, "fig8_measured_dq.png",
                       lambda c: c.dq_measured_mean, "mean measured Δq̇° [rad/s]",
-                      "Mean measured joint velocity jump over the repetitions")
+                      f"Mean measured joint velocity jump {_over_repetitions(results)}")
 
 
 def plot_measured_std(results: SweepResults, out: str | Path) -> Path:
     """Fig. 9: the standard deviation of dq° across the repetitions; with one
     repetition there is none, and the figure says so instead of drawing zeros."""
-    repetitions = results.benchmark.repetitions
     return _per_joint(results, out, "fig9_dq_std.png",
                       lambda c: c.dq_measured_std, "std of Δq̇° [rad/s]",
-                      f"Standard deviation of the measured joint velocity jump over "
-                      f"{repetitions} repetition{'s' if repetitions != 1 else ''}",
+                      "Standard deviation of the measured joint velocity jump "
+                      + _over_repetitions(results),
                       empty_note="one repetition per cell: no spread\nto measure; "
                                  "run --repetitions 2\nor more for this figure"
-                      if repetitions == 1 else None)
+                      if results.benchmark.repetitions == 1 else None)
 
 
 def plot_prediction_errors(results: SweepResults, out: str | Path) -> list[Path]:
