@@ -1,7 +1,10 @@
-"""The calibration impacts: each one approach of the scenario's own closed loop
-(its impact-aware QP, Franka's rate limiter, its detector and post-impact
-switch, Remark 5.1) from a posture backed off from the impact posture, at a
-commanded contact speed, judged by the run's one verdict (single_arm.summary).
+"""The calibration impacts: each one run of the scenario's own closed loop,
+the loop that will use the calibration: its start posture, its reference
+velocity, its impact-aware QP, Franka's rate limiter, its detector and
+post-impact switch (Remark 5.1), with the robust form's rows and the approach
+speed held to the calibration speed (controller.max_approach_speed, the row
+that also holds the calibrated form to its set's max_speed), judged by the
+run's one verdict (single_arm.summary).
 
 What a calibration impact reads is what a real Panda has: the contact force
 sensor integrated over the whole force transient (the summary's
@@ -16,8 +19,7 @@ calibration ceiling, the lower of the robust and predicted forms' model
 limits at the impact posture (form_limits). The robust form's limit holds
 eqs. 29-30 at every vertex of the polyhedron; the predicted one is not trusted
 alone (Experiment 1's predicted form broke joint 6 at 1.49x its bound,
-docs/testbed.md section 11). During a calibration impact the QP holds the
-robust form's rows, so that its own promise covers the approach too.
+docs/testbed.md section 11).
 """
 
 import dataclasses
@@ -25,21 +27,27 @@ import dataclasses
 import numpy as np
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.feasible_speed.safe_speed import APPROACH_TIME_FACTOR, SETTLE_TIME, approach_gap
-from impact_drake.postures import ImpactPostureSolver
-from impact_drake.scenario import ImpactAwareQpConfig, Scenario
+from impact_drake.scenario import MAX_DURATION, ImpactAwareQpConfig, Scenario
 
 #: The slowest calibration speed, as a fraction of the calibration ceiling.
 SPEED_FRACTION_LOW = 0.5
+#: How far above its calibration speed an impact may meet the wall (the QP
+#: holds the speed at the next tick; the contact speed is measured a sample
+#: before the contact) before the loop counts as not holding it.
+SPEED_TOLERANCE = 0.1
 #: The form of the QP's aware rows during a calibration impact.
 CALIBRATION_LOOP_FORM = "robust"
 #: The model-limit forms whose lower limit is the calibration ceiling.
 CEILING_FORMS = ("robust", "predicted")
+#: Time (s) to reach the aware zone at the scenario's reference velocity, at
+#: most, and the time run after the detection (the summary's post-impact
+#: window, 20 ms, with margin).
+APPROACH_TIME, SETTLE_TIME = 1.0, 0.15
 
 
 class CalibrationRunError(ImpactDrakeError):
-    """A calibration impact that could not be run or measured (no backed-off
-    start posture, no detected impact); the message says which."""
+    """A calibration impact that could not be run or measured (not the
+    impact-aware QP, no detected impact); the message says which."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,43 +71,37 @@ def calibration_speeds(ceiling: float, count: int) -> np.ndarray:
     return np.linspace(SPEED_FRACTION_LOW * ceiling, ceiling, count)
 
 
-def CalibrationLoopScenario(base: Scenario, q_start: np.ndarray, speed: float,
-                            duration: float) -> Scenario:
-    """`base` from q_start with its QP commanding the contact `speed`
-    (reference_velocity) under the robust form's rows."""
+def CalibrationLoopScenario(base: Scenario, speed: float) -> Scenario:
+    """`base` with the robust form's rows and the approach speed held to
+    `speed`, long enough to cross the aware zone at that speed."""
     config = base.controller
     if not (isinstance(config, ImpactAwareQpConfig) and config.impact_aware):
         raise CalibrationRunError("the calibrated form needs the impact-aware QP: the "
                                   "scenario's controller is not one")
     controller = dataclasses.replace(config, form=CALIBRATION_LOOP_FORM, robust=None,
-                                     calibrated_set=None, reference_velocity=float(speed))
-    return dataclasses.replace(base, initial_q=list(map(float, q_start)),
-                               controller=controller, duration=float(duration))
+                                     calibrated_set=None, max_approach_speed=float(speed))
+    crossing = (config.aware_distance + abs(config.expected_wall_offset)) / speed
+    duration = min(max(base.duration, APPROACH_TIME + crossing), MAX_DURATION)
+    return dataclasses.replace(base, controller=controller, duration=duration)
 
 
-def RunCalibrationImpact(base: Scenario, scene, q_contact: np.ndarray,
-                         speed: float) -> CalibrationImpact:
-    """One calibration impact at commanded `speed` toward the impact posture
-    q_contact of `base` (its Scene `scene`), started far enough back for the
-    QP's velocity task to reach the speed (safe_speed.approach_gap)."""
+def RunCalibrationImpact(base: Scenario, speed: float) -> CalibrationImpact:
+    """One calibration impact of `base` at the approach speed `speed`."""
     from impact_drake.single_arm.simulation import RunSimulation
     from impact_drake.single_arm.summary import Summarize
 
-    solver = ImpactPostureSolver(scene.controller_model)
-    n = scene.wall_normal_W
-    X_WT, _ = solver.ToolPose(q_contact)
-    gap, approach_time = approach_gap(speed, base, "closed_loop")
-    q_start = solver.Solve(q_contact, X_WT.translation() + gap * n,
-                           X_WT.rotation().inverse() @ (-n), -n, X_WT.rotation())
-    if q_start is None:
-        raise CalibrationRunError(f"no start posture {gap:.4f} m back from the impact posture "
-                                  f"for the calibration speed {speed:.4g} m/s")
-    scenario = CalibrationLoopScenario(base, q_start, speed,
-                                       APPROACH_TIME_FACTOR * approach_time + SETTLE_TIME)
-    summary = Summarize(RunSimulation(scenario, progress=False))
+    scenario = CalibrationLoopScenario(base, speed)
+    summary = Summarize(RunSimulation(scenario, progress=False,
+                                      stop_after_detection=SETTLE_TIME))
     if summary.impact_impulse_W is None or summary.contact_velocity_at_impact is None:
         raise CalibrationRunError(f"the calibration impact at {speed:.4g} m/s met no "
-                                  "detected contact")
+                                  f"detected contact in {scenario.duration:.3g} s")
+    if summary.contact_velocity_at_impact > (1.0 + SPEED_TOLERANCE) * speed:
+        raise CalibrationRunError(
+            f"the calibration impact at {speed:.4g} m/s met the wall at "
+            f"{summary.contact_velocity_at_impact:.4g} m/s: the loop cannot hold its approach "
+            f"to the calibration speed (is controller.aware_distance "
+            f"{scenario.controller.aware_distance:g} m long enough to brake in?)")
     return CalibrationImpact(
         commanded_speed=float(speed), contact_speed=summary.contact_velocity_at_impact,
         impulse_W=summary.impact_impulse_W, impulse_duration=summary.impact_impulse_duration,

@@ -23,8 +23,9 @@ from impact_drake.scenario import CalibratedSetConfig, LoadScenario
 RULES = {
     "speeds": f"evenly spaced over [{SPEED_FRACTION_LOW:g}, 1] x the lower of the "
               f"{' and '.join(CEILING_FORMS)} forms' model limits at the impact posture",
-    "loop": f"the scenario's own QP (aware rows of the {CALIBRATION_LOOP_FORM} form, "
-            "reference_velocity = the speed), rate limiter, detector and switch",
+    "loop": "the scenario's own run: its start, reference velocity, QP (aware rows of the "
+            f"{CALIBRATION_LOOP_FORM} form, max_approach_speed = the speed), rate limiter, "
+            "detector and switch",
     "model": "along n, t, l the impulse is offset + slope x approach speed (least squares)",
     "margin": f"offsets +- (max({fit.MARGIN_SIGMAS:g} x the prediction spread at "
               f"max_speed, largest residual) + {fit.MARGIN_FLOOR:g} |offset|), "
@@ -113,7 +114,7 @@ def RunCalibration(scenario_path: str, overrides: tuple, scenario, scene, impact
     for i, speed in enumerate(calibration_speeds(ceiling, impacts)):
         if progress:
             print(f"calibration impact {i + 1}/{impacts} at {speed:.4f} m/s", file=sys.stderr)
-        runs.append(RunCalibrationImpact(scenario, scene, q_contact, speed))
+        runs.append(RunCalibrationImpact(scenario, speed))
     impulses = np.array([run.impulse_W for run in runs])
     speeds = np.array([run.contact_speed for run in runs])
     calibrated, fits = fit.FitCalibratedSet(impulses, speeds, n)

@@ -8,11 +8,11 @@ from pathlib import Path
 from impact_drake.commands.common import (
     UsageError, add_set_argument, LoadCommandScenario, scenario_outputs)
 from impact_drake.output import OutputPath
+from impact_drake.impact.calibrated_impulses import MIN_IMPACTS
 from impact_drake.scenario.calibrated_set import MAX_RECORDED_IMPACTS
 
-#: The default number of calibration impacts, and the fewest the fit takes
-#: (its line needs two speeds).
-DEFAULT_IMPACTS, MIN_IMPACTS = 6, 2
+#: The default number of calibration impacts.
+DEFAULT_IMPACTS = 6
 
 
 def add_parser(sub):
@@ -34,7 +34,7 @@ def add_parser(sub):
                                          "diagrams/experiment1_predicted.yaml")
     parser.add_argument("--impacts", type=int, default=DEFAULT_IMPACTS, metavar="N",
                         help=f"calibration impacts, {MIN_IMPACTS} to {MAX_RECORDED_IMPACTS} "
-                             f"(default {DEFAULT_IMPACTS}; about a second each)")
+                             f"(default {DEFAULT_IMPACTS}; 3-10 s each)")
     add_set_argument(parser)
     parser.add_argument("--out", default="out/calibration",
                         help="output directory (default: out/calibration)")
@@ -49,7 +49,7 @@ def run(args):
 
     if not MIN_IMPACTS <= args.impacts <= MAX_RECORDED_IMPACTS:
         raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
-                         f"fit's line needs two speeds), got {args.impacts}")
+                         f"fit's line and its spread need {MIN_IMPACTS}), got {args.impacts}")
     scenario = LoadCommandScenario(
         args, lacks="no single impact posture; calibrate each arm's scenario on its own")
     from impact_drake.scenario import ImpactAwareQpConfig

@@ -63,15 +63,18 @@ class ImpactAwareQp:
         self.form = controller_form(config)
         # The vertex forms hold eqs. 29-32 at every impulse of a set: the
         # polyhedron's vertices (robust), the predicted set (predicted) or the
-        # calibrated set's vertices (calibrated), whose approach speed is held
-        # to the set's max_speed (its extrapolation rule).
+        # calibrated set's vertices (calibrated), with the approach speed held
+        # to max_approach_speed and the calibrated set's max_speed (its
+        # extrapolation rule).
         self._vertex_form = self.form != "lambda"
-        self._calibrated, self._max_speed = None, np.inf
+        self._calibrated = None
+        self._max_speed = (np.inf if config.max_approach_speed is None
+                           else float(config.max_approach_speed))
         if self.form == "calibrated":
             self._calibrated = ResolveCalibratedSet(config.calibrated_set)
             self._calibrated_C = self._calibrated.per_speed_vertices().T
             self._calibrated_offsets = self._calibrated.offset_vertices().T
-            self._max_speed = self._calibrated.max_speed
+            self._max_speed = min(self._max_speed, self._calibrated.max_speed)
         self._restitution = parameters.restitution
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
         self._peak_force_per_impulse = parameters.peak_force_per_impulse
@@ -194,7 +197,7 @@ class ImpactAwareQp:
         """impact_drake.impact.compiled when `compiled` asks for it and numba is
         installed, else None; then also the compiled kinematics, and the
         buffers of the robust block when the tick is that block's (robust
-        form, W_crb, no centroidal rows)."""
+        form, W_crb, no centroidal rows, no max_approach_speed)."""
         c = self._config
         self._compiled_block = False
         if not (c.compiled and COMPILED_KERNELS_AVAILABLE):
@@ -206,7 +209,8 @@ class ImpactAwareQp:
             [(self._tool_frame, self._impact_model.moving_body_indices)])
         self._compiled_block = (c.impact_aware and self.form == "robust"
                                 and not c.centroidal_constraints
-                                and self._parameters.inverse_inertia == "crb")
+                                and self._parameters.inverse_inertia == "crb"
+                                and c.max_approach_speed is None)  # the kernel has no cap
         self._compiled_g = np.zeros(self.n)
         n = self.n  # tick_coefficients' outputs: the q_ddot part of the program's arrays
         self._plan_rows = (self._Q[:n, :n], self._b[:n], self._A[:n, :n], self._lower[:n],

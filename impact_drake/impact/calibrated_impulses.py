@@ -25,8 +25,9 @@ docs/calibration.md).
 
 The fit (`FitCalibratedSet`), by rules stated before any measurement:
 
-  - least squares of iota_x on s over the k impacts (at least two distinct
-    speeds), residual spread sigma_x = sqrt(sum r^2 / (k - 2)) (0 for k = 2);
+  - least squares of iota_x on s over the k >= MIN_IMPACTS impacts (their
+    speeds spanning MIN_SPEED_SPAN of the fastest at least), residual spread
+    sigma_x = sqrt(sum r^2 / (k - 2));
   - extrapolation: the set holds up to max_speed = EXTRAPOLATION_FACTOR x the
     fastest calibration speed, on the fitted line; faster approaches are not
     allowed (aware_constraints.approach_speed_row);
@@ -59,6 +60,11 @@ import numpy as np
 from impact_drake.impact.errors import ImpactValueError
 from impact_drake.impact.linalg import tangent_basis, unit_vector
 
+#: The fewest impacts a fit takes: a line (two) and one more for its spread.
+MIN_IMPACTS = 3
+#: The least spread of the calibration speeds, as a fraction of the fastest:
+#: closer speeds leave the slope to the scatter.
+MIN_SPEED_SPAN = 0.2
 #: Prediction standard deviations the offsets are widened by.
 MARGIN_SIGMAS = 3.0
 #: The least margin, as a fraction of each axis's fitted offset and slope.
@@ -75,9 +81,9 @@ AXES = ("normal", "tangential", "lateral")
 
 
 class CalibrationError(ImpactValueError):
-    """Calibration impacts that cannot be fitted (fewer than two distinct
-    speeds, a non-finite or non-approaching one, an impulse that does not
-    push the tool back)."""
+    """Calibration impacts that cannot be fitted (fewer than MIN_IMPACTS,
+    speeds too close, a non-finite or non-approaching one, an impulse that
+    does not push the tool back)."""
 
 
 def box_vertices(axes: np.ndarray, intervals: np.ndarray) -> np.ndarray:
@@ -150,11 +156,11 @@ class AxisFit:
 
 
 def fit_axis(speeds: np.ndarray, values: np.ndarray, max_speed: float) -> AxisFit:
-    """The AxisFit of `values` over `speeds` (at least two distinct)."""
+    """The AxisFit of `values` over `speeds` (at least 3, not all equal)."""
     slope, offset = np.polyfit(speeds, values, 1)
     residuals = values - (offset + slope * speeds)
     k = len(speeds)
-    spread = float(np.sqrt(residuals @ residuals / (k - 2))) if k > 2 else 0.0
+    spread = float(np.sqrt(residuals @ residuals / (k - 2)))
     centred = speeds - speeds.mean()
     leverage = 1.0 + 1.0 / k + (max_speed - speeds.mean())**2 / float(centred @ centred)
     return AxisFit(float(offset), float(slope), spread, float(np.abs(residuals).max()),
@@ -169,9 +175,10 @@ def _check_impacts(impulses: np.ndarray, speeds: np.ndarray) -> None:
             and np.all(speeds > 0)):
         raise CalibrationError("every calibration impact needs a finite impulse and an "
                                f"approach speed > 0, got speeds {speeds.tolist()}")
-    if len(np.unique(speeds)) < 2:
-        raise CalibrationError(f"the fit needs at least two distinct speeds, got "
-                               f"{speeds.tolist()}")
+    if len(speeds) < MIN_IMPACTS or np.ptp(speeds) < MIN_SPEED_SPAN * speeds.max():
+        raise CalibrationError(
+            f"the fit needs at least {MIN_IMPACTS} impacts (a line and its spread) whose "
+            f"speeds span at least {MIN_SPEED_SPAN:.0%} of the fastest, got {speeds.tolist()}")
 
 
 def calibration_frame(impulses: np.ndarray, normal: np.ndarray) -> np.ndarray:

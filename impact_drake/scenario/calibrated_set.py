@@ -68,9 +68,9 @@ def ResolveCalibratedSet(config: CalibratedSetConfig | None,
         raise ScenarioError(f"'{prefix}.max_speed' must be finite and > 0, got {speed!r}")
     _finite_list(f"{prefix}.q_contact", config.q_contact, NUM_JOINTS)
     count = len(config.speeds)
-    if not 1 <= count <= MAX_RECORDED_IMPACTS or len(config.impulses_W) != count:
+    if not 3 <= count <= MAX_RECORDED_IMPACTS or len(config.impulses_W) != count:
         raise ScenarioError(f"'{prefix}.speeds' and '{prefix}.impulses_W' must list the same "
-                            f"1 to {MAX_RECORDED_IMPACTS} impacts, got {count} and "
+                            f"3 to {MAX_RECORDED_IMPACTS} impacts, got {count} and "
                             f"{len(config.impulses_W)}")
     for i, impulse in enumerate(config.impulses_W):
         _finite_list(f"{prefix}.impulses_W[{i}]", impulse, 3)

@@ -119,6 +119,10 @@ class ImpactAwareQpConfig(ImpactBoundsConfig):
     form: typing.Optional[str] = None
     # The calibrated form's set (`impact-drake calibrate` writes it).
     calibrated_set: typing.Optional[CalibratedSetConfig] = None
+    # A vertex form (robust, predicted, calibrated) also holds the approach
+    # speed at the impact to at most this (m/s; None: no such cap). The
+    # calibration impacts run so (calibration/impacts.py).
+    max_approach_speed: typing.Optional[float] = None
     # Deprecated spelling of form: true is robust, false lambda.
     robust: typing.Optional[bool] = None
     # The MathematicalProgram's solver: osqp (ADMM), daqp (dual active set) or

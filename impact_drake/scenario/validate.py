@@ -329,8 +329,14 @@ def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") ->
     ScenarioError naming the key. ValidateScenario calls it, and so does the
     program itself for a config that did not come from a file."""
     _require_choice(f"{prefix}.solver", config.solver, SOLVERS)
-    if controller_form(config) == "calibrated":
+    form = controller_form(config)
+    if form == "calibrated":
         ResolveCalibratedSet(config.calibrated_set, f"{prefix}.calibrated_set")
+    if config.max_approach_speed is not None:
+        _require_number(f"{prefix}.max_approach_speed", config.max_approach_speed, 0.0)
+        if form == "lambda":
+            raise ScenarioError(f"'{prefix}.max_approach_speed' needs a vertex form (robust, "
+                                "predicted or calibrated); the lambda form has no speed row")
     require_exact_keys(f"{prefix}.weights", config.weights, QP_TASKS)
     require_exact_keys(f"{prefix}.task_gains", config.task_gains, QP_GAINS)
     _require_numbers(prefix, config, positive=(
