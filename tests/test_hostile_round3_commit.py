@@ -430,4 +430,4 @@ def test_a_run_without_an_impact_over_one_with_an_impact(capsys, tmp_path, no_me
     assert code == 0 and "no impact" in err, err
     assert sorted(p.name for p in out.iterdir()) == [
         "s.contact_force.png", "s.contact_velocity.png", "s.joint_velocities.png",
-        "s.summary.json", "s.tool_normal_velocity.png"]
+        "s.scenario.yaml", "s.summary.json", "s.tool_normal_velocity.png"]

@@ -12,7 +12,7 @@ from pathlib import Path
 from impact_drake.commands.common import (
     MakeMeshcat, UsageError, add_meshcat_host_argument, add_set_argument, LoadCommandScenario)
 from impact_drake.output import OutputPath, OutputSet
-from impact_drake.scenario import scenario_name
+from impact_drake.scenario import SaveScenario, scenario_name
 
 #: The live Meshcat's default port (Drake's own first choice, MeshcatParams).
 MESHCAT_PORT = 7000
@@ -52,11 +52,12 @@ def add_parser(sub):
 @dataclasses.dataclass
 class SimulateOutputs:
     """The output paths of one `simulate` run, registered in `outputs`:
-    the replay (None with --no-record), the summary JSON and the plots'
-    directory."""
+    the replay (None with --no-record), the summary JSON, the resolved
+    scenario (OUT/<scenario>.scenario.yaml) and the plots' directory."""
     outputs: OutputSet
     record: Path | None
     summary: Path
+    scenario: Path
     plots: Path
 
 
@@ -74,9 +75,11 @@ def PlanSimulateOutputs(args: argparse.Namespace, outputs: OutputSet) -> Simulat
         else outputs.File("--out", out / f"{name}.html"))
     summary = (outputs.File("--summary", args.summary) if args.summary
                else outputs.File("--out", out / f"{name}.summary.json"))
+    resolved = outputs.File("--out", out / f"{name}.scenario.yaml")
     plots = (outputs.Directory("--plots", args.plots) if args.plots
              else outputs.Directory("--out", out))
-    return SimulateOutputs(outputs=outputs, record=record, summary=summary, plots=plots)
+    return SimulateOutputs(outputs=outputs, record=record, summary=summary, scenario=resolved,
+                           plots=plots)
 
 
 def check_meshcat_flags(args: argparse.Namespace) -> None:
@@ -151,12 +154,14 @@ def WaitBeforeLiveRun(args: argparse.Namespace, meshcat) -> str | None:
 
 
 def StageOutputs(staged, paths: SimulateOutputs, meshcat, summary: dict,
-                 write_plots) -> list:
-    """Stages the replay (unless --no-record), the summary and the PNGs that
-    `write_plots(directory)` draws; returns the plots' final paths."""
+                 write_plots, resolved_scenario: str) -> list:
+    """Stages the replay (unless --no-record), the summary, the resolved
+    scenario's text and the PNGs that `write_plots(directory)` draws; returns
+    the plots' final paths."""
     if paths.record is not None:
         staged.WriteText(paths.record, meshcat.StaticHtml())
     staged.WriteJson(paths.summary, summary)
+    staged.WriteText(paths.scenario, resolved_scenario)
     with staged.Directory(paths.plots) as staging:
         return [paths.plots / path.name for path in write_plots(staging)]
 
@@ -167,6 +172,7 @@ def PrintOutputsAndServe(args: argparse.Namespace, paths: SimulateOutputs, plots
     if paths.record is not None:
         print(f"Meshcat replay: {paths.record}")
     print(f"Summary:        {paths.summary}")
+    print(f"Scenario:       {paths.scenario}")
     for plot in plots:
         print(f"Plot:           {plot}")
     if args.meshcat:
@@ -197,7 +203,9 @@ def run(args):
         run = kind.Simulate(scenario, meshcat, args.duration, paths.record is not None,
                             warnings)
         plots = StageOutputs(staged, paths, meshcat, run.summary,
-                             lambda directory: run.write_plots(directory, name))
+                             lambda directory: run.write_plots(directory, name),
+                             SaveScenario(scenario if args.duration is None else dataclasses.replace(
+                                 scenario, duration=args.duration), args.scenario))
     for line in run.lines:
         print(line)
     for warning in run.warnings:  # the run's, after the scenario's

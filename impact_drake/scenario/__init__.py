@@ -18,5 +18,5 @@ from impact_drake.scenario.validate import (  # noqa: F401
     ValidatePlantConfig, ValidateQpConfig, ValidateScenario)
 from impact_drake.scenario.yaml_io import (  # noqa: F401
     MAP_TAG, MAX_YAML_DEPTH, NULL_TAG, STR_TAG, ApplyOverrides, compose_yaml,
-    LoadOverlaidFile, LoadScenario, LoadTypedYamlFile, read_yaml_text, scenario_name,
+    LoadOverlaidFile, LoadScenario, LoadTypedYamlFile, read_yaml_text, SaveScenario, scenario_name,
     ScenarioFiles, yaml_error_message)

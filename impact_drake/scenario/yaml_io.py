@@ -11,8 +11,9 @@ import typing
 from pathlib import Path
 
 import yaml
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from impact_drake.output_paths import shown_long_path
 from impact_drake.scenario.schema import MAX_YAML_BYTES, Scenario, ScenarioError
 from impact_drake.scenario.validate import ValidateScenario, shorten
 
@@ -242,10 +243,15 @@ def LoadOverlaidFile(path: str | Path, schema: type = None, chain: tuple = ()):
     overlay it, to detect a cycle of bases."""
     schema = Scenario if schema is None else schema
     path = Path(path)
+    try:
+        os.stat(path)  # what the checks below would meet, raised here
+    except (FileNotFoundError, NotADirectoryError):
+        raise ScenarioError(f"scenario file '{shown_long_path(path)}' not found") from None
+    except OSError as error:  # a name over NAME_MAX, a path over PATH_MAX, a loop
+        raise ScenarioError(f"scenario file '{shown_long_path(path)}': "
+                            f"{error.strerror}") from None
     if path.is_dir():
         raise ScenarioError(f"scenario '{path}' is a directory, not a YAML file")
-    if not path.exists():  # a FIFO or device: read_yaml_text refuses it
-        raise ScenarioError(f"scenario file '{path}' not found")
     resolved = path.resolve()
     if resolved in chain:
         cycle = " -> ".join(p.name for p in (*chain[chain.index(resolved):], resolved))
@@ -304,6 +310,18 @@ def LoadScenario(filename: str | Path | None = None, data: str | None = None) ->
     root = compose_yaml(data, "the scenario")
     return ValidateScenario(_overlay(root, _load_base(root, Path.cwd(), (), "the scenario"),
                                      "the scenario"))
+
+
+def SaveScenario(scenario, source: str) -> str:
+    """The YAML text of `scenario` with every field written out (its bases,
+    --set and --duration applied), as Drake's hardware_sim saves the scenario
+    it ran: `impact-drake simulate` on the text runs the same scenario. Works
+    for every kind's schema (a dataclass); `source` names where it came from
+    (escaped: a newline in a file name cannot end the comment)."""
+    source = str(source).encode("unicode_escape").decode("ascii")
+    return (f"# The resolved scenario of a run of {source}: every field, its base: files, --set\n"
+            "# and --duration applied. `impact-drake simulate` on this file runs it again.\n"
+            + yaml_dump_typed(scenario))
 
 
 def scenario_name(path):
