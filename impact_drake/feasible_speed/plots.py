@@ -36,7 +36,9 @@ def PlotFeasibleSpeeds(study: dict, path: str | Path) -> Path:
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("posture (sorted by the simulated safe speed)")
     ax.set_ylabel("contact speed [m/s]")
-    ax.set_title(f"Feasible contact speed per form over {len(rows)} tool-horizontal postures")
+    ax.set_title(f"Feasible contact speed per form over {len(rows)} tool-horizontal postures"
+                 + ("\n(a form above the black line is unsafe at that posture)"
+                    if any(s is not None for s in safe) else ""))
     ax.grid(True, alpha=0.3)
     legend_beside(ax)
     return save_figure(fig, path)
