@@ -164,3 +164,12 @@ def test_the_scene_hides_meshcats_axes_and_shows_the_wall_through(monkeypatch, e
               for g in scene.plant.GetVisualGeometriesForBody(scene.plant.get_body(body))
               if inspector.GetIllustrationProperties(g) is not None]
     assert alphas and all(a <= 0.5 for a in alphas), alphas
+
+
+def test_live_view_flags_without_meshcat_warn(capsys):
+    args = build_parser().parse_args(["simulate", "s.yaml", "--meshcat-wait", "5"])
+    simulate.check_meshcat_flags(args)
+    assert "warning: --meshcat-port and --meshcat-wait act only with --meshcat" in \
+        capsys.readouterr().err
+    simulate.check_meshcat_flags(build_parser().parse_args(["simulate", "s.yaml"]))
+    assert capsys.readouterr().err == ""

@@ -84,13 +84,18 @@ def PlanSimulateOutputs(args: argparse.Namespace, outputs: OutputSet) -> Simulat
 
 def check_meshcat_flags(args: argparse.Namespace) -> None:
     """UsageError naming --meshcat-port (0 or 1024-65535, Meshcat's rule) or
-    --meshcat-wait (a finite number >= 0) when it is out of range."""
+    --meshcat-wait (a finite number >= 0) when it is out of range; a warning
+    when either is given without --meshcat, where it does nothing."""
     if args.meshcat_port != 0 and not 1024 <= args.meshcat_port <= 65535:
         raise UsageError(f"--meshcat-port {args.meshcat_port} must be 0 (a free port) or "
                          "1024 to 65535")
     if args.meshcat_wait is not None and not 0.0 <= args.meshcat_wait < math.inf:
         raise UsageError(f"--meshcat-wait {args.meshcat_wait:g} must be a number of "
                          "seconds >= 0")
+    if not args.meshcat and (args.meshcat_wait is not None
+                             or args.meshcat_port != MESHCAT_PORT):
+        print("warning: --meshcat-port and --meshcat-wait act only with --meshcat",
+              file=sys.stderr)
 
 
 def StartMeshcat(args: argparse.Namespace, paths: SimulateOutputs):
