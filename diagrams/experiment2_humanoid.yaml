@@ -7,8 +7,10 @@
 # pelvis-to-palm chain's CRB); the 20 N wrist rule detects the impacts and the
 # QP switches to its unaware form (Remark 5.1), then squeezes the box with
 # 25 N per palm (a known palm force in eq. 1 and an admittance on the palm
-# target) and lifts it by 0.1 m. Bounds: the G1's URDF limits
-# (docs/humanoid.md).
+# target), lifts it by 0.1 m, swings it 1 rad to its left and releases it
+# onto a ramp there (models/humanoid/ramp.sdf), and returns to its initial
+# posture. Bounds: the G1's URDF limits (docs/humanoid.md). The second box
+# (0.38 kg) is diagrams/experiment2_humanoid_light_box.yaml, a run of its own.
 humanoid:
   form: lambda
   reference_velocity: 0.25
@@ -20,5 +22,10 @@ grasp:
   hold_time: 0.2
   lift_speed: 0.1
   lift_height: 0.1
+  swing_yaw: 1.0
+  swing_time: 1.0
+  release_opening: 0.06
+  release_speed: 0.2
+  return_time: 1.0
 box_mass: 1.08
-duration: 2.0
+duration: 4.6

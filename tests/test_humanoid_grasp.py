@@ -1,34 +1,53 @@
-"""The grasp after the impacts (grasp.py): with the squeeze the palms lift
-the box by most of the lift height and still press it with about the
-squeeze force; without it (squeeze force 0: the palms only move where the
-plan says) the box stays on the table. Negating the squeeze fails this
-test."""
+"""The task after the impacts (grasp.py): the squeeze, the lift, the toss
+onto the ramp and the return. With the squeeze the palms lift the box by
+most of the lift height, still pressing it with about the squeeze force,
+swing it onto the ramp on the left and return to their start; without the
+squeeze (force 0: the palms only move where the plan says) the box stays on
+the table; without the swing there is no toss. Negating the squeeze or the
+toss fails this test."""
+
+import dataclasses
 
 import pytest
 
-from impact_drake.humanoid.grasp import GraspConfig
-from impact_drake.humanoid.scenario import HumanoidScenario
+from impact_drake.humanoid.scenario import LoadHumanoidScenario
 from impact_drake.humanoid.simulation import RunHumanoidSimulation, SummarizeHumanoid
+from impact_drake.paths import DIAGRAMS_DIR
 
-SQUEEZE, LIFT = 25.0, 0.05
-#: Detection near 0.49 s, the lift 0.2 s later, 0.55 s to rise 5 cm at
-#: 0.1 m/s with its ramp, then 0.1 s held.
-DURATION = 1.35
+SCENARIO = DIAGRAMS_DIR / "experiment2_humanoid.yaml"
+#: Without the squeeze: the lift is over 1.4 s after detection (near 0.49 s).
+NO_SQUEEZE_DURATION = 1.9
 
 
-def _grasp(squeeze_force: float) -> dict:
-    scenario = HumanoidScenario(duration=DURATION, grasp=GraspConfig(
-        squeeze_force=squeeze_force, lift_height=LIFT))
+def _run(**grasp) -> dict:
+    scenario = LoadHumanoidScenario(SCENARIO)
+    scenario = dataclasses.replace(scenario, grasp=dataclasses.replace(scenario.grasp, **grasp),
+                                   duration=NO_SQUEEZE_DURATION if grasp else scenario.duration)
     return SummarizeHumanoid(RunHumanoidSimulation(scenario, progress=False))
 
 
+@pytest.fixture(scope="module")
+def tossed():
+    return _run()
+
+
 @pytest.mark.slow
-def test_the_squeeze_lifts_the_box_and_without_it_the_box_stays():
-    squeezed, unsqueezed = _grasp(SQUEEZE), _grasp(0.0)
-    assert squeezed["grasp"]["box_held"]
-    assert squeezed["grasp"]["box_lift_height"] > 0.8 * LIFT
-    assert all(abs(f - SQUEEZE) < 0.5 * SQUEEZE for f in squeezed["grasp"]["final_normal_force"])
-    assert not unsqueezed["grasp"]["box_held"]
-    assert unsqueezed["grasp"]["box_lift_height"] < 0.2 * LIFT
-    for summary in (squeezed, unsqueezed):
-        assert summary["capture_margin_min"] > 0.0 and summary["qp_failures"] == 0
+def test_the_squeeze_lifts_the_box_and_without_it_the_box_stays(tossed):
+    grasp = tossed["grasp"]
+    assert grasp["box_held"] and grasp["box_lift_height"] > 0.8 * grasp["lift_height"]
+    assert all(abs(f - grasp["squeeze_force"]) < 0.5 * grasp["squeeze_force"]
+               for f in grasp["final_normal_force"])
+    unsqueezed = _run(squeeze_force=0.0, swing_yaw=0.0)["grasp"]
+    assert not unsqueezed["box_held"]
+    assert unsqueezed["box_lift_height"] < 0.2 * grasp["lift_height"]
+
+
+@pytest.mark.slow
+def test_the_box_is_tossed_onto_the_ramp_and_the_palms_return_on_their_feet(tossed):
+    toss = tossed["toss"]
+    assert toss is not None and toss["box_landed_on_ramp"]
+    assert toss["box_final_position"][1] > 0.3  # on the robot's left, off the table
+    assert max(toss["palm_return_error"]) < 0.01
+    assert tossed["capture_margin_min"] > 0.0 and tossed["pelvis_tilt_max_deg"] < 3.0
+    assert tossed["qp_failures"] == 0 and tossed["qp_torque_ratio"] <= 1.0 + 1e-3
+    assert tossed["joint_velocity_ratio"] < 1.0

@@ -4,13 +4,14 @@ controller that reads only the measured state and its own nominal model."""
 import dataclasses
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from impact_drake.diagram_parts import AddMeshcatVisualization
 from impact_drake.humanoid.grab import ApproachReference
+from impact_drake.humanoid.grasp import GraspConfig, SwingAxisXy, swung_point
 from impact_drake.humanoid.kinematics import ArmChain
 from impact_drake.humanoid.model import (
     FLOATING_BODY, PALM_BODIES, PALM_FRAMES, MakeG1NominalPlant, StandingPosition)
@@ -77,7 +78,8 @@ BOX_HALF_HEIGHT = 0.075
 class GrabDiagram(HumanoidDiagram):
     """The grab Diagram: also the box's pose and mass, the loggers by name,
     the controller's bounds and its approach reference, the Meshcat
-    visualizer (or None) and the controller (WholeBodyQpController)."""
+    visualizer (or None), the controller (WholeBodyQpController) and the
+    ramp's pose (None without a swing)."""
     box_pose: RigidTransform = None
     loggers: dict = None
     bounds: AwareBounds = None
@@ -85,6 +87,7 @@ class GrabDiagram(HumanoidDiagram):
     box_mass: float = None
     visualizer: object = None
     controller: object = None
+    ramp_pose: RigidTransform = None
 
     def SetInitialState(self, root_context) -> None:
         """The standing posture, the box on its table with its mass (its
@@ -97,9 +100,11 @@ class GrabDiagram(HumanoidDiagram):
         box.SetMass(context, self.box_mass)
 
 
-def _AddGrabScene(builder: DiagramBuilder, nominal: MultibodyPlant, q0: np.ndarray):
+def _AddGrabScene(builder: DiagramBuilder, nominal: MultibodyPlant, q0: np.ndarray,
+                  plan: GraspConfig):
     """Adds the simulated plant with the box centred between the palms of
-    the standing posture `q0` (nominal model) on its table; returns the
+    the standing posture `q0` (nominal model) on its table, and, when `plan`
+    swings the box, the ramp where it releases it (RampPose); returns the
     HumanoidPlant, the box's pose, and the palms' poses with the nominal
     context at q0."""
     context = nominal.CreateDefaultContext()
@@ -109,13 +114,36 @@ def _AddGrabScene(builder: DiagramBuilder, nominal: MultibodyPlant, q0: np.ndarr
     centre = 0.5 * (palms["left"].translation() + palms["right"].translation())
     table_top = RigidTransform(centre - [0.0, 0.0, BOX_HALF_HEIGHT])
 
-    def add_box_and_table(parser):
+    def add_models(parser):
         parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/grab_box.sdf")
-        (table,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/table.sdf")
         plant = parser.plant()
+        (table,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/table.sdf")
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table), table_top)
-    return (AddHumanoidPlant(builder, add_models=add_box_and_table), RigidTransform(centre),
-            palms, context)
+        if plan.swing_yaw != 0.0:
+            (ramp,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/ramp.sdf")
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("ramp", ramp),
+                             RampPose(plan, centre, SwingAxisXy(nominal, context)))
+    return (AddHumanoidPlant(builder, add_models=add_models), RigidTransform(centre),
+            palms, context, RampPose(plan, centre, SwingAxisXy(nominal, context))
+            if plan.swing_yaw != 0.0 else None)
+
+
+#: The ramp (models/humanoid/ramp.sdf; the paper gives neither its place nor
+#: its slope): its top face's centre this far below the released box's
+#: bottom, descending away from the robot at this slope.
+RAMP_DROP = 0.10
+RAMP_SLOPE = np.radians(20.0)
+
+
+def RampPose(plan: GraspConfig, box_centre: np.ndarray, axis_xy: np.ndarray) -> RigidTransform:
+    """The ramp's pose: under the box where the plan releases it
+    (grasp.swung_point), RAMP_DROP below its bottom, its x axis pointing away
+    from the swing axis and down at RAMP_SLOPE."""
+    released = swung_point(plan, box_centre, axis_xy)
+    away = released[:2] - axis_xy
+    heading = RotationMatrix.MakeZRotation(np.arctan2(away[1], away[0]))
+    return RigidTransform(heading @ RotationMatrix.MakeYRotation(RAMP_SLOPE),
+                          released - [0.0, 0.0, BOX_HALF_HEIGHT + RAMP_DROP])
 
 
 def MakeHeldGrabSceneDiagram(scenario: HumanoidScenario) -> GrabDiagram:
@@ -125,7 +153,7 @@ def MakeHeldGrabSceneDiagram(scenario: HumanoidScenario) -> GrabDiagram:
     builder = DiagramBuilder()
     nominal = MakeG1NominalPlant()
     q0 = StandingPosition(nominal)
-    scene, box_pose, _, _ = _AddGrabScene(builder, nominal, q0)
+    scene, box_pose, _, _, _ = _AddGrabScene(builder, nominal, q0, scenario.grasp)
     _ConnectStandingController(builder, scene, nominal, q0, True)
     return GrabDiagram(builder.Build(), scene.plant, scene.g1, q0, box_pose,
                        box_mass=scenario.box_mass)
@@ -145,7 +173,8 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
     nominal = MakeG1NominalPlant()
     q0 = StandingPosition(nominal)
     builder = DiagramBuilder()
-    scene, box_pose, palms, context = _AddGrabScene(builder, nominal, q0)
+    scene, box_pose, palms, context, ramp_pose = _AddGrabScene(builder, nominal, q0,
+                                                               scenario.grasp)
     plant, g1 = scene.plant, scene.g1
     bounds = G1Bounds(nominal) if bounds is None else bounds
     reference = ApproachReference(
@@ -172,4 +201,4 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
     visualizer = (None if meshcat is None else
                   AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization))
     return GrabDiagram(builder.Build(), plant, g1, q0, box_pose, loggers, bounds, reference,
-                       scenario.box_mass, visualizer, controller)
+                       scenario.box_mass, visualizer, controller, ramp_pose)

@@ -9,6 +9,8 @@ from pydrake.systems.analysis import Simulator
 
 from impact_drake.humanoid.diagram import GrabDiagram, MakeGrabDiagram, MakeHeldGrabSceneDiagram
 from impact_drake.humanoid.grab_summary import CalcGrabTracks, GrabTracks, SummarizeGrab
+from impact_drake.humanoid.grasp import stage_times
+from impact_drake.humanoid.model import PALM_FRAMES
 from impact_drake.humanoid.whole_body_qp import SIDES
 from impact_drake.humanoid.scenario import HumanoidScenario, ValidateHumanoidScenario
 from impact_drake.running import AdvanceWithProgress
@@ -98,7 +100,8 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                                    and difference <= H22_TIME_DIFFERENCE,
                                    "impact_time_difference": difference,
                                    "required_at_most": H22_TIME_DIFFERENCE}}
-    summary["grasp"] = _grasp_figures(result, grab["box_height_change"])
+    summary["grasp"] = _grasp_figures(result, grab["contacts"])
+    summary["toss"] = _toss_figures(result, grab["contacts"])
     summary["warnings"] = [*scenario_warnings, *_run_warnings(summary)]
     return summary
 
@@ -109,21 +112,72 @@ HELD_FRACTION = 0.8
 HOLD_FORCE = 1.0
 
 
-def _grasp_figures(result: HumanoidResult, lift: float) -> dict:
-    """The grasp after the impacts: the box's rise, each palm's normal force
-    (n . f, n out of the box) at the end and its range over the last
-    100 ms, and whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
+#: The box counts as landed on the ramp when its centre comes this close to
+#: the ramp's top plane (its half sizes are 0.06-0.075 m) over the ramp's
+#: footprint (0.40 x 0.30 m) widened by RAMP_MARGIN on each side.
+LANDED_DISTANCE = 0.09
+RAMP_HALF_SIZE = np.array([0.20, 0.15])
+RAMP_MARGIN = 0.05
+
+
+def _toss_figures(result: HumanoidResult, contacts: list) -> dict | None:
+    """The toss (grasp.py stages 3-5), None without a swing: when the
+    release began, whether the box landed on the ramp, where it ended, and
+    how far each palm ended from where it started (the return)."""
+    built, plan = result.built, result.scenario.grasp
+    if built.ramp_pose is None:
+        return None
+    detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
+    log = built.loggers["state"].FindLog(result.root_context)
+    plant = built.plant
+    context = plant.CreateDefaultContext()
+    box, ramp_inverse = plant.GetBodyByName("grab_box"), built.ramp_pose.inverse()
+    frames = {side: plant.GetFrameByName(PALM_FRAMES[side]) for side in SIDES}
+    release = (min(detections) + stage_times(plan)["release"]) if detections else None
+    landed, box_W = False, None
+    for t, x in zip(log.sample_times(), log.data().T):
+        plant.SetPositionsAndVelocities(context, x)
+        box_W = plant.EvalBodyPoseInWorld(context, box).translation()
+        local = ramp_inverse @ box_W
+        landed |= bool(release is not None and t >= release and 0.0 < local[2] < LANDED_DISTANCE
+                       and np.all(np.abs(local[:2]) <= RAMP_HALF_SIZE + RAMP_MARGIN))
+    return {"release_time": release, "box_landed_on_ramp": landed,
+            "box_final_position": box_W.tolist(),
+            "palm_return_error": [float(np.linalg.norm(
+                frames[side].CalcPoseInWorld(context).translation() - built.reference.start[side]))
+                for side in SIDES]}
+
+
+def _grasp_figures(result: HumanoidResult, contacts: list) -> dict:
+    """The grasp after the impacts, at the end of the run or, with a swing,
+    as the swing begins: the box's rise, each palm's normal force (n . f,
+    n out of the box) then and its range over the 100 ms before, and
+    whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
     plan, built = result.scenario.grasp, result.built
+    detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
+    state = built.loggers["state"].FindLog(result.root_context)
+    times = state.sample_times()
+    end = times[-1]
+    if detections and plan.swing_yaw != 0.0:
+        end = min(end, min(detections) + stage_times(plan)["swing"])
+    k = int(np.searchsorted(times, end - 1e-9))
+    plant, box = built.plant, built.plant.GetBodyByName("grab_box")
+    context = plant.CreateDefaultContext()
+    heights = []
+    for x in state.data()[:, [0, k]].T:
+        plant.SetPositionsAndVelocities(context, x)
+        heights.append(plant.EvalBodyPoseInWorld(context, box).translation()[2])
+    lift = float(heights[1] - heights[0])
     final, spread = [], []
     for side in SIDES:
         log = built.loggers[f"{side}_force"].FindLog(result.root_context)
-        normal = -built.reference.direction[side]
-        f_n = normal @ log.data()
-        last = log.sample_times() >= log.sample_times()[-1] - 0.1
-        final.append(float(f_n[-1]))
-        spread.append([float(f_n[last].min()), float(f_n[last].max())])
+        f_n = -built.reference.direction[side] @ log.data()
+        t = log.sample_times()
+        before = (t >= end - 0.1) & (t <= end + 1e-9)
+        final.append(float(f_n[before][-1]))
+        spread.append([float(f_n[before].min()), float(f_n[before].max())])
     return {"squeeze_force": plan.squeeze_force, "lift_height": plan.lift_height,
-            "box_lift_height": lift, "final_normal_force": final,
+            "evaluated_at": float(end), "box_lift_height": lift, "final_normal_force": final,
             "normal_force_range_last_100ms": spread,
             "box_held": bool(lift >= HELD_FRACTION * plan.lift_height > 0.0
                              and min(final) > HOLD_FORCE)}

@@ -8,7 +8,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
 from impact_drake.humanoid.grab import DETECTION_FORCE, ApproachReference, Detected
-from impact_drake.humanoid.grasp import GraspConfig, GraspTargets, admittance_rate
+from impact_drake.humanoid.grasp import (
+    GraspConfig, GraspTarget, SwingAxisXy, admittance_rate)
 from impact_drake.humanoid.model import FLOATING_BODY, PALM_FRAMES
 from impact_drake.humanoid.scene import ActuatedIndices
 from impact_drake.humanoid.whole_body_qp import SIDES, AwareBounds, TaskTargets, WholeBodyQp
@@ -61,6 +62,7 @@ class WholeBodyQpController(LeafSystem):
                 self._context).rotation(),
             posture=np.asarray(q_initial, float))
         self._frames = frames
+        self._swing_axis_xy = SwingAxisXy(nominal, self._context)  # at q_initial
         self._state_port = self.DeclareVectorInputPort(
             "estimated_state", nominal.num_positions() + nominal.num_velocities())
         self._force_ports = [self.DeclareVectorInputPort(f"{side}_wrist_force_W", 3)
@@ -100,21 +102,24 @@ class WholeBodyQpController(LeafSystem):
             mode[7] = t
         aware = not mode[0]
         position, velocity, acceleration, palm_force = {}, {}, {}, None
+        orientation = self._targets.palm_orientation
         if aware:
             for side in SIDES:
                 position[side], velocity[side], acceleration[side] = self._reference.At(t, side)
         else:
-            palm_force = {}
+            palm_force, orientation = {}, {}
             for i, side in enumerate(SIDES):
-                normal = -self._reference.direction[side]
-                (position[side], velocity[side], acceleration[side],
-                 palm_force[side]) = GraspTargets(self._grasp, t - mode[7],
-                                                  mode[1 + 3 * i:4 + 3 * i], normal, mode[8 + i])
-                mode[8 + i] += dt * admittance_rate(self._grasp, forces[i], normal)
-        targets = TaskTargets(position, velocity, acceleration,
-                              self._targets.palm_orientation, self._targets.com,
-                              self._targets.pelvis_orientation, self._targets.posture,
-                              palm_force)
+                target = GraspTarget(self._grasp, t - mode[7], mode[1 + 3 * i:4 + 3 * i],
+                                     -self._reference.direction[side], mode[8 + i],
+                                     self._swing_axis_xy, self._reference.start[side])
+                position[side], velocity[side], acceleration[side] = (
+                    target.position, target.velocity, target.acceleration)
+                palm_force[side] = target.force
+                orientation[side] = target.rotation @ self._targets.palm_orientation[side]
+                mode[8 + i] += dt * admittance_rate(self._grasp, forces[i], target)
+        targets = TaskTargets(position, velocity, acceleration, orientation,
+                              self._targets.com, self._targets.pelvis_orientation,
+                              self._targets.posture, palm_force)
         solution = self._qp.Solve(plant_context, targets, aware)
         command = context.get_discrete_state(self._command).value().copy()
         nu = len(self._actuated_v)
