@@ -23,11 +23,12 @@ import argparse
 import contextlib
 import errno
 import importlib
+import os
 import signal
 import sys
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.output import GuardedStandardOutput, StandardOutputError
+from impact_drake.output import CONTROL_ESCAPES, GuardedStandardOutput, StandardOutputError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT
@@ -35,6 +36,8 @@ EXIT_TERMINATED = 128 + signal.SIGTERM
 EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 COMMANDS = ("simulate", "diagram", "predict", "polyhedron", "bench", "sweep", "faults", "desync",
             "feasible_speed", "calibrate")
+#: An error message's control characters as escapes, newline and tab too: one line.
+ONE_LINE_ESCAPES = {**CONTROL_ESCAPES, ord("\n"): "\\n", ord("\r"): "\\r", ord("\t"): "\\t"}
 # Flags whose value is a comma-separated number list, which may start with "-".
 VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 
@@ -109,12 +112,24 @@ def _sigterm_raises():
             signal.signal(signal.SIGTERM, previous)
 
 
+def _plots_with_agg() -> None:
+    """MPLBACKEND taken out of the environment, with a warning unless it is
+    Agg: the plots are files, written with Agg (each plot module selects it),
+    and matplotlib's import fails on a name it does not know (MPLBACKEND=bogus)
+    before any module can select it. A Dask worker inherits the change."""
+    backend = os.environ.pop("MPLBACKEND", None)
+    if backend is not None and backend.lower() != "agg":
+        print(f"warning: MPLBACKEND={backend!r} is ignored: the plots are files, "
+              "written with matplotlib's Agg", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs one command; returns its exit code (2 for bad input, 130 on Ctrl-C,
     143 on SIGTERM; on standard output closed by its reader, 141 quietly, as a
     process killed by SIGPIPE; on another failed write to standard output (a
     full device, a closed descriptor), one `error:` line and 2, as an output
     file that cannot be written)."""
+    _plots_with_agg()
     with GuardedStandardOutput() as stdout:
         try:
             try:
@@ -138,7 +153,7 @@ def _run(argv: list[str] | None) -> int:
         with _sigterm_raises():
             return args.func(args)
     except ImpactDrakeError as error:
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {str(error).translate(ONE_LINE_ESCAPES)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)

@@ -16,7 +16,8 @@ from pydrake.multibody.tree import (
 
 from impact_drake.paths import PACKAGE_XML
 from impact_drake.robot import reflected_inertia
-from impact_drake.scenario import ELASTIC, ScenarioError, describe_value, resolve_model_path
+from impact_drake.scenario import (
+    ELASTIC, MIN_TIME_STEP, ScenarioError, describe_value, resolve_model_path)
 
 #: Joint stiffness has no published Panda value, nor are the Panda's gear sizes
 #: published. The scenario gives the stiffness; nothing here defaults it.
@@ -175,29 +176,46 @@ def _deflection_map(plant, pairs) -> np.ndarray:
 
 
 def _check_explicit_spring_step(plant, context, deflection, stiffness, damping, time_step):
-    """ScenarioError naming the stiffness when the explicit spring step would
-    diverge at `context`'s posture. Each mode i of M v_d = -S^T (K S q + D S v)
-    (S: the velocity rows of the deflection map; modal damping c_i = 2 zeta_i
-    omega_i from the mass-normalized modes) is stepped as symplectic Euler,
-    stable iff (omega_i h)^2 < 4 - 2 c_i h (Jury's criterion, h the time step)."""
+    """ScenarioError naming the stiffness or the damping when the explicit
+    spring step would diverge at `context`'s posture. Each mode i of
+    M v_d = -S^T (K S q + D S v) (S: the velocity rows of the deflection map;
+    modal damping c_i from the mass-normalized modes) is stepped as
+    symplectic Euler, stable iff (omega_i h)^2 < 4 - 2 c_i h (Jury's
+    criterion, h the time step). The stiffness is to blame when a mode fails
+    undamped (omega_i h >= 2); else the damping, whose largest stable scale is
+    min_i (4 - (omega_i h)^2) / (2 c_i h). Either way the time step that
+    holds both is min_i h_i, the positive root of omega_i^2 h^2 + 2 c_i h = 4,
+    h_i = 4 / (c_i + sqrt(c_i^2 + 4 omega_i^2)) (no cancellation; the
+    spring-free modes, omega_i = c_i = 0 to rounding, bound nothing)."""
     n = len(stiffness)
     S = deflection[n:, plant.num_positions():]
     L = np.linalg.cholesky(plant.CalcMassMatrix(context))
     stiff, damp = S.T @ np.diag(stiffness) @ S, S.T @ np.diag(damping) @ S
     omega2, modes = np.linalg.eigh(np.linalg.solve(L, np.linalg.solve(L, stiff).T))
+    omega2 = np.maximum(omega2, 0.0)  # rounding below 0 in a spring-free mode
     modes = np.linalg.solve(L.T, modes)  # mass-normalized: modes^T M modes = I
-    c = np.einsum("ji,jk,ki->i", modes, damp, modes)
+    c = np.maximum(np.einsum("ji,jk,ki->i", modes, damp, modes), 0.0)
     h = time_step
-    unstable = (omega2 * h**2 >= 4.0 - 2.0 * c * h) | (c * h >= 2.0)
-    if np.any(unstable):
-        omega = np.sqrt(omega2.max())
+    if not np.any(omega2 * h**2 >= 4.0 - 2.0 * c * h):
+        return
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        h_max = float(np.min(4.0 / (c + np.sqrt(c**2 + 4.0 * omega2))))
+        scale = float(np.min(np.where(c > 0.0, (4.0 - omega2 * h**2) / (2.0 * c * h), np.inf)))
+    omega = float(np.sqrt(omega2.max()))
+    springs = (f"'plant_joint_stiffness' {describe_value(stiffness)} N m/rad with "
+               f"'plant_joint_damping' {describe_value(damping)} N m s/rad")
+    step = (f"Drake's explicit spring step at 'plant_config.time_step' {h:g} s; "
+            + (f"the time step these take is below {h_max:.3g} s" if h_max >= MIN_TIME_STEP
+               else f"no time step from the smallest, {MIN_TIME_STEP:g} s, holds these"))
+    if omega * h >= 2.0:
         raise ScenarioError(
-            f"'plant_joint_stiffness' {describe_value(stiffness)} N m/rad with "
-            f"'plant_joint_damping' {describe_value(damping)} N m s/rad: the fastest "
-            f"rotor-link mode ({omega / (2 * np.pi):.0f} Hz at initial_q) diverges with "
-            f"Drake's explicit spring step at 'plant_config.time_step' {h:g} s "
-            f"(omega h = {omega * h:.2f}, stable below 2); lower the stiffness, the damping or the "
-            f"time step (below {2.0 / omega:.2g} s)")
+            f"{springs}: the fastest rotor-link mode ({omega / (2 * np.pi):.3g} Hz at "
+            f"initial_q, omega h = {omega * h:.3g}, stable below 2) diverges with {step}; "
+            "lower the stiffness" + (" or the time step" if h_max >= MIN_TIME_STEP else ""))
+    raise ScenarioError(
+        f"{springs}: the damping makes a rotor-link mode at initial_q diverge with {step}; "
+        f"lower the damping below {describe_value(np.asarray(damping) * scale)} N m s/rad "
+        f"(the given x {scale:.3g})" + (" or the time step" if h_max >= MIN_TIME_STEP else ""))
 
 
 def AddElasticDrives(plant, robot, stiffness, damping):

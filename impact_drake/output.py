@@ -229,6 +229,19 @@ def _escape(error: UnicodeError) -> tuple[str, int]:
 ESCAPE = "impact-drake-escape"
 codecs.register_error(ESCAPE, _escape)
 
+#: The control characters a standard stream writes as their escapes (`\x1b`):
+#: C0 but tab, newline and carriage return (the progress bars' own), DEL and
+#: C1, so that a path's ESC cannot drive the terminal that prints it.
+CONTROL_ESCAPES = {code: f"\\x{code:02x}" for code in (*range(0x20), *range(0x7F, 0xA0))
+                   if chr(code) not in "\t\n\r"}
+
+
+class _EscapingText(io.TextIOWrapper):
+    """A standard stream that writes control characters as CONTROL_ESCAPES."""
+
+    def write(self, text: str) -> int:
+        return super().write(text.translate(CONTROL_ESCAPES))
+
 
 class StandardOutputError(Exception):
     """A write to standard output failed: `errno` EPIPE (a closed pipe),
@@ -273,8 +286,9 @@ def GuardedStandardOutput() -> Iterator:
     descriptor 1 was closed) inside the block by a stream whose failed writes
     raise StandardOutputError, and which writes a character its encoding
     cannot hold (PYTHONIOENCODING=ascii, a file name's undecodable byte) as
-    its backslash escape (ESCAPE); yields it. Standard error escapes the same
-    way. A descriptor 0, 1 or 2 found closed is opened on /dev/null first (1
+    its backslash escape (ESCAPE), and a control character as its escape
+    (CONTROL_ESCAPES); yields it. Standard error escapes the same way. A
+    descriptor 0, 1 or 2 found closed is opened on /dev/null first (1
     for reading only, so that a write still fails), so that no file the run
     opens takes its number, and a missing sys.stderr writes there (print's
     file=None would write to standard output). A stream someone else
@@ -291,21 +305,21 @@ def GuardedStandardOutput() -> Iterator:
             if opened != fd:
                 os.dup2(opened, fd)
                 os.close(opened)
-    stderr_errors = getattr(stderr, "errors", None)
-    if stderr is None:
-        sys.stderr = open(2, "w", closefd=False, errors=ESCAPE)
-    elif stderr is sys.__stderr__:
-        stderr.reconfigure(errors=ESCAPE)
-    sys.stdout = io.TextIOWrapper(
+    if stderr is None or stderr is sys.__stderr__:
+        sys.stderr = _EscapingText(open(2, "wb", buffering=0, closefd=False),
+                                   encoding=getattr(stderr, "encoding", None) or "utf-8",
+                                   errors=ESCAPE, line_buffering=True, write_through=True)
+    sys.stdout = _EscapingText(
         io.BufferedWriter(_StandardOutputFile()),
         encoding=getattr(original, "encoding", None) or "utf-8", errors=ESCAPE,
         line_buffering=os.isatty(1))
     try:
         yield sys.stdout
     finally:
+        if sys.stderr is not stderr:
+            with contextlib.suppress(OSError):  # standard error gone: nothing to flush to
+                sys.stderr.flush()
         sys.stdout, sys.stderr = original, stderr
-        if stderr is sys.__stderr__ and stderr is not None:
-            stderr.reconfigure(errors=stderr_errors)
 
 
 def _make_directory(directory: Path, flag: str) -> list[Path]:
@@ -580,7 +594,8 @@ class StagedOutputs:
         try:
             staged.write_bytes(data)
         except OSError as error:
-            staged.unlink(missing_ok=True)  # a half-written file frees its space now
+            with contextlib.suppress(OSError):  # the error that stopped the write, again
+                staged.unlink(missing_ok=True)  # a half-written file frees its space now
             raise OutputError(f"{flag} '{path}': cannot write ({error.strerror})") from None
         self._staged.append((staged, final, flag))
         return Path(path)

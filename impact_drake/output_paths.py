@@ -19,6 +19,11 @@ SPECIAL_ROOTS = ("/dev", "/proc", "/sys")
 PLAIN_UNDER_SPECIAL = ("/dev/shm",)
 #: Symlinks followed while resolving an output, as the kernel's MAXSYMLINKS.
 MAX_SYMLINKS = 40
+#: What a run adds to an output's directory while it stages the output:
+#: `.impact-drake.staging/files/` (output.py), within a path's PATH_MAX too.
+STAGING_PREFIX_BYTES = 64
+#: The longest path a message shows whole; a longer one shows its two ends.
+SHOWN_PATH_CHARACTERS = 160
 
 
 class OutputError(ImpactDrakeError):
@@ -66,10 +71,51 @@ def _resolve_hops(path) -> tuple[Path, list[str]]:
     return current, hops
 
 
+def shown_long_path(path) -> str:
+    """`path` for a message: whole up to SHOWN_PATH_CHARACTERS, else its first
+    and last characters around "..." and its length."""
+    text, half = os.fspath(path), SHOWN_PATH_CHARACTERS // 2
+    if len(text) <= SHOWN_PATH_CHARACTERS:
+        return text
+    return f"{text[:half]}...{text[-half:]} ({len(text)} characters)"
+
+
+def _limit(path: str, name: str, default: int) -> int:
+    """os.pathconf(name) of the nearest existing directory of `path`."""
+    directory = os.path.dirname(path)
+    while directory != "/" and not os.path.isdir(directory):
+        directory = os.path.dirname(directory)
+    try:
+        return os.pathconf(directory, name)
+    except (OSError, ValueError):  # pathconf's own: no such limit here
+        return default
+
+
+def check_name_lengths(flag: str, path) -> None:
+    """OutputError naming `flag` when a name in `path` is longer than its file
+    system takes (NAME_MAX, 255 bytes on Linux) or the whole path, with the
+    staging directory a run writes it through, longer than PATH_MAX (4096
+    bytes): the write would fail only after the run."""
+    absolute = os.path.abspath(path)
+    longest = max(absolute.split(os.sep), key=lambda part: len(os.fsencode(part)))
+    name_max = _limit(absolute, "PC_NAME_MAX", 255)
+    if len(os.fsencode(longest)) > name_max:
+        raise OutputError(f"{flag} '{shown_long_path(path)}': a name of "
+                          f"{len(os.fsencode(longest))} bytes, more than the file system's "
+                          f"{name_max}; give a shorter name")
+    path_max = _limit(absolute, "PC_PATH_MAX", 4096)
+    if len(os.fsencode(absolute)) + STAGING_PREFIX_BYTES > path_max:
+        raise OutputError(f"{flag} '{shown_long_path(path)}': the path has "
+                          f"{len(os.fsencode(absolute))} bytes; with the run's staging "
+                          f"directory it must stay within the system's {path_max}")
+
+
 def ResolveOutput(flag: str, path) -> Path:
     """The real path that output `path` writes (itself, or what its symlinks
     lead to); OutputError naming `flag` when it is or passes through a device,
-    procfs or sysfs entry, a FIFO or socket, or a symlink loop."""
+    procfs or sysfs entry, a FIFO or socket, or a symlink loop, or when a
+    name or the path is too long (check_name_lengths)."""
+    check_name_lengths(flag, path)
     try:
         real, hops = _resolve_hops(path)
     except OSError as error:

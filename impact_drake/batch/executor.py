@@ -10,9 +10,11 @@ worker, as pydrake objects do not pickle. Results come back in job order, so
 a run is deterministic for its jobs whatever the number of workers.
 """
 
+import concurrent.futures
 import logging
 import os
 import signal
+import socket
 import sys
 import time
 import typing
@@ -25,7 +27,8 @@ Result = typing.TypeVar("Result")
 
 
 class SchedulerError(ImpactDrakeError):
-    """A Dask scheduler address that cannot be reached; the message names it."""
+    """A Dask scheduler address that cannot be reached, or a cluster that stops
+    answering or cannot start here; the message names it."""
 
 
 #: Seconds a scheduler may take to answer its first message (connect and
@@ -72,6 +75,42 @@ def _probe_scheduler(address: str, timeout: float) -> dict:
     return answer
 
 
+def _dask_modules():
+    """(dask, distributed), imported; SchedulerError naming a malformed Dask
+    configuration file (dask reads them as it is imported) or a connect
+    timeout that is no duration (DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=x:
+    the cluster would fail only after its start)."""
+    try:
+        import dask
+        import distributed  # also loads the "distributed" defaults
+    except ValueError as error:  # dask's own: "A dask config file at ... is malformed"
+        raise SchedulerError(f"Dask's configuration: {str(error).splitlines()[0]}") from None
+    for name, value in dask.config.get("distributed.comm.timeouts", {}).items():
+        try:
+            dask.utils.parse_timedelta(value)
+        except (KeyError, TypeError, ValueError):  # parse_timedelta's own
+            variable = f"DASK_DISTRIBUTED__COMM__TIMEOUTS__{name.upper()}"
+            raise SchedulerError(
+                f"Dask's configuration: distributed.comm.timeouts.{name} = {value!r} is not a "
+                f"duration such as '30s' (set by {variable} or a Dask config file)") from None
+    return dask, distributed
+
+
+def _check_loopback(timeout: float = 5.0) -> None:
+    """SchedulerError unless a connection to 127.0.0.1 succeeds within
+    `timeout` s: a LocalCluster listens there only, and without a loopback
+    interface it fails after 60 s ("Cluster failed to start")."""
+    try:
+        with socket.create_server(("127.0.0.1", 0)) as server, \
+                socket.create_connection(server.getsockname(), timeout=timeout):
+            pass
+    except OSError as error:
+        raise SchedulerError(
+            "the local Dask cluster needs the loopback interface, and 127.0.0.1 does not "
+            f"connect here ({error.strerror or error}); run with --jobs 1 to run the jobs "
+            "in this process") from None
+
+
 def worker_count(num_jobs: int | None, num_tasks: int) -> int:
     """The worker processes for `num_tasks` tasks: `num_jobs` (None: all
     cores), never more than the tasks."""
@@ -91,8 +130,8 @@ def _client(num_workers: int, scheduler: str | None):
     """A dask.distributed Client of `scheduler`, or of a new LocalCluster of
     `num_workers` processes listening on localhost only (scheduler, workers and
     the HTTP server, on free ports), without Dask's statistical profiler."""
-    import dask
-    from distributed import Client, LocalCluster  # also loads the "distributed" defaults
+    dask, distributed = _dask_modules()
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     if scheduler is not None:
         _probe_scheduler(scheduler, CONNECT_TIMEOUT)
         try:
@@ -120,6 +159,7 @@ def _client(num_workers: int, scheduler: str | None):
     # installs no KeyboardInterrupt handler in them): a terminal's Ctrl-C to the
     # whole process group interrupts this process alone, which cancels the
     # tasks and closes the cluster, instead of printing a traceback per worker.
+    _check_loopback()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with dask.config.set({"distributed.worker.profile.enabled": False}):
@@ -127,9 +167,20 @@ def _client(num_workers: int, scheduler: str | None):
                                    processes=True, host="127.0.0.1",
                                    dashboard_address="127.0.0.1:0",
                                    silence_logs=logging.CRITICAL)
+    except (KeyError, RuntimeError, TypeError, ValueError) as error:  # Dask's, at its start
+        raise SchedulerError(f"the local Dask cluster did not start ({error}); check Dask's "
+                             "configuration (DASK_* variables, ~/.config/dask) or run with "
+                             "--jobs 1") from None
     finally:
         signal.signal(signal.SIGINT, previous)
     return Client(cluster)
+
+
+def _lost(name: str, done: int, total: int) -> SchedulerError:
+    """The error of a cluster whose scheduler went away (killed, or its
+    connection lost): Dask cancels every future (FuturesCancelledError)."""
+    return SchedulerError(f"{name}: the scheduler was lost mid-run ({done} of {total} jobs "
+                          "done); stopped")
 
 
 def RunJobs(function: typing.Callable[[Job], Result], jobs: typing.Sequence[Job],
@@ -153,34 +204,45 @@ def RunJobs(function: typing.Callable[[Job], Result], jobs: typing.Sequence[Job]
                 PrintProgress(progress, index + 1, len(jobs), start)
     else:
         from distributed import wait
-        futures = []
-        try:
-            futures = client.map(function, list(jobs), pure=False)
-            index_of = {future.key: index for index, future in enumerate(futures)}
-            pending, done = set(futures), 0
-            while pending:
-                try:
-                    finished, pending = wait(pending, timeout=PROGRESS_DEADLINE,
-                                             return_when="FIRST_COMPLETED")
-                except TimeoutError:
-                    workers = len(client.scheduler_info().get("workers", {}))
-                    name = f"--scheduler '{scheduler}'" if scheduler else "the local cluster"
-                    raise SchedulerError(
-                        f"{name}: no task finished in {PROGRESS_DEADLINE:g} s ({done} of "
-                        f"{len(jobs)} done, {workers} workers); stopped") from None
-                for future in finished:
-                    results[index_of[future.key]] = future.result()
-                    done += 1
+        from distributed.utils import silence_logging_cmgr
+        # Dask's log lines silenced, as a LocalCluster's silence_logs does: a
+        # lost scheduler logs a traceback per reconnect, besides our error.
+        with silence_logging_cmgr(logging.CRITICAL):
+            name = f"--scheduler '{scheduler}'" if scheduler else "the local cluster"
+            futures = []
+            try:
+                futures = client.map(function, list(jobs), pure=False)
+                index_of = {future.key: index for index, future in enumerate(futures)}
+                pending, done = set(futures), 0
+                while pending:
+                    try:
+                        finished, pending = wait(pending, timeout=PROGRESS_DEADLINE,
+                                                 return_when="FIRST_COMPLETED")
+                    except TimeoutError:
+                        workers = len(client.scheduler_info().get("workers", {}))
+                        raise SchedulerError(
+                            f"{name}: no task finished in {PROGRESS_DEADLINE:g} s ({done} of "
+                            f"{len(jobs)} done, {workers} workers); stopped") from None
+                    except concurrent.futures.CancelledError:  # the scheduler went away
+                        raise _lost(name, done, len(jobs)) from None
+                    for future in finished:
+                        try:
+                            results[index_of[future.key]] = future.result()
+                        except concurrent.futures.CancelledError:  # the same, for this task
+                            raise _lost(name, done, len(jobs)) from None
+                        done += 1
+                    if progress:
+                        PrintProgress(progress, done, len(jobs), start)
+            except BaseException:
+                client.cancel(futures)
                 if progress:
-                    PrintProgress(progress, done, len(jobs), start)
-        except BaseException:
-            client.cancel(futures)
-            raise
-        finally:
-            cluster = client.cluster  # None on an existing cluster: left running
-            client.close()
-            if cluster is not None:
-                cluster.close()
+                    print(file=sys.stderr)  # the error's line after the bar's
+                raise
+            finally:
+                cluster = client.cluster  # None on an existing cluster: left running
+                client.close()
+                if cluster is not None:
+                    cluster.close()
     if progress:
         print(file=sys.stderr)
     return results

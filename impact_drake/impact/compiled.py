@@ -17,7 +17,8 @@ box bit for bit). The aware block takes about 6 us here instead of about
 The kernels have explicit signatures, with any-layout arrays, so they are
 compiled (or loaded from numba's cache) once, when this module is first
 imported, and never inside the control loop. Importing this module without
-numba raises ImportError (impact_drake.impact.COMPILED_KERNELS_AVAILABLE).
+numba raises ImportError, and without a writable numba cache RuntimeError;
+impact_drake.impact.COMPILED_KERNELS_AVAILABLE says whether it imports.
 """
 
 import numba
