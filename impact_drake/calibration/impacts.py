@@ -32,8 +32,8 @@ from impact_drake.scenario import MAX_DURATION, ImpactAwareQpConfig, Scenario
 #: The slowest calibration speed, as a fraction of the calibration ceiling.
 SPEED_FRACTION_LOW = 0.5
 #: How far above its calibration speed an impact may meet the wall (the QP
-#: holds the speed at the next tick; the contact speed is measured a sample
-#: before the contact) before the loop counts as not holding it.
+#: holds the commanded speed at the next tick; the joint PD follows it with a
+#: lag) before a warning says that the loop did not hold it.
 SPEED_TOLERANCE = 0.1
 #: The form of the QP's aware rows during a calibration impact.
 CALIBRATION_LOOP_FORM = "robust"
@@ -46,8 +46,9 @@ APPROACH_TIME, SETTLE_TIME = 1.0, 0.15
 
 
 class CalibrationRunError(ImpactDrakeError):
-    """A calibration impact that could not be run or measured (not the
-    impact-aware QP, no detected impact); the message says which."""
+    """A calibration impact that could not be run, was not measured (not the
+    impact-aware QP, no detected impact) or broke a bound; the message says
+    which."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,38 +72,65 @@ def calibration_speeds(ceiling: float, count: int) -> np.ndarray:
     return np.linspace(SPEED_FRACTION_LOW * ceiling, ceiling, count)
 
 
-def CalibrationLoopScenario(base: Scenario, speed: float) -> Scenario:
-    """`base` with the robust form's rows and the approach speed held to
-    `speed`, long enough to cross the aware zone at that speed."""
-    config = base.controller
-    if not (isinstance(config, ImpactAwareQpConfig) and config.impact_aware):
-        raise CalibrationRunError("the calibrated form needs the impact-aware QP: the "
-                                  "scenario's controller is not one")
-    controller = dataclasses.replace(config, form=CALIBRATION_LOOP_FORM, robust=None,
-                                     calibrated_set=None, max_approach_speed=float(speed))
-    crossing = (config.aware_distance + abs(config.expected_wall_offset)) / speed
+def ApproachScenario(base: Scenario, controller: ImpactAwareQpConfig,
+                     speed: float) -> Scenario:
+    """`base` under `controller`, long enough to cross the aware zone at
+    approach `speed`."""
+    crossing = (controller.aware_distance + abs(controller.expected_wall_offset)) / speed
     duration = min(max(base.duration, APPROACH_TIME + crossing), MAX_DURATION)
     return dataclasses.replace(base, controller=controller, duration=duration)
 
 
-def RunCalibrationImpact(base: Scenario, speed: float) -> CalibrationImpact:
-    """One calibration impact of `base` at the approach speed `speed`."""
+def CalibrationLoopScenario(base: Scenario, speed: float) -> Scenario:
+    """`base` with the robust form's rows and the approach speed held to
+    `speed` (ApproachScenario)."""
+    config = base.controller
+    if not (isinstance(config, ImpactAwareQpConfig) and config.impact_aware):
+        raise CalibrationRunError("the calibrated form needs the impact-aware QP: the "
+                                  "scenario's controller is not one")
+    return ApproachScenario(base, dataclasses.replace(
+        config, form=CALIBRATION_LOOP_FORM, robust=None, calibrated_set=None,
+        max_approach_speed=float(speed)), speed)
+
+
+def RunApproach(scenario: Scenario, speed: float) -> tuple[CalibrationImpact, object]:
+    """(the CalibrationImpact, the RunSummary) of one run of `scenario`,
+    whose approach is meant to meet the wall at `speed`, until SETTLE_TIME
+    after the detection."""
     from impact_drake.single_arm.simulation import RunSimulation
     from impact_drake.single_arm.summary import Summarize
 
-    scenario = CalibrationLoopScenario(base, speed)
     summary = Summarize(RunSimulation(scenario, progress=False,
                                       stop_after_detection=SETTLE_TIME))
     if summary.impact_impulse_W is None or summary.contact_velocity_at_impact is None:
-        raise CalibrationRunError(f"the calibration impact at {speed:.4g} m/s met no "
-                                  f"detected contact in {scenario.duration:.3g} s")
-    if summary.contact_velocity_at_impact > (1.0 + SPEED_TOLERANCE) * speed:
-        raise CalibrationRunError(
-            f"the calibration impact at {speed:.4g} m/s met the wall at "
-            f"{summary.contact_velocity_at_impact:.4g} m/s: the loop cannot hold its approach "
-            f"to the calibration speed (is controller.aware_distance "
-            f"{scenario.controller.aware_distance:g} m long enough to brake in?)")
+        raise CalibrationRunError(f"the approach at {speed:.4g} m/s met no detected contact "
+                                  f"in {scenario.duration:.3g} s")
     return CalibrationImpact(
         commanded_speed=float(speed), contact_speed=summary.contact_velocity_at_impact,
         impulse_W=summary.impact_impulse_W, impulse_duration=summary.impact_impulse_duration,
-        compression_impulse_W=summary.compression_impulse_W, verdict=summary.verdict)
+        compression_impulse_W=summary.compression_impulse_W, verdict=summary.verdict), summary
+
+
+def RunCalibrationImpact(base: Scenario, speed: float) -> CalibrationImpact:
+    """One calibration impact of `base` at the approach speed `speed`;
+    CalibrationRunError when it broke a bound (calibrating is then no longer
+    safe: the calibration stops there)."""
+    impact, _ = RunApproach(CalibrationLoopScenario(base, speed), speed)
+    if not impact.verdict["safe"]:
+        worst = impact.verdict["tightest"]
+        raise CalibrationRunError(
+            f"the calibration impact at {speed:.4g} m/s (met at {impact.contact_speed:.4g} "
+            f"m/s) broke {len(impact.verdict['broken'])} bound(s), worst joint "
+            f"{worst['joint']} {worst['quantity']} at {worst['ratio']:.2f}x: calibration "
+            "stopped, nothing written")
+    return impact
+
+
+def speed_warnings(impacts: list) -> list:
+    """A warning per calibration impact that met the wall more than
+    SPEED_TOLERANCE above its calibration speed (the loop did not hold it)."""
+    return [f"calibration impact {i + 1} met the wall at {impact.contact_speed:.4g} m/s, "
+            f"{impact.contact_speed / impact.commanded_speed - 1:.0%} above its calibration "
+            f"speed {impact.commanded_speed:.4g} m/s: the loop did not hold it"
+            for i, impact in enumerate(impacts)
+            if impact.contact_speed > (1.0 + SPEED_TOLERANCE) * impact.commanded_speed]

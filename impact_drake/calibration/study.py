@@ -12,12 +12,12 @@ import yaml
 
 from impact_drake.calibration.impacts import (
     CALIBRATION_LOOP_FORM, CEILING_FORMS, SPEED_FRACTION_LOW, RunCalibrationImpact,
-    calibration_speeds)
+    calibration_speeds, speed_warnings)
 from impact_drake.errors import ImpactDrakeError
 from impact_drake.form_limits import CalcPostureLimits
 from impact_drake.impact import calibrated_impulses as fit
 from impact_drake.postures import ImpactPosture, ImpactPostureSolver, ImpactTarget
-from impact_drake.scenario import CalibratedSetConfig, LoadScenario
+from impact_drake.scenario import CalibratedSetConfig, LoadScenario, ResolveCalibratedSet
 
 #: The rules as calibration.json states them.
 RULES = {
@@ -87,7 +87,8 @@ def CalibrationOverlay(scenario_path: str, overrides, scenario, config) -> str:
     """calibration.yaml: `scenario_path` (absolute) with the --set overrides
     and the calibrated form with its set; loaded once here (ScenarioError
     when it would not load)."""
-    controller = {"form": "calibrated", "calibrated_set": dataclasses.asdict(config)}
+    controller = {"form": "calibrated", "calibration": "offline",
+                  "calibrated_set": dataclasses.asdict(config)}
     if scenario.controller.robust is not None:  # the deprecated spelling would contradict
         controller["robust"] = None
     overlay = {"base": scenario_path}
@@ -99,41 +100,66 @@ def CalibrationOverlay(scenario_path: str, overrides, scenario, config) -> str:
     return text
 
 
+@dataclasses.dataclass(frozen=True)
+class CalibrationPosture:
+    """Where a calibration hits: the impact posture q (the scenario's approach
+    meets the wall there), its contact target, the model limits there and the
+    calibration ceiling (impacts.py)."""
+    q: np.ndarray
+    target: object
+    limits: dict
+    ceiling: float
+
+
+def FindCalibrationPosture(scenario, scene) -> CalibrationPosture:
+    """The CalibrationPosture of `scenario` (its Scene `scene`)."""
+    solver = ImpactPostureSolver(scene.controller_model)
+    initial_q = np.asarray(scenario.initial_q, float)
+    target, R_WT = ImpactTarget(solver, initial_q, scene.wall_normal_W, scene.wall_point_W)
+    q = ImpactPosture(solver, initial_q, target, R_WT)
+    limits = CalcPostureLimits(scenario, scene, q)["limits"]
+    return CalibrationPosture(q, target, limits,
+                              min(limits[form]["speed"] for form in CEILING_FORMS))
+
+
+def CalibratedSetOf(runs: list, normal: np.ndarray, scenario, q_contact: np.ndarray,
+                    loop_form: str) -> tuple:
+    """(the CalibratedSetConfig fitted to `runs` (CalibrationImpact), the
+    axes' AxisFit) with where it was taken."""
+    impulses = np.array([run.impulse_W for run in runs])
+    speeds = np.array([run.contact_speed for run in runs])
+    calibrated, fits = fit.FitCalibratedSet(impulses, speeds, normal)
+    return CalibratedSetConfig(
+        normal_W=calibrated.normal.tolist(), tangent_W=calibrated.tangent.tolist(),
+        offset_impulse=calibrated.offset.tolist(),
+        impulse_per_speed=calibrated.per_speed.tolist(), max_speed=calibrated.max_speed,
+        q_contact=list(map(float, q_contact)), wall=scenario.wall,
+        plant_drive_model=scenario.plant_drive_model, loop_form=loop_form,
+        speeds=speeds.tolist(), impulses_W=impulses.tolist()), fits
+
+
 def RunCalibration(scenario_path: str, overrides: tuple, scenario, scene, impacts: int,
                    progress: bool = True) -> Calibration:
     """The calibration of `scenario` (loaded from the absolute `scenario_path`
     with `overrides`; its Scene `scene`) from `impacts` impacts."""
-    solver = ImpactPostureSolver(scene.controller_model)
-    initial_q = np.asarray(scenario.initial_q, float)
     n = scene.wall_normal_W
-    target, R_WT = ImpactTarget(solver, initial_q, n, scene.wall_point_W)
-    q_contact = ImpactPosture(solver, initial_q, target, R_WT)
-    limits = CalcPostureLimits(scenario, scene, q_contact)["limits"]
-    ceiling = min(limits[form]["speed"] for form in CEILING_FORMS)
+    posture = FindCalibrationPosture(scenario, scene)
+    q_contact, target, limits, ceiling = (posture.q, posture.target, posture.limits,
+                                          posture.ceiling)
     runs = []
     for i, speed in enumerate(calibration_speeds(ceiling, impacts)):
         if progress:
             print(f"calibration impact {i + 1}/{impacts} at {speed:.4f} m/s", file=sys.stderr)
         runs.append(RunCalibrationImpact(scenario, speed))
-    impulses = np.array([run.impulse_W for run in runs])
-    speeds = np.array([run.contact_speed for run in runs])
-    calibrated, fits = fit.FitCalibratedSet(impulses, speeds, n)
+    config, fits = CalibratedSetOf(runs, n, scenario, q_contact, CALIBRATION_LOOP_FORM)
+    calibrated = ResolveCalibratedSet(config)
+    impulses = np.array(config.impulses_W)
     restitution = fit.restitution_estimates(
         impulses, np.array([run.compression_impulse_W for run in runs]), n)
-    config = CalibratedSetConfig(
-        normal_W=calibrated.normal.tolist(), tangent_W=calibrated.tangent.tolist(),
-        offset_impulse=calibrated.offset.tolist(),
-        impulse_per_speed=calibrated.per_speed.tolist(), max_speed=calibrated.max_speed,
-        q_contact=q_contact.tolist(), wall=scenario.wall,
-        plant_drive_model=scenario.plant_drive_model, loop_form=CALIBRATION_LOOP_FORM,
-        speeds=speeds.tolist(), impulses_W=impulses.tolist())
     overlay = CalibrationOverlay(scenario_path, overrides, scenario, config)
     calibrated_limits = CalcPostureLimits(LoadScenario(data=overlay), scene, q_contact)
     broken = sum(len(run.verdict["broken"]) for run in runs)
-    warnings = [f"calibration impact {i + 1} at {run.contact_speed:.4f} m/s broke "
-                f"{len(run.verdict['broken'])} bound(s) (worst: joint "
-                f"{run.verdict['tightest']['joint']} at {run.verdict['tightest']['ratio']:.2f}x)"
-                for i, run in enumerate(runs) if not run.verdict["safe"]]
+    warnings = speed_warnings(runs)
     report = {
         "scenario": scenario_path, "overrides": list(overrides), "rules": RULES,
         "posture": {"q": q_contact.tolist(), "contact_point_W": target.point_W.tolist(),

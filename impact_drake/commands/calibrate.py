@@ -11,8 +11,8 @@ from impact_drake.output import OutputPath
 from impact_drake.impact.calibrated_impulses import MIN_IMPACTS
 from impact_drake.scenario.calibrated_set import MAX_RECORDED_IMPACTS
 
-#: The default number of calibration impacts.
-DEFAULT_IMPACTS = 6
+#: The default number of calibration impacts, and of hits when learning online.
+DEFAULT_IMPACTS, DEFAULT_HITS = 6, 12
 
 
 def add_parser(sub):
@@ -29,12 +29,18 @@ def add_parser(sub):
                     "speed with a margin from the spread, valid up to 1.5 x the fastest "
                     "calibration speed (docs/calibration.md). Writes OUT/calibration.yaml, "
                     "a scenario overlay with controller.form: calibrated, and "
-                    "OUT/calibration.json, all or none.")
+                    "OUT/calibration.json, all or none. A scenario with "
+                    "controller.calibration: online learns instead: N hits of the same spot, "
+                    "the set refitted after each, a mismatch sending the next hit back to "
+                    "the predicted set; it writes OUT/learning.json, OUT/learning.png (with "
+                    "the closed-loop oracle's safe speed) and the last set's "
+                    "OUT/calibration.yaml.")
     parser.add_argument("scenario", help="scenario YAML with the impact-aware QP, e.g. "
                                          "diagrams/experiment1_predicted.yaml")
-    parser.add_argument("--impacts", type=int, default=DEFAULT_IMPACTS, metavar="N",
-                        help=f"calibration impacts, {MIN_IMPACTS} to {MAX_RECORDED_IMPACTS} "
-                             f"(default {DEFAULT_IMPACTS}; 3-10 s each)")
+    parser.add_argument("--impacts", type=int, default=None, metavar="N",
+                        help=f"calibration impacts (online: hits), {MIN_IMPACTS} to "
+                             f"{MAX_RECORDED_IMPACTS} (default {DEFAULT_IMPACTS}, online "
+                             f"{DEFAULT_HITS}; 3-10 s each)")
     add_set_argument(parser)
     parser.add_argument("--out", default="out/calibration",
                         help="output directory (default: out/calibration)")
@@ -44,35 +50,69 @@ def add_parser(sub):
 
 
 def run(args):
-    from impact_drake.calibration.study import RunCalibration, calibration_table
+    from impact_drake.scenario import ImpactAwareQpConfig
     from impact_drake.scene import MakeScene
 
-    if not MIN_IMPACTS <= args.impacts <= MAX_RECORDED_IMPACTS:
-        raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
-                         f"fit's line and its spread need {MIN_IMPACTS}), got {args.impacts}")
     scenario = LoadCommandScenario(
         args, lacks="no single impact posture; calibrate each arm's scenario on its own")
-    from impact_drake.scenario import ImpactAwareQpConfig
-    if not (isinstance(scenario.controller, ImpactAwareQpConfig)
-            and scenario.controller.impact_aware):
+    config = scenario.controller
+    if not (isinstance(config, ImpactAwareQpConfig) and config.impact_aware):
         raise UsageError(f"scenario '{args.scenario}': the calibrated form needs the "
                          "impact-aware QP (controller: !ImpactAwareQpConfig with "
                          "impact_aware: true)")
+    online = config.calibration == "online"
+    impacts = (DEFAULT_HITS if online else DEFAULT_IMPACTS) if args.impacts is None \
+        else args.impacts
+    if not MIN_IMPACTS <= impacts <= MAX_RECORDED_IMPACTS:
+        raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
+                         f"fit's line and its spread need {MIN_IMPACTS}), got {impacts}")
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
-    overlay_path = outputs.File("--out", out / "calibration.yaml")
-    json_path = outputs.File("--out", out / "calibration.json")
+    paths = {name: outputs.File("--out", out / name) for name in (
+        ("learning.json", "calibration.yaml") if online
+        else ("calibration.yaml", "calibration.json"))}
+    if online:
+        paths["plots"] = outputs.Directory("--out", out)
+    path = str(Path(args.scenario).resolve())
     with outputs.Writing() as staged:
-        calibration = RunCalibration(str(Path(args.scenario).resolve()), tuple(args.overrides),
-                                     scenario, MakeScene(scenario), args.impacts)
-        staged.WriteText(overlay_path, calibration.overlay)
-        staged.WriteJson(json_path, calibration.report)
-    for warning in calibration.report["warnings"]:
+        report, table = (_Learn if online else _Calibrate)(
+            staged, paths, path, args, scenario, MakeScene(scenario), impacts)
+    for warning in report.get("warnings", ()):
         print(f"warning: {warning}", file=sys.stderr)
     if args.json:
-        print(json.dumps(calibration.report, indent=2))
+        print(json.dumps(report, indent=2))
     else:
-        print(calibration_table(calibration.report), end="")
+        print(table, end="")
     stream = sys.stderr if args.json else sys.stdout
-    print(f"Overlay: {overlay_path}\nResults: {json_path}", file=stream)
+    for name, file in paths.items():
+        print(f"{name}: {file / 'learning.png' if name == 'plots' else file}", file=stream)
     return 0
+
+
+def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> dict:
+    """Runs the calibration and stages its files; returns (its report, its
+    table)."""
+    from impact_drake.calibration.study import RunCalibration, calibration_table
+    calibration = RunCalibration(path, tuple(args.overrides), scenario, scene, impacts)
+    staged.WriteText(paths["calibration.yaml"], calibration.overlay)
+    staged.WriteJson(paths["calibration.json"], calibration.report)
+    return calibration.report, calibration_table(calibration.report)
+
+
+def _Learn(staged, paths, path, args, scenario, scene, hits) -> dict:
+    """Runs the online learning and stages its files; returns (its report,
+    its table)."""
+    from impact_drake.calibration.learning import RunOnlineLearning, learning_table
+    from impact_drake.calibration.plots import PlotLearning
+    from impact_drake.calibration.study import CalibrationOverlay
+    from impact_drake.scenario import CalibratedSetConfig
+    from pydrake.common.yaml import yaml_load_typed
+    learning = RunOnlineLearning(path, tuple(args.overrides), scenario, scene, hits)
+    config = yaml_load_typed(schema=CalibratedSetConfig, data=json.dumps(
+        learning["calibrated_set"]))
+    staged.WriteText(paths["calibration.yaml"],
+                     CalibrationOverlay(path, tuple(args.overrides), scenario, config))
+    staged.WriteJson(paths["learning.json"], learning)
+    with staged.Directory(paths["plots"]) as staging:
+        PlotLearning(learning, staging / "learning.png")
+    return learning, learning_table(learning)

@@ -119,6 +119,10 @@ class ImpactAwareQpConfig(ImpactBoundsConfig):
     form: typing.Optional[str] = None
     # The calibrated form's set (`impact-drake calibrate` writes it).
     calibrated_set: typing.Optional[CalibratedSetConfig] = None
+    # Where the calibrated set comes from: offline (calibrated_set, from
+    # `impact-drake calibrate`) or online (`impact-drake calibrate` learns it
+    # hit by hit, calibration/learning.py). See CALIBRATION_MODES.
+    calibration: str = "offline"
     # A vertex form (robust, predicted, calibrated) also holds the approach
     # speed at the impact to at most this (m/s; None: no such cap). The
     # calibration impacts run so (calibration/impacts.py).
@@ -146,6 +150,9 @@ class ImpactAwareQpConfig(ImpactBoundsConfig):
 
 #: The QP solvers a controller may name (`controller.solver`, `dual_arm.solver`).
 SOLVERS = ("osqp", "daqp", "clarabel")
+
+#: Where the calibrated form's set comes from (`controller.calibration`).
+CALIBRATION_MODES = ("offline", "online")
 
 #: The forms of the impact-aware constraints (`controller.form`).
 CONTROLLER_FORMS = ("robust", "lambda", "predicted", "calibrated")

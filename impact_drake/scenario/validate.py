@@ -13,8 +13,9 @@ from impact_drake.impact.polyhedron_parameters import (
 from impact_drake.paths import MODELS_DIR, PACKAGE_NAME, REPO_ROOT
 from impact_drake.scenario.calibrated_set import ResolveCalibratedSet
 from impact_drake.scenario.schema import (
-    CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, MAX_YAML_BYTES, NUM_JOINTS, SINGLE_ARM_DRIVE_MODELS,
-    SOLVERS, ImpactAwareQpConfig, ReferenceControllerConfig, Scenario, ScenarioError)
+    CALIBRATION_MODES, CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, MAX_YAML_BYTES, NUM_JOINTS,
+    SINGLE_ARM_DRIVE_MODELS, SOLVERS, ImpactAwareQpConfig, ReferenceControllerConfig, Scenario,
+    ScenarioError)
 
 
 def resolve_model_path(path):
@@ -329,6 +330,7 @@ def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") ->
     ScenarioError naming the key. ValidateScenario calls it, and so does the
     program itself for a config that did not come from a file."""
     _require_choice(f"{prefix}.solver", config.solver, SOLVERS)
+    _require_choice(f"{prefix}.calibration", config.calibration, CALIBRATION_MODES)
     form = controller_form(config)
     if form == "calibrated":
         ResolveCalibratedSet(config.calibrated_set, f"{prefix}.calibrated_set")
