@@ -13,9 +13,9 @@ bound together.
 The search is gradient-free and multistart: every branch of the self-motion
 found (postures.TraceImpactSelfMotions: the scenario's, and the ones random
 seeds project onto) is traced in TRACE_STEP steps, the form's limit is
-evaluated at every feasible traced posture (postures.PostureCheck: joint
+evaluated at every SEARCH_STRIDE-th feasible traced posture (postures.PostureCheck: joint
 margins, wall clearance, self-collision), and the best one is refined by a
-golden-section search along the curve between its two neighbours. Every
+golden-section search along the curve between its two evaluated neighbours. Every
 candidate is an IK solution to postures.IK_TOLERANCE of the tool pose.
 
 The tool's rotation about the normal is not searched: the tool's axis is
@@ -30,14 +30,19 @@ import numpy as np
 
 from impact_drake.form_limits import CalcFeasibleSpeedLimits
 from impact_drake.postures import (
-    ContactTarget, ImpactPosture, ImpactPostureSolver, ImpactTarget, PostureCheck, PostureError,
+    BRANCH_SEEDS, ContactTarget, ImpactPosture, ImpactPostureSolver, ImpactTarget, PostureCheck, PostureError,
     TraceImpactSelfMotions, TraceSelfMotion)
 from impact_drake.robot import joint_velocity_limits
 from impact_drake.scenario import ResolvePolyhedronParameters
 from impact_drake.verdict import impact_bounds
 
-#: Golden-section iterations of the refinement (the bracket shrinks to
-#: 0.618^n of two traced steps: 3e-6 rad at 30).
+#: The form's limit is evaluated at every SEARCH_STRIDE-th traced posture
+#: (2 x postures.TRACE_STEP = 0.04 rad apart), the refinement between the
+#: best one's evaluated neighbours.
+SEARCH_STRIDE = 2
+
+#: Golden-section iterations of the refinement (the bracket, 4 traced steps,
+#: shrinks to 0.618^n of itself: 1e-7 rad at 30).
 REFINE_ITERATIONS = 30
 
 
@@ -63,7 +68,7 @@ class FormLimit:
 @dataclass(frozen=True)
 class PostureProfile:
     """The form's limit along one traced branch: swivel angle (deg), limit
-    (m/s, None where infeasible) and feasibility per traced posture."""
+    (m/s, None where infeasible) and feasibility per evaluated posture."""
     branch: int
     swivel_deg: list
     speed: list
@@ -118,10 +123,12 @@ def _golden_section(objective, lo: float, hi: float, iterations: int) -> tuple[f
 
 
 def OptimizeImpactPosture(scenario, scene, q_impact: np.ndarray, target: ContactTarget,
-                          form: str = "predicted", seed: int = 0) -> OptimizedPosture:
+                          form: str = "predicted", seed: int = 0,
+                          num_seeds: int = BRANCH_SEEDS) -> OptimizedPosture:
     """The feasible posture at q_impact's tool pose with the highest limit of
-    `form` (see the module docstring); q_impact is the scenario's impact
-    posture (postures.ImpactPosture)."""
+    `form` (see the module docstring) over the branches that `num_seeds`
+    random seeds find (postures.TraceImpactSelfMotions); q_impact is the
+    scenario's impact posture (postures.ImpactPosture)."""
     model = scene.controller_model
     solver = ImpactPostureSolver(model)
     limit = FormLimit(scenario, solver, model, target.normal_W, form)
@@ -135,24 +142,26 @@ def OptimizeImpactPosture(scenario, scene, q_impact: np.ndarray, target: Contact
         return limit(q)
 
     profiles, best = [], (-np.inf, None, None)
-    for b, branch in enumerate(TraceImpactSelfMotions(solver, q_impact, seed)):
-        speeds = [objective(q) for q in branch.postures]
+    for b, branch in enumerate(TraceImpactSelfMotions(solver, q_impact, seed, num_seeds)):
+        evaluated = list(range(0, len(branch.postures), SEARCH_STRIDE))
+        speeds = [objective(branch.postures[i]) for i in evaluated]
         profiles.append(PostureProfile(
-            b, branch.swivel_deg.tolist(), [s if np.isfinite(s) else None for s in speeds],
-            [bool(np.isfinite(s)) for s in speeds]))
-        i = int(np.argmax(speeds))
-        if speeds[i] > best[0]:
-            best = (speeds[i], b, i, branch)
+            b, branch.swivel_deg[evaluated].tolist(),
+            [s if np.isfinite(s) else None for s in speeds], [bool(np.isfinite(s)) for s in speeds]))
+        k = int(np.argmax(speeds))
+        if speeds[k] > best[0]:
+            best = (speeds[k], b, evaluated[k], branch)
     if best[1] is None:
         raise PostureError("no posture along the self-motion at the contact point is "
                            "feasible (joint margins, wall clearance, self-collision)")
     speed, b, i, branch = best
     postures = branch.postures
-    previous, following = postures[max(i - 1, 0)], postures[min(i + 1, len(postures) - 1)]
+    previous = postures[max(i - SEARCH_STRIDE, 0)]
+    following = postures[min(i + SEARCH_STRIDE, len(postures) - 1)]
 
     def on_curve(t):
         """The IK posture nearest the chord point at t in [-1, 1] between the
-        best posture's neighbours (through it at 0)."""
+        best posture's evaluated neighbours (through it at 0)."""
         seed_q = (postures[i] + t * (following - postures[i]) if t >= 0
                   else postures[i] - t * (previous - postures[i]))
         return solver.Solve(seed_q, X_WT.translation(), None, None, X_WT.rotation())

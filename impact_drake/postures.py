@@ -53,7 +53,7 @@ MAX_TRACE_STEPS = 1500
 
 #: Random seeds (uniform in the joint limits, numpy default_rng) projected
 #: onto the tool pose to find the self-motion's other IK branches.
-BRANCH_SEEDS = 8
+BRANCH_SEEDS = 32
 
 _MAX_ITERATIONS = 200
 
@@ -275,15 +275,17 @@ def TraceImpactSelfMotions(solver: ImpactPostureSolver, q_impact: np.ndarray,
 
 
 def SampleImpactPostures(solver: ImpactPostureSolver, q_impact: np.ndarray,
-                         target: ContactTarget, count: int, seed: int) -> list[np.ndarray]:
+                         target: ContactTarget, count: int, seed: int,
+                         num_seeds: int = BRANCH_SEEDS) -> list[np.ndarray]:
     """`count` postures at q_impact's tool pose (the contact point, normal
     and orientation), the first `q_impact` itself, the others spread over
-    the whole self-motion (TraceImpactSelfMotions, every branch): the
+    the whole self-motion (TraceImpactSelfMotions with `num_seeds`, every
+    branch found): the
     feasible traced postures (PostureCheck) in order, stratified into
     count - 1 equal runs with one drawn uniformly from each
     (numpy.random.default_rng(seed)). PostureError when fewer feasible
     postures are traced."""
-    feasible = [q for branch in TraceImpactSelfMotions(solver, q_impact, seed)
+    feasible = [q for branch in TraceImpactSelfMotions(solver, q_impact, seed, num_seeds)
                 for q in branch.postures if solver.Check(q, target).feasible]
     others = count - 1
     if len(feasible) < others:

@@ -18,6 +18,9 @@ from impact_drake.scene import MakeScene
 
 EXPERIMENT1 = DIAGRAMS_DIR / "experiment1.yaml"
 
+#: Random seeds of the branch search in these tests (see `optimized`).
+SEEDS = 8
+
 
 @pytest.fixture(scope="module")
 def experiment():
@@ -33,7 +36,9 @@ def experiment():
 @pytest.fixture(scope="module")
 def optimized(experiment):
     scenario, scene, _, target, q = experiment
-    return OptimizeImpactPosture(scenario, scene, q, target, "predicted")
+    # 8 seeds find 2 branches (the scenario's and the shoulder turned back),
+    # where the default 32 find 6 and the same optimum, at a quarter of the cost.
+    return OptimizeImpactPosture(scenario, scene, q, target, "predicted", num_seeds=SEEDS)
 
 
 def _assert_at_target(solver, target, q):
@@ -121,14 +126,14 @@ def test_the_approach_start_is_feasible_and_meets_the_wall(experiment, optimized
 
 def test_the_sampler_covers_the_self_motion(experiment):
     _, _, solver, target, q = experiment
-    postures = SampleImpactPostures(solver, q, target, 20, seed=0)
+    postures = SampleImpactPostures(solver, q, target, 20, seed=0, num_seeds=SEEDS)
     assert len(postures) == 20 and np.array_equal(postures[0], q)
     for posture in postures:
         _assert_at_target(solver, target, posture)
         assert solver.Check(posture, target).feasible
     # Every traced feasible posture, in order: the samples spread over them
     # by arc length, no two neighbours (nor an end) more than two runs apart.
-    feasible = [p for branch in TraceImpactSelfMotions(solver, q, seed=0)
+    feasible = [p for branch in TraceImpactSelfMotions(solver, q, 0, SEEDS)
                 for p in branch.postures if solver.Check(p, target).feasible]
     index = sorted(int(np.argmin(np.linalg.norm(np.array(feasible) - p, axis=1)))
                    for p in postures[1:])

@@ -164,13 +164,14 @@ def OptimizedPostureOverlay(scenario_path: str, overlay_path: Path, overrides,
     base = os.path.relpath(scenario_path, Path(overlay_path).resolve().parent)
     q = ", ".join(f"{x:.6f}" for x in block["overlay"]["initial_q"])
     return "\n".join([
-        f"# Written by impact-drake feasible-speed --optimize-posture --form {block['form']}:",
-        f"# the posture along the self-motion at the contact point with the highest "
-        f"{block['form']} limit,",
-        f"# {block['speed']:.4f} m/s against {block['scenario_speed']:.4f} at the scenario's "
-        "posture. The arm starts as far",
-        "# from the wall as the scenario's initial_q puts it, in the optimised posture's "
-        "branch; the QP's posture",
-        "# task holds it near there while the tool approaches along the normal.",
+        f"# Written by impact-drake feasible-speed --optimize-posture --form {block['form']}: "
+        "the posture",
+        f"# along the self-motion at the contact point with the highest {block['form']} "
+        f"limit, {block['speed']:.4f} m/s",
+        f"# against {block['scenario_speed']:.4f} at the scenario's posture. The arm starts "
+        "as far from the wall as",
+        "# the scenario's initial_q puts it, in the optimised posture's branch; the QP's "
+        "posture task holds",
+        "# it near there while the tool approaches along the normal.",
         f"base: {base}", *_yaml_lines(_nested(overrides)),
         f"initial_q: [{q}]", ""])
