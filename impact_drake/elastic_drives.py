@@ -213,7 +213,9 @@ def _check_explicit_spring_step(plant, context, deflection, stiffness, damping, 
             f"initial_q, omega h = {omega * h:.3g}, stable below 2) diverges with {step}; "
             "lower the stiffness" + (" or the time step" if h_max >= MIN_TIME_STEP else ""))
     raise ScenarioError(
-        f"{springs}: the damping makes a rotor-link mode at initial_q diverge with {step}; "
+        f"{springs}: the damping is too large, not the stiffness: the rotor-link modes at "
+        f"initial_q are stable undamped (omega h up to {omega * h:.3g} < 2), yet one diverges "
+        f"with its damping under {step}; "
         f"lower the damping below {describe_value(np.asarray(damping) * scale)} N m s/rad "
         f"(the given x {scale:.3g})" + (" or the time step" if h_max >= MIN_TIME_STEP else ""))
 
