@@ -243,3 +243,47 @@ def test_calibrate_then_the_calibrated_form_stays_within_its_bounds(capsys, tmp_
     assert summary["calibration"]["inside"], summary["calibration"]
     limit = report["model_limits"]["calibrated"]["speed"]
     assert summary["contact_velocity_at_impact"] <= limit * 1.02
+
+
+def test_learning_falls_back_to_the_predicted_set_after_a_mismatch(monkeypatch, experiment):
+    """RunOnlineLearning's hits on synthetic impacts (the simulations replaced):
+    3 calibration impacts, calibrated hits on the refitted set, an outlier at
+    hit 5 sends hit 6 to the predicted set held to the fastest inside speed,
+    and hit 7 is calibrated again."""
+    from impact_drake.calibration import learning
+    from impact_drake.calibration.impacts import CalibrationImpact
+
+    scenario = dataclasses.replace(experiment, controller=dataclasses.replace(
+        experiment.controller, form="predicted", calibration="online"))
+    scene = MakeScene(scenario)
+    ran = []
+
+    def impact(speed, scale=1.0):
+        iota = scale * ((0.25 + 17.0 * speed) * NORMAL + (0.03 + 2.0 * speed) * TANGENT)
+        safe = {"safe": True, "broken": [], "tightest": {"ratio": 0.5, "joint": 6}}
+        return CalibrationImpact(speed, speed, iota.tolist(), 0.03, (0.8 * iota).tolist(), safe)
+
+    def run_approach(run_scenario, speed):
+        config = run_scenario.controller
+        ran.append((config.form, config.max_approach_speed, speed))
+        hit = impact(speed, scale=1.15 if len(ran) == 2 else 1.0)  # hit 5: an outlier
+        calibration = None
+        if config.form == "calibrated":
+            mismatch = ResolveCalibratedSet(config.calibrated_set).Mismatch(
+                np.asarray(hit.impulse_W), speed)
+            calibration = {"inside": mismatch is None, "mismatch": mismatch}
+        return hit, types.SimpleNamespace(calibration=calibration)
+
+    monkeypatch.setattr(learning, "RunCalibrationImpact", lambda s, speed: impact(speed))
+    monkeypatch.setattr(learning, "RunApproach", run_approach)
+    monkeypatch.setattr(learning, "FindSimulatedSafeSpeeds", lambda *a, **k: [
+        types.SimpleNamespace(contact_speed=0.05)])
+    result = learning.RunOnlineLearning("unused.yaml", (), scenario, scene, 7, progress=False)
+    forms = [hit["form"] for hit in result["hits"]]
+    assert forms == ["robust"] * 3 + ["calibrated", "calibrated", "predicted", "calibrated"]
+    assert [hit["inside_set"] for hit in result["hits"][3:]] == [True, False, None, True]
+    inside_speeds = [h["contact_speed"] for h in result["hits"][:4]]
+    assert ran[2][1] == pytest.approx(max(inside_speeds))   # the fallback's cap
+    assert ran[2][2] <= max(inside_speeds) + 1e-12
+    assert result["mismatches"] == 1 and result["oracle_safe_contact_speed"] == 0.05
+    assert result["stopped"] is None

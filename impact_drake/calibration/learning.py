@@ -46,10 +46,12 @@ def RunOnlineLearning(scenario_path: str, overrides: tuple, scenario, scene, hit
     """The learning run's JSON (`learning.json`, docs/calibration.md): every
     hit's form, speeds, impulse and verdict, the last set's config, and the
     closed-loop oracle's safe contact speed at the posture
-    (feasible_speed.safe_speed, one worker)."""
+    (feasible_speed.safe_speed, one worker). The hits end early, `stopped`
+    saying why, when a refitted set admits no approach speed."""
     n = scene.wall_normal_W
     posture = FindCalibrationPosture(scenario, scene)
     runs, entries, inside_speeds, mismatched, config = [], [], [], False, None
+    stopped = None
     for hit in range(hits):
         if hit < MIN_IMPACTS:
             speed = calibration_speeds(posture.ceiling, MIN_IMPACTS)[hit]
@@ -64,6 +66,9 @@ def RunOnlineLearning(scenario_path: str, overrides: tuple, scenario, scene, hit
             run_scenario = dataclasses.replace(scenario, controller=controller)
             limit = CalcPostureLimits(run_scenario, scene, posture.q)["limits"][form]["speed"]
             limit = limit if cap is None else min(limit, cap)
+            if not limit > 0:
+                stopped = f"the set refitted after hit {hit} admits no approach speed"
+                break
             impact, summary = RunApproach(ApproachScenario(scenario, controller, limit), limit)
             calibration = summary.calibration
         if progress:
@@ -80,7 +85,7 @@ def RunOnlineLearning(scenario_path: str, overrides: tuple, scenario, scene, hit
     return {"oracle_safe_contact_speed": oracle.contact_speed,
             "posture": {"q": posture.q.tolist(), "contact_point_W":
                         posture.target.point_W.tolist(), "normal_W": n.tolist()},
-            "ceiling": posture.ceiling, "hits": entries,
+            "ceiling": posture.ceiling, "hits": entries, "stopped": stopped,
             "bounds_broken": sum(len(run.verdict["broken"]) for run in runs),
             "mismatches": sum(1 for e in entries if e["inside_set"] is False),
             "calibrated_set": dataclasses.asdict(config) if config else None}
@@ -96,6 +101,8 @@ def learning_table(learning: dict) -> str:
         lines.append(f"| {i + 1} | {hit['form']} | {limit} | {hit['contact_speed']:.4f} | "
                      f"{hit['largest_bound_ratio']:.2f} | {inside} |")
     oracle = learning["oracle_safe_contact_speed"]
+    if learning["stopped"]:
+        lines += ["", f"stopped: {learning['stopped']}"]
     lines += ["", f"closed-loop oracle's safe contact speed: "
               f"{'-' if oracle is None else f'{oracle:.4f} m/s'}; bounds broken: "
               f"{learning['bounds_broken']}; mismatches: {learning['mismatches']}"]
