@@ -97,7 +97,7 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                                    "approach_speed_mean_ratio": ratios,
                                    "required_ratio": H21_SPEED_FRACTION},
                "hypothesis_h2_2": {"holds": difference is not None
-                                   and difference <= H22_TIME_DIFFERENCE,
+                                   and difference <= H22_TIME_DIFFERENCE + 1e-9,  # 1 ms grid
                                    "impact_time_difference": difference,
                                    "required_at_most": H22_TIME_DIFFERENCE}}
     summary["grasp"] = _grasp_figures(result, grab["contacts"])
