@@ -287,3 +287,11 @@ def test_learning_falls_back_to_the_predicted_set_after_a_mismatch(monkeypatch, 
     assert ran[2][2] <= max(inside_speeds) + 1e-12
     assert result["mismatches"] == 1 and result["oracle_safe_contact_speed"] == 0.05
     assert result["stopped"] is None
+
+
+def test_a_set_value_the_overlay_cannot_record_is_refused_before_any_impact(capsys, tmp_path):
+    code, _, err = run(capsys, "calibrate", DIAGRAMS_DIR / "experiment1_predicted.yaml",
+                       "--set", "controller=!ImpactAwareQpConfig {form: robust}",
+                       "--out", tmp_path / "out")
+    assert_bad_input(code, err, "YAML tag")
+    assert "calibration impact" not in err and not (tmp_path / "out").exists()

@@ -57,8 +57,10 @@ def _impact_json(impact, normal, restitution) -> dict:
             "tightest": verdict["tightest"], "broken": verdict["broken"]}
 
 
-def _overrides_mapping(overrides) -> dict:
-    """The --set overrides (dotted.key=VALUE, in order) as one nested mapping."""
+def overrides_mapping(overrides) -> dict:
+    """The --set overrides (dotted.key=VALUE, in order) as one nested mapping;
+    OverlayError for one that calibration.yaml cannot record (the command
+    checks them before any impact)."""
     merged = {}
     for override in overrides:
         key, _, value = override.partition("=")
@@ -92,7 +94,7 @@ def CalibrationOverlay(scenario_path: str, overrides, scenario, config) -> str:
     if scenario.controller.robust is not None:  # the deprecated spelling would contradict
         controller["robust"] = None
     overlay = {"base": scenario_path}
-    _merge(overlay, _overrides_mapping(overrides))
+    _merge(overlay, overrides_mapping(overrides))
     _merge(overlay, {"controller": controller})
     text = ("# The calibrated form of the impact-aware QP, written by `impact-drake calibrate`"
             " (docs/calibration.md).\n" + yaml.safe_dump(overlay, sort_keys=False))

@@ -66,6 +66,8 @@ def run(args):
     if not MIN_IMPACTS <= impacts <= MAX_RECORDED_IMPACTS:
         raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
                          f"fit's line and its spread need {MIN_IMPACTS}), got {impacts}")
+    from impact_drake.calibration.study import overrides_mapping
+    overrides_mapping(args.overrides)  # each one recordable in calibration.yaml
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
     paths = {name: outputs.File("--out", out / name) for name in (
