@@ -117,6 +117,24 @@ class SphereClearances:
     self_pair: tuple
 
 
+@dataclass(frozen=True)
+class WallBox:
+    """The wall's collision boxes: per box its rotation R_WG (3 x 3), centre
+    p_WG (3,) and half extents (3,), world frame."""
+    rotations: tuple
+    centres: tuple
+    half_sizes: tuple
+
+    def signed_distance(self, points_W: np.ndarray) -> np.ndarray:
+        """Each point's signed distance (m, negative inside) to the nearest box."""
+        out = np.full(len(points_W), np.inf)
+        for R, p, h in zip(self.rotations, self.centres, self.half_sizes):
+            local = np.abs((np.asarray(points_W) - p) @ R) - h
+            outside = np.linalg.norm(np.maximum(local, 0.0), axis=1)
+            out = np.minimum(out, outside + np.minimum(local.max(axis=1), 0.0))
+        return out
+
+
 class LinkSphereModel:
     """The spheres of a Panda arm model instance and its tool body, posed by
     a plant context."""
@@ -137,16 +155,22 @@ class LinkSphereModel:
                                    + X_WB.translation(), local[:, 3:]])
         return out
 
-    def CalcClearances(self, plant_context, normal_W, point_W) -> SphereClearances:
-        """The clearances at `plant_context` from the wall plane through
-        `point_W` with outward normal `normal_W` (every Panda sphere and the
-        tool's first TOOL_WALL_SPHERES) and between SELF_COLLISION_PAIRS."""
+    def CalcClearances(self, plant_context, normal_W, point_W,
+                       wall_box: WallBox | None = None) -> SphereClearances:
+        """The clearances at `plant_context` from the wall (every Panda sphere
+        and the tool's first TOOL_WALL_SPHERES): from `wall_box`, or without
+        one from the wall's plane through `point_W` with outward normal
+        `normal_W`; and between SELF_COLLISION_PAIRS."""
         spheres = self.Calc(plant_context)
         n, p = np.asarray(normal_W, float), np.asarray(point_W, float)
-        wall = {name: float(np.min((s[:, :3] - p) @ n - s[:, 3]))
-                for name, s in spheres.items() if name != TOOL}
-        tool = spheres[TOOL][:TOOL_WALL_SPHERES]
-        wall[TOOL] = float(np.min((tool[:, :3] - p) @ n - tool[:, 3]))
+
+        def gap(s):
+            distance = ((s[:, :3] - p) @ n if wall_box is None
+                        else wall_box.signed_distance(s[:, :3]))
+            return float(np.min(distance - s[:, 3]))
+
+        wall = {name: gap(s) for name, s in spheres.items() if name != TOOL}
+        wall[TOOL] = gap(spheres[TOOL][:TOOL_WALL_SPHERES])
         gaps = {}
         for a, b in SELF_COLLISION_PAIRS:
             A, B = spheres[a], spheres[b]

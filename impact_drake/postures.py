@@ -14,17 +14,18 @@ posture is.
 
 A posture is feasible (`PostureCheck`) with LIMIT_MARGIN from every joint
 limit, every link (link_spheres.py's sphere model) WALL_CLEARANCE from the
-wall plane, and no two spheres of a self-collision pair closer than
-SELF_CLEARANCE.
+wall (its collision boxes, or its plane), and no two spheres of a
+self-collision pair closer than SELF_CLEARANCE.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import Box
 from pydrake.math import RotationMatrix
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.link_spheres import LinkSphereModel, SphereClearances
+from impact_drake.link_spheres import LinkSphereModel, SphereClearances, WallBox
 from impact_drake.robot import (
     CalcFramePoseAndJacobian, joint_limit_violations, joint_position_limits,
     orientation_error_W)
@@ -36,7 +37,7 @@ IK_TOLERANCE = 1e-9
 #: Margin (rad) kept from every joint limit by a feasible posture (2.9 deg).
 LIMIT_MARGIN = 0.05
 
-#: Gap (m) kept between the wall plane and every link's spheres: the sphere
+#: Gap (m) kept between the wall and every link's spheres: the sphere
 #: model's own tolerance on the mesh faces (under 1 cm) plus the tip's
 #: compression into the 8e4 N/m wall at the QP's 0.5 m/s reference with the
 #: heaviest effective mass (14.5 kg): 0.5 sqrt(14.5 / 8e4) = 6.7 mm.
@@ -92,10 +93,34 @@ class PostureCheck:
 class ContactTarget:
     """Where the tool meets the wall: the contact point (world), the wall
     normal n (out of the wall), and the tool's axis in its own frame that
-    points along -n (the approach direction)."""
+    points along -n (the approach direction); the wall's collision boxes
+    when known (SceneWallBox), else its plane stands for it."""
     point_W: np.ndarray
     normal_W: np.ndarray
     tool_axis_T: np.ndarray
+    wall_box: WallBox | None = None
+
+
+def SceneWallBox(scenario, scene) -> WallBox | None:
+    """The collision boxes of the scene's wall body (models/wall.sdf: a 0.6 m
+    x 0.6 m x 0.02 m plate), posed where the directives weld it; None when
+    one of its collision shapes is not a box. The wall's extent is scene
+    geometry, like the wall point and normal the targets already take."""
+    plant = scene.plant
+    body = plant.GetBodyByName(scenario.wall_model,
+                               plant.GetModelInstanceByName(scenario.wall_model))
+    inspector = scene.scene_graph.model_inspector()
+    X_WB = body.EvalPoseInWorld(plant.CreateDefaultContext())
+    rotations, centres, half_sizes = [], [], []
+    for geometry in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(geometry)
+        if not isinstance(shape, Box):
+            return None
+        X_WG = X_WB @ inspector.GetPoseInFrame(geometry)
+        rotations.append(X_WG.rotation().matrix())
+        centres.append(X_WG.translation())
+        half_sizes.append(np.array([shape.width(), shape.depth(), shape.height()]) / 2.0)
+    return WallBox(tuple(rotations), tuple(centres), tuple(half_sizes)) if centres else None
 
 
 class ImpactPostureSolver:
@@ -122,14 +147,13 @@ class ImpactPostureSolver:
         return CalcFramePoseAndJacobian(self._plant, self._context, self._model.tool_frame)
 
     def Check(self, q: np.ndarray, target: "ContactTarget") -> PostureCheck:
-        """The posture's feasibility against the wall plane through the
-        target's contact point."""
+        """The posture's feasibility against the target's wall."""
         lo, hi = self._limits
         margins = np.minimum(q - lo, hi - q)
         self._plant.SetPositions(self._context, self._model.robot, q)
         return PostureCheck(float(margins.min()), int(np.argmin(margins)) + 1,
                             self._spheres.CalcClearances(self._context, target.normal_W,
-                                                         target.point_W))
+                                                         target.point_W, target.wall_box))
 
     def SwivelAngle(self, q: np.ndarray) -> float:
         """The elbow's swivel angle (deg): the rotation of the elbow (link 4's

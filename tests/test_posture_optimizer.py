@@ -7,12 +7,12 @@ import pytest
 
 from impact_drake.commands.feasible_speed import OptimizedPostureOverlay
 from impact_drake.form_limits import CalcPostureLimits
-from impact_drake.link_spheres import PANDA_LINK_SPHERES, read_obj_vertices
+from impact_drake.link_spheres import PANDA_LINK_SPHERES, WallBox, read_obj_vertices
 from impact_drake.paths import DIAGRAMS_DIR, MODELS_DIR
 from impact_drake.posture_optimizer import OptimizeImpactPosture
 from impact_drake.postures import (
     LIMIT_MARGIN, WALL_CLEARANCE, ImpactPosture, ImpactPostureSolver, ImpactTarget,
-    SampleImpactPostures, TraceImpactSelfMotions)
+    SampleImpactPostures, SceneWallBox, TraceImpactSelfMotions)
 from impact_drake.scenario import LoadScenario
 from impact_drake.scene import MakeScene
 
@@ -84,6 +84,30 @@ def test_a_link_through_the_wall_breaks_the_clearance(experiment):
     inside = type(target)(point_W=target.point_W - 0.5 * target.normal_W,
                           normal_W=-target.normal_W, tool_axis_T=target.tool_axis_T)
     assert solver.Check(q, inside).clearances.wall < 0
+
+
+def test_the_wall_box_distance_by_hand():
+    box = WallBox((np.eye(3),), (np.zeros(3),), (np.array([0.3, 0.3, 0.01]),))
+    points = np.array([[0.0, 0.0, 0.11], [0.0, 0.0, 0.005], [0.6, 0.7, 0.01]])
+    np.testing.assert_allclose(box.signed_distance(points), [0.1, -0.005, 0.5], atol=1e-12)
+
+
+def test_the_plate_scene_is_feasible_against_the_plate_not_its_plane():
+    """The tool-down plate (z = 0.15 m) lies above the robot's base: its
+    plane cuts link 0, the plate itself (0.6 m square) does not."""
+    scenario = LoadScenario(DIAGRAMS_DIR / "reference_impact.yaml")
+    scene = MakeScene(scenario)
+    solver = ImpactPostureSolver(scene.controller_model)
+    target, R = ImpactTarget(solver, np.asarray(scenario.initial_q), scene.wall_normal_W,
+                             scene.wall_point_W)
+    q = ImpactPosture(solver, np.asarray(scenario.initial_q), target, R)
+    plane = solver.Check(q, target)
+    assert plane.clearances.wall_body == "panda_link0" and plane.clearances.wall < 0
+    box = SceneWallBox(scenario, scene)
+    np.testing.assert_allclose(sorted(box.half_sizes[0]), [0.01, 0.3, 0.3])
+    on_plate = solver.Check(q, type(target)(target.point_W, target.normal_W,
+                                            target.tool_axis_T, box))
+    assert on_plate.feasible and on_plate.clearances.wall_body == "tool"
 
 
 def test_the_optimised_posture_reaches_the_contact_point_and_normal(experiment, optimized):

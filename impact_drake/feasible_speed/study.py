@@ -16,7 +16,8 @@ from impact_drake.batch import LoadJobScenario, MakeJobScene
 from impact_drake.form_limits import FORMS, CalcPostureLimits
 from impact_drake.posture_optimizer import OptimizeImpactPosture
 from impact_drake.postures import (
-    TRACE_STEP, ImpactPosture, ImpactPostureSolver, ImpactTarget, SampleImpactPostures)
+    TRACE_STEP, ImpactPosture, ImpactPostureSolver, ImpactTarget, SampleImpactPostures,
+    SceneWallBox)
 from impact_drake.feasible_speed.safe_speed import FindSimulatedSafeSpeeds
 from impact_drake.scenario import ImpactAwareQpConfig
 
@@ -113,6 +114,7 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
     target, R_WT = ImpactTarget(solver, np.asarray(scenario.initial_q, float),
                                 scene.wall_normal_W, scene.wall_point_W)
     q_impact = ImpactPosture(solver, np.asarray(scenario.initial_q, float), target, R_WT)
+    target = dataclasses.replace(target, wall_box=SceneWallBox(scenario, scene))
     postures = (SampleImpactPostures(solver, q_impact, target, num_postures, POSTURE_SEED)
                 if num_postures > 1 else [q_impact])
     per_posture = [{"q": q.tolist(), **CalcPostureLimits(scenario, scene, q)} for q in postures]
