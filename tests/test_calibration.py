@@ -278,7 +278,9 @@ def test_learning_falls_back_to_the_predicted_set_after_a_mismatch(monkeypatch, 
     monkeypatch.setattr(learning, "RunApproach", run_approach)
     monkeypatch.setattr(learning, "FindSimulatedSafeSpeeds", lambda *a, **k: [
         types.SimpleNamespace(contact_speed=0.05)])
-    result = learning.RunOnlineLearning("unused.yaml", (), scenario, scene, 7, progress=False)
+    result, config = learning.RunOnlineLearning("unused.yaml", (), scenario, scene, 7,
+                                                progress=False)
+    assert len(config.speeds) == 7  # the last set is fitted to every hit
     forms = [hit["form"] for hit in result["hits"]]
     assert forms == ["robust"] * 3 + ["calibrated", "calibrated", "predicted", "calibrated"]
     assert [hit["inside_set"] for hit in result["hits"][3:]] == [True, False, None, True]
@@ -295,3 +297,14 @@ def test_a_set_value_the_overlay_cannot_record_is_refused_before_any_impact(caps
                        "--out", tmp_path / "out")
     assert_bad_input(code, err, "YAML tag")
     assert "calibration impact" not in err and not (tmp_path / "out").exists()
+
+
+def test_the_learning_plot_draws_every_form_and_the_oracle(tmp_path):
+    from impact_drake.calibration.plots import PlotLearning
+    hits = [{"form": form, "contact_speed": 0.01 * (i + 1), "largest_bound_ratio": 0.5,
+             "model_limit": None if form == "robust" else 0.01 * (i + 1),
+             "inside_set": None if form != "calibrated" else i != 4}
+            for i, form in enumerate(["robust"] * 3 + ["calibrated"] * 2 + ["predicted"])]
+    path = PlotLearning({"hits": hits, "oracle_safe_contact_speed": 0.05},
+                        tmp_path / "learning.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000

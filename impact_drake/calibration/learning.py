@@ -42,16 +42,16 @@ def _hit_json(impact, form: str, limit: float | None, calibration: dict | None) 
 
 
 def RunOnlineLearning(scenario_path: str, overrides: tuple, scenario, scene, hits: int,
-                      progress: bool = True) -> dict:
-    """The learning run's JSON (`learning.json`, docs/calibration.md): every
-    hit's form, speeds, impulse and verdict, the last set's config, and the
-    closed-loop oracle's safe contact speed at the posture
-    (feasible_speed.safe_speed, one worker). The hits end early, `stopped`
-    saying why, when a refitted set admits no approach speed."""
+                      progress: bool = True) -> tuple:
+    """(the learning run's JSON, `learning.json` (docs/calibration.md), the
+    CalibratedSetConfig fitted to every hit): every hit's form, speeds,
+    impulse and verdict, that set, and the closed-loop oracle's safe contact
+    speed at the posture (feasible_speed.safe_speed, one worker). The hits end
+    early, `stopped` saying why, when a refitted set admits no approach
+    speed."""
     n = scene.wall_normal_W
     posture = FindCalibrationPosture(scenario, scene)
-    runs, entries, inside_speeds, mismatched, config = [], [], [], False, None
-    stopped = None
+    runs, entries, inside_speeds, mismatched, stopped = [], [], [], False, None
     for hit in range(hits):
         if hit < MIN_IMPACTS:
             speed = calibration_speeds(posture.ceiling, MIN_IMPACTS)[hit]
@@ -82,13 +82,15 @@ def RunOnlineLearning(scenario_path: str, overrides: tuple, scenario, scene, hit
     if progress:
         print("the closed-loop oracle's safe speed at the posture ...", file=sys.stderr)
     oracle = FindSimulatedSafeSpeeds(scenario_path, overrides, [posture.q], progress=progress)[0]
-    return {"oracle_safe_contact_speed": oracle.contact_speed,
+    config, _ = CalibratedSetOf(runs, n, scenario, posture.q, "online")  # every hit's
+    report = {"oracle_safe_contact_speed": oracle.contact_speed,
             "posture": {"q": posture.q.tolist(), "contact_point_W":
                         posture.target.point_W.tolist(), "normal_W": n.tolist()},
             "ceiling": posture.ceiling, "hits": entries, "stopped": stopped,
             "bounds_broken": sum(len(run.verdict["broken"]) for run in runs),
             "mismatches": sum(1 for e in entries if e["inside_set"] is False),
-            "calibrated_set": dataclasses.asdict(config) if config else None}
+            "calibrated_set": dataclasses.asdict(config)}
+    return report, config
 
 
 def learning_table(learning: dict) -> str:

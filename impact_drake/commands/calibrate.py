@@ -45,7 +45,8 @@ def add_parser(sub):
     parser.add_argument("--out", default="out/calibration",
                         help="output directory (default: out/calibration)")
     parser.add_argument("--json", action="store_true",
-                        help="print calibration.json on standard output instead of the table")
+                        help="print calibration.json (online: learning.json) on standard "
+                             "output instead of the table")
     parser.set_defaults(func=run)
 
 
@@ -91,7 +92,7 @@ def run(args):
     return 0
 
 
-def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> dict:
+def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> tuple:
     """Runs the calibration and stages its files; returns (its report, its
     table)."""
     from impact_drake.calibration.study import RunCalibration, calibration_table
@@ -101,17 +102,13 @@ def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> dict:
     return calibration.report, calibration_table(calibration.report)
 
 
-def _Learn(staged, paths, path, args, scenario, scene, hits) -> dict:
+def _Learn(staged, paths, path, args, scenario, scene, hits) -> tuple:
     """Runs the online learning and stages its files; returns (its report,
     its table)."""
     from impact_drake.calibration.learning import RunOnlineLearning, learning_table
     from impact_drake.calibration.plots import PlotLearning
     from impact_drake.calibration.study import CalibrationOverlay
-    from impact_drake.scenario import CalibratedSetConfig
-    from pydrake.common.yaml import yaml_load_typed
-    learning = RunOnlineLearning(path, tuple(args.overrides), scenario, scene, hits)
-    config = yaml_load_typed(schema=CalibratedSetConfig, data=json.dumps(
-        learning["calibrated_set"]))
+    learning, config = RunOnlineLearning(path, tuple(args.overrides), scenario, scene, hits)
     staged.WriteText(paths["calibration.yaml"],
                      CalibrationOverlay(path, tuple(args.overrides), scenario, config))
     staged.WriteJson(paths["learning.json"], learning)
