@@ -141,7 +141,7 @@ def OptimizeImpactPosture(scenario, scene, q_impact: np.ndarray, target: Contact
         count[0] += 1
         return limit(q)
 
-    profiles, best = [], (-np.inf, None, None)
+    profiles, best = [], (-np.inf, None, None, None)
     for b, branch in enumerate(TraceImpactSelfMotions(solver, q_impact, seed, num_seeds)):
         evaluated = list(range(0, len(branch.postures), SEARCH_STRIDE))
         speeds = [objective(branch.postures[i]) for i in evaluated]
