@@ -19,12 +19,14 @@ def add_parser(sub):
     parser = sub.add_parser(
         "calibrate",
         help="fit the calibrated form's impulse set to impacts in the scenario's own loop",
-        description="Runs N impacts in the scenario's own closed loop (its impact-aware QP "
-                    "with the robust form's rows, Franka's rate limiter, its detector and "
-                    "switch) at the impact posture, at speeds evenly spaced over 0.5 to 1 x "
-                    "the lower of the robust and predicted forms' model limits; measures "
-                    "each one's whole-contact impulse (the force sensor), contact speed "
-                    "(the joint encoders) and verdict; fits the impulse along the normal, "
+        description="Runs N impacts in the scenario's own closed loop (from its start, its "
+                    "impact-aware QP with the robust form's rows and the approach held to "
+                    "the calibration speed, Franka's rate limiter, its detector and switch), "
+                    "at speeds evenly spaced over 0.5 to 1 x the lower of the robust and "
+                    "predicted forms' model limits at the impact posture; measures each "
+                    "one's whole-contact impulse (the force sensor), contact speed (the "
+                    "joint encoders) and verdict, and stops, writing nothing, at an impact "
+                    "that breaks a bound; fits the impulse along the normal, "
                     "the tangential direction and their cross product as offset + slope x "
                     "speed with a margin from the spread, valid up to 1.5 x the fastest "
                     "calibration speed (docs/calibration.md). Writes OUT/calibration.yaml, "
