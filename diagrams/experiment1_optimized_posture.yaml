@@ -7,6 +7,8 @@
 # as experiment1.yaml's does, in that posture's branch (the shoulder turned
 # back, q1 about -2.3 rad); the QP's posture task holds it near there while the
 # tool approaches along the normal. Run here: 0.047 m/s at contact, every bound
-# held (joint 3 at 0.34), the pre-impact posture's predicted limit 0.0687.
+# held (joint 3 at 0.34), the pre-impact posture's predicted limit 0.0687. With
+# --set controller.form=predicted: 0.0687 m/s, every bound held (joint 3 at
+# 0.55), where experiment1_predicted.yaml breaks joint 6 at 1.49x.
 base: experiment1.yaml
 initial_q: [-1.850672, -1.704985, 0.743400, -2.332732, 2.343216, 1.876350, -0.077472]
