@@ -131,10 +131,10 @@ class ImpactPostureSolver:
         self._plant = model.plant
         self._context = model.plant.CreateDefaultContext()
         self._limits = joint_position_limits(model.plant, model.robot)
-        self._spheres = LinkSphereModel(model.plant, model.robot,
-                                        model.impact_model.contact_body)
-        self._elbow_chain = [model.plant.GetBodyByName(name, model.robot)
-                             for name in ("panda_link2", "panda_link4", "panda_link7")]
+        # The Panda's sphere model and elbow bodies, built on first use (the
+        # IK alone needs neither).
+        self._spheres = None
+        self._elbow_chain = None
 
     @property
     def limits(self) -> tuple:
@@ -150,6 +150,9 @@ class ImpactPostureSolver:
         """The posture's feasibility against the target's wall."""
         lo, hi = self._limits
         margins = np.minimum(q - lo, hi - q)
+        if self._spheres is None:
+            self._spheres = LinkSphereModel(self._plant, self._model.robot,
+                                            self._model.impact_model.contact_body)
         self._plant.SetPositions(self._context, self._model.robot, q)
         return PostureCheck(float(margins.min()), int(np.argmin(margins)) + 1,
                             self._spheres.CalcClearances(self._context, target.normal_W,
@@ -160,6 +163,9 @@ class ImpactPostureSolver:
         origin) about the shoulder (link 2's) to wrist (link 7's) line, 0 with
         the elbow straight above the line (world +z; +x when the line is
         vertical), positive about the shoulder-to-wrist direction."""
+        if self._elbow_chain is None:
+            self._elbow_chain = [self._plant.GetBodyByName(name, self._model.robot)
+                                 for name in ("panda_link2", "panda_link4", "panda_link7")]
         self._plant.SetPositions(self._context, self._model.robot, q)
         S, E, W = (body.EvalPoseInWorld(self._context).translation()
                    for body in self._elbow_chain)
