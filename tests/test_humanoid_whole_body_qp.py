@@ -90,3 +90,14 @@ def test_the_lambda_form_keeps_the_speed_and_the_robust_form_cuts_it(nominal):
     for side in SIDES:
         assert speeds["lambda"][side] == pytest.approx(0.25, abs=0.01)
         assert speeds["robust"][side] < 0.25 - 0.02
+
+
+def test_a_nan_in_the_program_is_a_failed_tick_not_a_nan_command(nominal):
+    """Drake aborts the process on a NaN constraint bound; the QP refuses
+    the tick instead (here a NaN target), and its zero solution carries no
+    NaN."""
+    context, targets = _approaching(nominal, 0.25)
+    targets.palm_position["left"] = np.full(3, np.nan)
+    solution = WholeBodyQp(nominal, G1Bounds(nominal), DT).Solve(context, targets, True)
+    assert not solution.success
+    assert np.all(np.isfinite(solution.q_ddot)) and np.all(np.isfinite(solution.tau))

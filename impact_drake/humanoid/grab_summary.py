@@ -87,6 +87,10 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
         W_whole = inverse_inertia_crb(whole.get_mass(), whole.get_com(), whole.Shift(
             whole.get_com()).CalcRotationalInertia().CopyToFullMatrix3(), p)
         W_gm = inverse_inertia_gm(nominal.CalcMassMatrix(context), J)
+        if n @ v_minus >= 0.0:  # touched while not approaching: no impact to judge
+            contact.update({"contact": True, "impact_time": float(t_force[first]),
+                            "approach_speed_at_impact": -float(n @ v_minus), "verdict": None})
+            continue
         poly = ImpulsePolyhedron.build(W_chain, n, v_minus, bounds.palm_friction,
                                        bounds.restitution)
         J_chain = (chain.palm_frame.CalcPoseInWorld(context).rotation().matrix()

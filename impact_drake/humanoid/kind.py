@@ -54,7 +54,7 @@ def ConsoleLines(summary: dict) -> list:
              f"{summary['pelvis_tilt_max_deg']:.2f} deg, capture margin min "
              f"{summary['capture_margin_min'] * 100:.1f} cm"]
     for contact in summary["contacts"]:
-        if not contact["contact"]:
+        if contact.get("verdict") is None:
             lines.append(f"verdict: {contact['name']}: no impact measured (see the warnings)")
             continue
         lines.append(

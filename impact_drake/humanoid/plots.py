@@ -62,7 +62,7 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for offset, side in ((-0.1, "left"), (0.1, "right")):
         palm = contact_of(summary, side)
-        if not palm["contact"]:
+        if palm.get("verdict") is None:  # no contact, or not an approach
             continue
         by_rate = palm["window_normal_impulse_by_rate"]
         rates = list(by_rate)
@@ -79,7 +79,7 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
     fig, axes = plt.subplots(2, 2, figsize=(9, 7))
     for column, side in enumerate(SIDES):
         palm = contact_of(summary, side)
-        if not palm["contact"]:
+        if palm.get("verdict") is None:  # no contact, or not an approach
             continue
         poly = palm["polyhedron"]
         vertices, normal = np.array(poly["vertices"]), np.array(poly["normal"])
@@ -97,7 +97,7 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
     legend_beside(axes[0, 1])
     paths.append(save_figure(fig, directory / "fig12_impulse_polyhedra.png"))
 
-    touched = [p["impact_time"] for p in summary["contacts"] if p["contact"]]
+    touched = [p["impact_time"] for p in summary["contacts"] if p.get("verdict") is not None]
     # Without an impact, both points are the last sample.
     first = min(touched) if touched else times[-1]
     before = max(int(np.searchsorted(times, first)) - 1, 0)

@@ -84,8 +84,8 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
     config = scenario.humanoid
     grab = SummarizeGrab(result.built, result.root_context, result.built.bounds,
                          result.tracks, config.detection_force)
-    ratios = [c["approach_speed_mean"] / config.reference_velocity if c["contact"] else None
-              for c in grab["contacts"]]
+    ratios = [c["approach_speed_mean"] / config.reference_velocity
+              if c.get("verdict") is not None else None for c in grab["contacts"]]
     difference = grab["impact_time_difference"]
     summary = {"scenario_kind": "humanoid", "sim_duration": result.sim_duration,
                "wall_time": result.wall_time,
@@ -191,6 +191,11 @@ def _run_warnings(summary: dict) -> list:
         if not contact["contact"]:
             warnings.append(f"{contact['name']}: no contact with the box in "
                             f"{summary['sim_duration']:g} s")
+            continue
+        if contact["verdict"] is None:
+            warnings.append(f"{contact['name']}: first touched the box at "
+                            f"{contact['impact_time']:.3f} s while not approaching it "
+                            f"({contact['approach_speed_at_impact']:+.3f} m/s): not judged")
             continue
         warnings += broken_bound_warnings(SafetyVerdict.FromJson(contact["verdict"]),
                                           BOUND_SOURCES, f"{contact['name']}: ")

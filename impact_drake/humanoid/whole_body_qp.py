@@ -273,14 +273,18 @@ class WholeBodyQp:
                      np.zeros(PALM_GENERATORS))
         rows({"sigma": np.eye(2)}, np.zeros(2), np.full(2, np.inf) if aware else np.zeros(2))
 
-        prog = MathematicalProgram()
-        x = prog.NewContinuousVariables(nx, "x")
         P = sum(2.0 * w * A.T @ A for A, _, w in costs)
         c = sum(-2.0 * w * A.T @ b for A, b, w in costs)
         c[S["sigma"]] += SLACK_PRICE
+        A, lower, upper = np.vstack(A_rows), np.concatenate(lower), np.concatenate(upper)
+        if any(np.isnan(m).any() for m in (P, c, A, lower, upper)):  # a NaN state: no QP
+            return WholeBodySolution(np.zeros(nv), np.zeros(len(self._actuated_v)),
+                                     np.zeros((8, 3)), {s: np.zeros(3) for s in SIDES},
+                                     {s: 0.0 for s in SIDES}, {}, False)
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(nx, "x")
         prog.AddQuadraticCost(P, c, x, is_convex=True)
-        prog.AddLinearConstraint(np.vstack(A_rows), np.concatenate(lower),
-                                 np.concatenate(upper), x)
+        prog.AddLinearConstraint(A, lower, upper, x)
         result = self._solver.Solve(prog)
         solution = result.GetSolution(x)
         q_ddot, beta = solution[S["qdd"]], solution[S["beta"]]

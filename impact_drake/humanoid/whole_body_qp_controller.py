@@ -126,10 +126,11 @@ class WholeBodyQpController(LeafSystem):
         if not aware:  # the grasp: integrated from the measured state (no windup on the box)
             command = np.concatenate([x[self._actuated_q],
                                       x[plant.num_positions() + self._actuated_v]])
-        command[nu:] += dt * solution.q_ddot[self._actuated_v]
-        command[:nu] += dt * command[nu:]
-        state.get_mutable_vector(self._command).SetFromVector(command)
-        state.get_mutable_vector(self._torque).SetFromVector(solution.tau)
+        if solution.success:  # else the last command and torques stand (never a NaN)
+            command[nu:] += dt * solution.q_ddot[self._actuated_v]
+            command[:nu] += dt * command[nu:]
+            state.get_mutable_vector(self._command).SetFromVector(command)
+            state.get_mutable_vector(self._torque).SetFromVector(solution.tau)
         state.get_mutable_vector(self._mode).SetFromVector(mode)
         log = [float(aware), float(solution.success), solution.sigma["left"],
                solution.sigma["right"], solution.approach_speed.get("left", np.nan),
