@@ -4,19 +4,22 @@ meshes only, no collision geometry).
 
 Each Panda link holds SPHERES_PER_LINK spheres fitted to its visual mesh
 (models/meshes/link*.obj, Franka's panda_description from example-robot-data,
-in the link frame): k-means clusters of the mesh vertices, then each cluster's
-minimum enclosing ball (Badoiu-Clarkson iteration), centre rounded to 1 mm and
-radius rounded up to 1 mm. Every vertex of a link's mesh lies inside one of its
-spheres (tests/test_posture_optimizer.py checks it on the shipped meshes), so
-the model is conservative wherever the mesh's faces are (a face is within
-about its own edge length of its vertices: under 1 cm here). The radii, 24-76
-mm, are somewhat larger than cuRobo's published Panda spheres (NVlabs/curobo,
+in the link frame): k-means clusters of the mesh's vertices and of points
+sampled on its faces (face_points: no sub-triangle edge over FACE_SPACING),
+then each cluster's minimum enclosing ball (Badoiu-Clarkson iteration), its
+radius plus FACE_SPACING / sqrt(3) (every point of a face is that close to a
+sample), centre rounded to 1 mm and radius rounded up to 1 mm. So every point
+of every face of a link's mesh lies inside one of its spheres
+(tests/test_posture_optimizer.py checks the samples with that margin on the
+shipped meshes). The radii, 28-64 mm, are somewhat larger than cuRobo's
+published Panda spheres (NVlabs/curobo,
 content/configs/robot/spheres/franka_mesh.yml: 20-60 mm), so the checks err
 on the safe side. `python -m impact_drake.link_spheres` prints the fit again.
 
 The tool's spheres cover models/impact_tool.sdf's mount cylinder (r 45 mm,
-length 20 mm) and its shaft (r 20 mm) up to the hemispherical tip, which is
-the striking body and is not checked against the wall.
+length 20 mm), its shaft (r 20 mm, each sphere r 23 mm covering 22.8 mm of
+it) and its hemispherical tip (r 20 mm); only the mount is checked against the
+wall, the shaft ending in the striking tip.
 
 SELF_COLLISION_PAIRS: the pairs checked for self-collision, cuRobo's Panda
 (NVlabs/curobo, content/configs/robot/franka.yml, `self_collision_ignore`)
@@ -33,58 +36,59 @@ SPHERES_PER_LINK = 12
 
 #: (x, y, z, radius) per sphere in the body frame, m (see the module docstring).
 PANDA_LINK_SPHERES = {
-    "panda_link0": [(0.019, -0.027, 0.11, 0.063), (-0.121, -0.032, 0.004, 0.051),
-        (-0.001, -0.059, 0.021, 0.046), (-0.012, 0.06, 0.034, 0.061),
-        (-0.057, 0.007, 0.104, 0.065), (-0.116, 0.035, 0.029, 0.055),
-        (0.046, 0.001, 0.025, 0.063), (-0.013, -0.051, 0.086, 0.049),
-        (-0.061, 0.002, 0.002, 0.05), (0.014, 0.042, 0.1, 0.06),
-        (-0.075, -0.054, 0.049, 0.054), (-0.105, -0.017, 0.062, 0.044)],
-    "panda_link1": [(-0.015, 0.012, -0.177, 0.058), (0.012, -0.085, 0.015, 0.052),
-        (-0.004, -0.004, -0.071, 0.034), (0.019, -0.027, -0.007, 0.073),
-        (0.044, -0.022, -0.103, 0.047), (-0.024, -0.054, -0.134, 0.061),
-        (-0.03, -0.021, -0.017, 0.076), (0.01, -0.086, -0.045, 0.051),
-        (0.014, 0.032, -0.133, 0.049), (-0.02, -0.087, 0.005, 0.052),
-        (-0.041, 0.006, -0.109, 0.046), (0.019, -0.009, -0.174, 0.059)],
-    "panda_link2": [(0.023, -0.18, -0.007, 0.055), (0.002, 0.029, 0.064, 0.071),
-        (0.038, -0.105, 0.007, 0.049), (-0.027, -0.012, 0.021, 0.07),
-        (-0.041, -0.101, 0.01, 0.046), (0.032, -0.014, 0.027, 0.071),
-        (-0, -0.148, 0.048, 0.057), (-0.005, -0.065, 0.065, 0.051),
-        (-0.001, -0.125, -0.03, 0.049), (0.024, -0.014, 0.087, 0.049),
-        (-0.025, -0.174, -0.008, 0.055), (-0.024, -0, 0.088, 0.05)],
-    "panda_link3": [(-0.012, -0.027, -0.1, 0.053), (0.109, 0.08, 0.011, 0.042),
-        (0.017, -0, -0.004, 0.054), (0.119, 0.029, -0.021, 0.049),
-        (0.047, 0.041, -0.085, 0.053), (0.019, 0.054, -0.018, 0.046),
-        (-0.025, 0.028, -0.082, 0.057), (0.092, 0.026, 0.034, 0.053),
-        (0.052, -0.01, -0.082, 0.054), (0.08, 0.085, -0.029, 0.041),
-        (-0.009, -0.012, -0.045, 0.046), (0.06, 0.072, 0.018, 0.047)],
-    "panda_link4": [(-0.095, 0.098, -0.032, 0.055), (0.024, -0.014, 0.079, 0.042),
-        (-0.061, 0.014, -0.022, 0.054), (-0.034, 0.076, 0.052, 0.052),
-        (0.037, 0.018, 0.028, 0.05), (-0.062, 0.015, 0.042, 0.052),
-        (-0.11, 0.048, 0.002, 0.044), (0.004, -0.032, 0.024, 0.054),
-        (-0.025, 0.092, -0.002, 0.057), (-0.001, 0.029, 0.085, 0.042),
-        (-0.024, -0.015, 0.075, 0.045), (-0.099, 0.103, 0.026, 0.055)],
-    "panda_link5": [(-0.01, -0.029, -0.231, 0.052), (-0.001, 0.092, 0.025, 0.042),
-        (-0.006, 0.088, -0.115, 0.041), (-0.021, 0.094, -0.044, 0.04),
-        (0.005, 0.06, -0.166, 0.05), (0.025, 0.097, -0.05, 0.044),
-        (-0.03, 0.006, -0.213, 0.056), (-0, 0.018, 0, 0.048), (0.005, 0.042, -0.23, 0.055),
-        (0.03, -0.007, -0.218, 0.057), (-0.019, 0.098, 0.004, 0.044),
-        (0.018, 0.098, 0.007, 0.044)],
-    "panda_link6": [(-0.029, 0.002, 0.012, 0.044), (0.104, 0.04, -0.003, 0.042),
-        (0.059, -0.032, 0.035, 0.041), (0.023, 0.037, -0.014, 0.052),
-        (0.102, -0.014, -0.03, 0.048), (-0.005, -0.027, 0.021, 0.047),
-        (0.116, -0.018, 0.017, 0.047), (0.072, 0.054, -0.018, 0.04),
-        (0.065, 0.023, 0.039, 0.044), (0.04, -0.018, -0.028, 0.05),
-        (-0.001, 0.024, 0.029, 0.04), (0.078, 0.056, 0.023, 0.038)],
-    "panda_link7": [(-0.024, -0.027, 0.079, 0.03), (0.038, 0.062, 0.086, 0.025),
-        (0.048, 0.002, 0.06, 0.027), (-0.001, 0.048, 0.076, 0.03), (0.016, 0.026, 0.1, 0.028),
-        (0.063, 0.039, 0.085, 0.024), (0.013, -0.023, 0.102, 0.028),
-        (-0.02, 0.008, 0.102, 0.031), (0.039, 0.047, 0.063, 0.028),
-        (0.006, -0.031, 0.055, 0.032), (-0.029, 0.008, 0.055, 0.033),
-        (0.044, 0.005, 0.094, 0.025)],
+    "panda_link0": [(0.005, -0.007, 0.132, 0.06), (-0.124, -0.023, 0.026, 0.061),
+        (-0.017, 0.064, 0.028, 0.063), (-0.001, -0.067, 0.017, 0.054),
+        (-0.06, 0.007, 0.103, 0.064), (0.04, 0.004, 0.013, 0.064),
+        (-0.105, 0.044, 0.027, 0.063), (-0.04, 0.002, 0.002, 0.053),
+        (-0.021, -0.05, 0.069, 0.061), (0.001, 0.048, 0.099, 0.064),
+        (-0.074, -0.061, 0.037, 0.056), (0.045, -0.008, 0.083, 0.061)],
+    "panda_link1": [(0.024, 0.019, -0.177, 0.057), (0.017, -0.085, 0.006, 0.056),
+        (-0.041, -0.026, -0.081, 0.059), (0.032, -0.02, -0.04, 0.057),
+        (0.037, -0.017, -0.112, 0.055), (0.003, -0.038, -0.164, 0.057),
+        (-0.034, -0.022, 0.007, 0.056), (0.008, -0.081, -0.064, 0.061),
+        (-0.004, 0.026, -0.127, 0.054), (-0.023, -0.081, 0.001, 0.058),
+        (-0.029, 0.01, -0.165, 0.058), (0.019, -0.033, 0.029, 0.058)],
+    "panda_link2": [(-0.004, 0.022, 0.083, 0.057), (-0.021, -0.176, -0.025, 0.057),
+        (0.037, -0.086, 0.034, 0.06), (-0.014, -0.044, 0.015, 0.055),
+        (-0.035, -0.105, 0.019, 0.06), (0.03, 0.009, 0.019, 0.057),
+        (-0.01, -0.168, 0.033, 0.058), (-0.023, -0.038, 0.083, 0.061),
+        (0.006, -0.127, -0.023, 0.055), (0.026, -0.009, 0.086, 0.057),
+        (0.03, -0.168, -0.005, 0.057), (-0.024, 0.019, 0.023, 0.056)],
+    "panda_link3": [(-0.024, -0.029, -0.099, 0.051), (0.101, 0.067, 0.014, 0.052),
+        (0.031, -0.01, -0.001, 0.061), (0.028, 0.026, -0.103, 0.048),
+        (0.085, 0.008, -0.041, 0.053), (0.023, 0.063, -0.036, 0.052),
+        (-0.029, 0.029, -0.094, 0.051), (0.095, 0.015, 0.012, 0.059),
+        (0.031, -0.029, -0.087, 0.051), (0.091, 0.068, -0.025, 0.054),
+        (-0.012, -0.004, -0.051, 0.052), (0.062, 0.065, 0.019, 0.057)],
+    "panda_link4": [(-0.113, 0.102, -0, 0.054), (0.025, -0.01, 0.074, 0.049),
+        (-0.051, 0.008, -0.011, 0.062), (-0.024, 0.068, -0.002, 0.055),
+        (0.03, 0.018, 0.017, 0.047), (-0.069, 0.031, 0.056, 0.056),
+        (-0.094, 0.06, -0.004, 0.054), (0.008, -0.028, 0.016, 0.053),
+        (-0.067, 0.104, -0.028, 0.057), (0.001, 0.034, 0.078, 0.049),
+        (-0.019, -0.018, 0.069, 0.054), (-0.07, 0.101, 0.024, 0.057)],
+    "panda_link5": [(-0.012, -0.024, -0.235, 0.057), (0.02, 0.102, 0.009, 0.05),
+        (-0.003, 0.085, -0.118, 0.05), (-0.026, 0.038, -0.014, 0.054),
+        (0.006, 0.061, -0.179, 0.056), (0.002, 0.095, -0.054, 0.049),
+        (-0.015, 0.011, -0.183, 0.057), (-0.001, 0.05, 0.039, 0.055),
+        (-0.015, 0.026, -0.242, 0.057), (0.028, 0.042, -0.011, 0.055),
+        (0.035, -0.001, -0.228, 0.058), (-0.024, 0.102, 0.007, 0.05)],
+    "panda_link6": [(-0.02, -0.004, -0.003, 0.05), (0.088, 0.055, -0.014, 0.046),
+        (0.097, -0.031, -0.028, 0.046), (0.059, 0.005, 0.041, 0.048),
+        (0.019, 0.044, -0.004, 0.049), (0.102, -0.036, 0.021, 0.047),
+        (-0.006, 0.025, 0.03, 0.044), (0.055, 0.003, -0.022, 0.052),
+        (0.035, -0.045, 0.003, 0.048), (0.11, 0.02, -0.001, 0.049),
+        (0.082, 0.059, 0.014, 0.045), (-0.004, -0.024, 0.032, 0.044)],
+    "panda_link7": [(-0.023, -0.029, 0.079, 0.035), (0.062, 0.04, 0.082, 0.028),
+        (0.002, 0.039, 0.068, 0.034), (0.03, -0.004, 0.063, 0.034),
+        (0.044, 0.01, 0.087, 0.031), (0.037, 0.062, 0.087, 0.028),
+        (-0.026, 0.008, 0.065, 0.037), (-0.001, -0.033, 0.062, 0.035),
+        (0.014, -0.016, 0.099, 0.036), (0.033, 0.037, 0.067, 0.035),
+        (0.005, 0.037, 0.092, 0.036), (-0.02, 0.007, 0.097, 0.035)],
 }
 
 #: The impact tool's spheres (its body frame: the flange, +z along the shaft).
-TOOL_SPHERES = [(0.0, 0.0, 0.01, 0.047)] + [(0.0, 0.0, z, 0.023) for z in (0.03, 0.05, 0.07, 0.09)]
+TOOL_SPHERES = [(0.0, 0.0, 0.01, 0.047)] + [(0.0, 0.0, z, 0.023)
+                                            for z in (0.03, 0.05, 0.07, 0.09, 0.11)]
 
 #: The tool's spheres checked against the wall: the mount only (the shaft
 #: ends in the striking tip).
@@ -181,43 +185,83 @@ class LinkSphereModel:
                                 self_pair=pair)
 
 
-def fit_link_spheres(vertices: np.ndarray, count: int = SPHERES_PER_LINK,
-                     iterations: int = 30) -> np.ndarray:
-    """(count, 4) spheres covering every row of `vertices`: k-means (farthest
-    point seeding from the centroid, Lloyd iterations), then each cluster's
-    minimum enclosing ball by Badoiu-Clarkson, rounded outward to 1 mm."""
-    V = np.asarray(vertices, float)
-    centres = [V[np.argmax(np.linalg.norm(V - V.mean(axis=0), axis=1))]]
+#: The spacing (m) of the points sampled on each mesh face for the fit: every
+#: point of a face is within FACE_SPACING / sqrt(3) of a sampled point, which
+#: every radius adds.
+FACE_SPACING = 0.005
+
+
+def face_points(vertices: np.ndarray, faces: np.ndarray,
+                spacing: float = FACE_SPACING) -> np.ndarray:
+    """The vertices and, on each triangle, the points of a barycentric grid
+    of k divisions (k = its longest edge / spacing, rounded up), so that
+    every sub-triangle's edges are at most `spacing`."""
+    V, F = np.asarray(vertices, float), np.asarray(faces, int)
+    triangles = V[F]
+    longest = np.max(np.linalg.norm(triangles - np.roll(triangles, 1, axis=1), axis=2), axis=1)
+    divisions = np.maximum(np.ceil(longest / spacing), 1).astype(int)
+    out = [V]
+    for k in np.unique(divisions):
+        grid = np.array([(k - i - j, i, j) for i in range(k + 1) for j in range(k + 1 - i)],
+                        float) / k
+        out.append(np.einsum("pb,tbd->tpd", grid, triangles[divisions == k]).reshape(-1, 3))
+    return np.vstack(out)
+
+
+def _nearest(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """The index of each point's nearest centre."""
+    squared = (points**2).sum(axis=1)[:, None] - 2.0 * points @ centres.T \
+        + (centres**2).sum(axis=1)[None]
+    return np.argmin(squared, axis=1)
+
+
+def fit_link_spheres(points: np.ndarray, count: int = SPHERES_PER_LINK,
+                     iterations: int = 30, margin: float = FACE_SPACING / np.sqrt(3.0)
+                     ) -> np.ndarray:
+    """(count, 4) spheres covering every row of `points` with `margin` to
+    spare: k-means (farthest point seeding from the centroid, Lloyd
+    iterations), then each cluster's minimum enclosing ball by
+    Badoiu-Clarkson, its radius plus `margin`, rounded outward to 1 mm."""
+    P = np.asarray(points, float)
+    centres = [P[np.argmax(np.linalg.norm(P - P.mean(axis=0), axis=1))]]
     for _ in range(count - 1):
-        nearest = np.min([np.linalg.norm(V - c, axis=1) for c in centres], axis=0)
-        centres.append(V[np.argmax(nearest)])
+        nearest = np.min([np.linalg.norm(P - c, axis=1) for c in centres], axis=0)
+        centres.append(P[np.argmax(nearest)])
     centres = np.array(centres)
     for _ in range(iterations):
-        labels = np.argmin(np.linalg.norm(V[:, None] - centres[None], axis=2), axis=1)
-        centres = np.array([V[labels == j].mean(axis=0) for j in range(count)])
+        labels = _nearest(P, centres)
+        centres = np.array([P[labels == j].mean(axis=0) for j in range(count)])
+    labels = _nearest(P, centres)
     spheres = []
     for j in range(count):
-        points = V[labels == j]
-        c = points.mean(axis=0)
+        cluster = P[labels == j]
+        c = cluster.mean(axis=0)
         for t in range(1, 301):
-            c = c + (points[np.argmax(np.linalg.norm(points - c, axis=1))] - c) / (t + 1)
+            c = c + (cluster[np.argmax(np.linalg.norm(cluster - c, axis=1))] - c) / (t + 1)
         c = np.round(c, 3)
-        spheres.append((*c, np.ceil(np.linalg.norm(points - c, axis=1).max() * 1e3) / 1e3))
+        radius = np.linalg.norm(cluster - c, axis=1).max() + margin
+        spheres.append((*c, np.ceil(radius * 1e3) / 1e3))
     return np.array(spheres)
 
 
-def read_obj_vertices(path) -> np.ndarray:
-    """The `v x y z` rows of an OBJ file."""
+def read_obj(path) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices (`v x y z`) and triangles (`f a b c`, 0-based) of an OBJ file."""
+    vertices, faces = [], []
     with open(path) as f:
-        return np.array([line.split()[1:4] for line in f if line.startswith("v ")], float)
+        for line in f:
+            if line.startswith("v "):
+                vertices.append(line.split()[1:4])
+            elif line.startswith("f "):
+                faces.append([int(entry.split("/")[0]) - 1 for entry in line.split()[1:4]])
+    return np.array(vertices, float), np.array(faces, int)
 
 
 def main() -> int:
     """Prints PANDA_LINK_SPHERES fitted again from models/meshes/."""
     from impact_drake.paths import MODELS_DIR
     for body in PANDA_LINK_SPHERES:
-        spheres = fit_link_spheres(read_obj_vertices(MODELS_DIR / "meshes" /
-                                                     f"{body.removeprefix('panda_')}.obj"))
+        mesh = read_obj(MODELS_DIR / "meshes" / f"{body.removeprefix('panda_')}.obj")
+        spheres = fit_link_spheres(face_points(*mesh))
         print(f'    "{body}": [' + ", ".join(
             "(" + ", ".join(f"{x:.3g}" for x in s) + ")" for s in spheres) + "],")
     return 0

@@ -37,10 +37,9 @@ IK_TOLERANCE = 1e-9
 #: Margin (rad) kept from every joint limit by a feasible posture (2.9 deg).
 LIMIT_MARGIN = 0.05
 
-#: Gap (m) kept between the wall and every link's spheres: the sphere
-#: model's own tolerance on the mesh faces (under 1 cm) plus the tip's
+#: Gap (m) kept between the wall and every link's spheres: about 3x the tip's
 #: compression into the 8e4 N/m wall at the QP's 0.5 m/s reference with the
-#: heaviest effective mass (14.5 kg): 0.5 sqrt(14.5 / 8e4) = 6.7 mm.
+#: heaviest effective mass (14.5 kg), 0.5 sqrt(14.5 / 8e4) = 6.7 mm.
 WALL_CLEARANCE = 0.02
 
 #: Gap (m) kept between the spheres of a self-collision pair (the spheres
