@@ -16,6 +16,7 @@ humanoid:
   reference_velocity: 0.25
   approach_start_time: 0.2
   detection_force: 20.0
+  solver: daqp
 grasp:
   squeeze_force: 25.0
   admittance_gain: 0.001

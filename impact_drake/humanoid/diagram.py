@@ -182,7 +182,8 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
         direction={side: -ArmChain(nominal, side).PalmNormalWorld(context) for side in SIDES},
         start_time=config.approach_start_time, speed=config.reference_velocity)
     controller = builder.AddSystem(WholeBodyQpController(
-        nominal, bounds, reference, q0, config.form, config.detection_force, scenario.grasp))
+        nominal, bounds, reference, q0, config.form, config.detection_force, scenario.grasp,
+        config.solver))
     builder.Connect(plant.get_state_output_port(g1), controller.GetInputPort("estimated_state"))
     builder.Connect(controller.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(g1))

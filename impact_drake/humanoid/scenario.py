@@ -16,7 +16,7 @@ from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
 from impact_drake.humanoid.grasp import GraspConfig
 from impact_drake.humanoid.whole_body_qp import AWARE_FORMS
 from impact_drake.scenario import (
-    MAX_DURATION, MIN_PUBLISH_PERIOD, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
+    MAX_DURATION, MIN_PUBLISH_PERIOD, SOLVERS, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
     ValidateDuration, check_period, compose_yaml, describe_value, read_yaml_text)
 
 #: The box's mass bounds (kg): the G1's arms carry a few kg (Unitree gives
@@ -40,12 +40,15 @@ class HumanoidConfig:
     reference_velocity: the palms' reference contact speed along their
       normals (m/s), Sec. 6.2's 0.25;
     approach_start_time: when the palms leave the standing posture (s);
-    detection_force: the wrist-force rule's threshold (N), Sec. 6.2.1's 20.
+    detection_force: the wrist-force rule's threshold (N), Sec. 6.2.1's 20;
+    solver: the QP's, one of SOLVERS (DAQP: the same grab as OSQP to 1e-4 N s
+      in half the tick time, docs/humanoid.md).
     """
     form: str = "lambda"
     reference_velocity: float = APPROACH_SPEED
     approach_start_time: float = 0.2
     detection_force: float = DETECTION_FORCE
+    solver: str = "daqp"
 
 
 @dataclasses.dataclass
@@ -95,6 +98,7 @@ def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario"
         raise ScenarioError(f"{where}: {error}") from None
     checks = [
         ("humanoid.form", c.form, c.form in AWARE_FORMS, f"one of {list(AWARE_FORMS)}"),
+        ("humanoid.solver", c.solver, c.solver in SOLVERS, f"one of {list(SOLVERS)}"),
         ("humanoid.reference_velocity", c.reference_velocity,
          _finite(c.reference_velocity) and c.reference_velocity > 0, "finite and > 0"),
         ("humanoid.approach_start_time", c.approach_start_time,

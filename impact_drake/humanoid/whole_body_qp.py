@@ -1,6 +1,6 @@
 """The humanoid's whole-body impact-aware QP (QP paper eqs. 34 and 39, with
 eq. 5 after detection, Remark 5.1), one program per 200 Hz tick, solved by
-OSQP through MathematicalProgram. No LeafSystem here: the controller
+DAQP (or OSQP) through MathematicalProgram and control/solver.py. No LeafSystem here: the controller
 (whole_body_qp_controller.py) calls `WholeBodyQp.Solve` with its nominal
 plant context set to the measured state.
 
@@ -37,9 +37,10 @@ import dataclasses
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.solvers import MathematicalProgram, OsqpSolver
+from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import Context
 
+from impact_drake.control.solver import QpSolver
 from impact_drake.humanoid.floating_base import capture_region, centroidal_jump_rows
 from impact_drake.humanoid.kinematics import ArmChain
 from impact_drake.humanoid.model import ARM_JOINTS, FLOATING_BODY, SOLE_FRICTION, SoleSpheres
@@ -149,7 +150,7 @@ class WholeBodyQp:
     plant `plant`, control period `dt`."""
 
     def __init__(self, plant: MultibodyPlant, bounds: AwareBounds, dt: float,
-                 form: str = "lambda"):
+                 form: str = "lambda", solver: str = "daqp"):
         if form not in AWARE_FORMS:
             raise ValueError(f"form={form!r} is not one of {AWARE_FORMS}")
         self._plant, self._bounds, self._dt, self._form = plant, bounds, dt, form
@@ -174,7 +175,7 @@ class WholeBodyQp:
         self._slice = {k: slice(a, a + n) for k, a, n in zip(sizes, starts, sizes.values())}
         self._nx = int(starts[-1])
         self._pelvis = plant.GetBodyByName(FLOATING_BODY).body_frame()
-        self._solver = OsqpSolver()
+        self._solver = QpSolver(solver)
 
     @property
     def effort_limits(self) -> np.ndarray:
@@ -277,16 +278,17 @@ class WholeBodyQp:
         c = sum(-2.0 * w * A.T @ b for A, b, w in costs)
         c[S["sigma"]] += SLACK_PRICE
         A, lower, upper = np.vstack(A_rows), np.concatenate(lower), np.concatenate(upper)
-        if any(np.isnan(m).any() for m in (P, c, A, lower, upper)):  # a NaN state: no QP
-            return WholeBodySolution(np.zeros(nv), np.zeros(len(self._actuated_v)),
-                                     np.zeros((8, 3)), {s: np.zeros(3) for s in SIDES},
-                                     {s: 0.0 for s in SIDES}, {}, False)
-        prog = MathematicalProgram()
-        x = prog.NewContinuousVariables(nx, "x")
-        prog.AddQuadraticCost(P, c, x, is_convex=True)
-        prog.AddLinearConstraint(A, lower, upper, x)
-        result = self._solver.Solve(prog)
-        solution = result.GetSolution(x)
+        solution = None
+        if not any(np.isnan(m).any() for m in (P, c, A, lower, upper)):  # else no program
+            prog = MathematicalProgram()  # (Drake aborts on a NaN bound)
+            x = prog.NewContinuousVariables(nx, "x")
+            prog.AddQuadraticCost(P, c, x, is_convex=True)
+            prog.AddLinearConstraint(A, lower, upper, x)
+            solution = self._solver.Solve(prog, np.zeros(nx))
+        if solution is None:  # a failed tick: zeros, never a NaN
+            return WholeBodySolution(np.zeros(nv), np.zeros(len(a)), np.zeros((8, 3)),
+                                     {s: np.zeros(3) for s in SIDES}, {s: 0.0 for s in SIDES},
+                                     {}, False)
         q_ddot, beta = solution[S["qdd"]], solution[S["beta"]]
         tau = (M @ q_ddot + h - JcK @ beta)[a]
         return WholeBodySolution(
@@ -295,7 +297,7 @@ class WholeBodyQp:
                   else np.zeros(3) for side in SIDES},
             sigma={side: dt * solution[S["sigma"]][i] for i, side in enumerate(SIDES)},
             approach_speed={side: -(c0 + g @ q_ddot) for side, (c0, g) in approach.items()},
-            success=result.is_success())
+            success=True)
 
     def _aware_rows(self, context, v, palm_J, com, rows, generators, approach):
         """Eqs. 29, 30, 33 per arm and eqs. 31-32 for both (see the module

@@ -41,10 +41,11 @@ class WholeBodyQpController(LeafSystem):
 
     def __init__(self, nominal: MultibodyPlant, bounds: AwareBounds,
                  reference: ApproachReference, q_initial: np.ndarray, form: str = "lambda",
-                 detection_force: float = DETECTION_FORCE, grasp: GraspConfig = None):
+                 detection_force: float = DETECTION_FORCE, grasp: GraspConfig = None,
+                 solver: str = "daqp"):
         super().__init__()
         self._plant, self._context = nominal, nominal.CreateDefaultContext()
-        self._qp = WholeBodyQp(nominal, bounds, CONTROL_PERIOD, form)
+        self._qp = WholeBodyQp(nominal, bounds, CONTROL_PERIOD, form, solver)
         self._reference, self._detection_force = reference, detection_force
         self._grasp = GraspConfig() if grasp is None else grasp
         self._step_ms = []
