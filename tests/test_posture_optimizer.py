@@ -2,8 +2,11 @@
 (postures.SampleImpactPostures) and the link sphere model (link_spheres.py),
 at Experiment 1's contact point and normal."""
 
+import json
+
 import numpy as np
 import pytest
+from conftest import assert_bad_input, run
 
 from impact_drake.commands.feasible_speed import OptimizedPostureOverlay
 from impact_drake.form_limits import CalcPostureLimits
@@ -193,3 +196,36 @@ def test_the_overlay_sets_initial_q_over_the_scenario_and_its_overrides(tmp_path
     assert scenario.initial_q == pytest.approx(q, abs=1e-6)
     assert scenario.wall.friction == 0.114 and scenario.controller.form == "predicted"
     assert scenario.wall.stiffness == LoadScenario(EXPERIMENT1).wall.stiffness
+
+
+def test_form_without_optimize_posture_is_refused(capsys, tmp_path):
+    code, _, err = run(capsys, "feasible-speed", EXPERIMENT1, "--form", "robust",
+                       "--no-simulation", "--out", tmp_path / "out")
+    assert_bad_input(code, err, "--form robust", "--optimize-posture")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_optimize_posture_writes_its_block_plot_and_overlay(capsys, tmp_path):
+    """The output contract: `optimized_posture` in feasible_speed.json, the
+    profile plot and an overlay whose own impact posture has the optimum's
+    limit within the reported approach error."""
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "feasible-speed", EXPERIMENT1, "--optimize-posture",
+                       "--no-simulation", "--set", "wall.friction=0.279", "--out", out)
+    assert code == 0, err
+    block = json.loads((out / "feasible_speed.json").read_text())["optimized_posture"]
+    assert block["form"] == "predicted" and block["speed"] > block["scenario_speed"]
+    assert block["contact_point_error_m"] < 1e-6 and block["normal_error"] < 1e-6
+    assert block["clearances"]["feasible"]
+    assert (out / "posture_profile.png").stat().st_size > 0
+    overlay = LoadScenario(out / "optimized_posture.yaml")
+    assert overlay.initial_q == pytest.approx(block["overlay"]["initial_q"], abs=1e-6)
+    assert overlay.wall.friction == 0.279
+    code, _, err = run(capsys, "feasible-speed", out / "optimized_posture.yaml",
+                       "--no-simulation", "--out", tmp_path / "again")
+    assert code == 0, err
+    again = json.loads((tmp_path / "again" / "feasible_speed.json").read_text())
+    assert again["posture"]["q"] == pytest.approx(block["overlay"]["impact_q"], abs=1e-6)
+    assert again["limits"]["predicted"]["speed"] == pytest.approx(
+        block["overlay"]["impact_q_limit"], rel=1e-6)
