@@ -13,10 +13,11 @@ bound together.
 The search is gradient-free and multistart: every branch of the self-motion
 found (postures.TraceImpactSelfMotions: the scenario's, and the ones random
 seeds project onto) is traced in TRACE_STEP steps, the form's limit is
-evaluated at every SEARCH_STRIDE-th feasible traced posture (postures.PostureCheck: joint
-margins, wall clearance, self-collision), and the best one is refined by a
-golden-section search along the curve between its two evaluated neighbours. Every
-candidate is an IK solution to postures.IK_TOLERANCE of the tool pose.
+evaluated at every SEARCH_STRIDE-th feasible traced posture
+(postures.PostureCheck: joint margins, wall clearance, self-collision), and
+the best one is refined by a golden-section search along the curve between
+its two evaluated neighbours. Every candidate is an IK solution to
+postures.IK_TOLERANCE of the tool pose.
 
 The tool's rotation about the normal is not searched: the tool's axis is
 joint 7's (the hemispherical tip sits on it), so a roll about the normal is
@@ -147,7 +148,8 @@ def OptimizeImpactPosture(scenario, scene, q_impact: np.ndarray, target: Contact
         speeds = [objective(branch.postures[i]) for i in evaluated]
         profiles.append(PostureProfile(
             b, branch.swivel_deg[evaluated].tolist(),
-            [s if np.isfinite(s) else None for s in speeds], [bool(np.isfinite(s)) for s in speeds]))
+            [s if np.isfinite(s) else None for s in speeds],
+            [bool(np.isfinite(s)) for s in speeds]))
         k = int(np.argmax(speeds))
         if speeds[k] > best[0]:
             best = (speeds[k], b, evaluated[k], branch)

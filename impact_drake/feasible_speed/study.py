@@ -250,7 +250,8 @@ def _optimized_posture_lines(block: dict) -> list[str]:
              f"{c['wall_clearance_m']:.3f} m from the wall (>= "
              f"{c['required']['wall_clearance_m']}), {' / '.join(c['self_pair'])} "
              f"{c['self_clearance_m']:.3f} m apart (>= {c['required']['self_clearance_m']})"]
-    for name, key in (("closed loop", "simulated_safe_speed"), ("reference", "reference_safe_speed")):
+    for name, key in (("closed loop", "simulated_safe_speed"),
+                      ("reference", "reference_safe_speed")):
         oracle = block.get(key)
         if oracle:
             binding = oracle.get("binding")
