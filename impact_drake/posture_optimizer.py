@@ -31,8 +31,8 @@ import numpy as np
 
 from impact_drake.form_limits import CalcFeasibleSpeedLimits
 from impact_drake.postures import (
-    BRANCH_SEEDS, ContactTarget, ImpactPosture, ImpactPostureSolver, ImpactTarget, PostureCheck, PostureError,
-    TraceImpactSelfMotions, TraceSelfMotion)
+    BRANCH_SEEDS, ContactTarget, ImpactPosture, ImpactPostureSolver, ImpactTarget,
+    PostureCheck, PostureError, TraceImpactSelfMotions, TraceSelfMotion)
 from impact_drake.robot import joint_velocity_limits
 from impact_drake.scenario import ResolvePolyhedronParameters
 from impact_drake.verdict import impact_bounds
