@@ -73,7 +73,8 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
         ax.set_xticks(np.arange(len(rates)), [f"{r} Hz" for r in rates])
     ax.set(ylabel="normal impulse over 18 ms [N s]",
            title="Fig. 11: the impulse as sampled (range over sampling phases)")
-    legend_beside(ax)
+    if ax.get_legend_handles_labels()[0]:  # no impact: nothing to label
+        legend_beside(ax)
     paths.append(save_figure(fig, directory / "fig11_impulse_sampling.png"))
 
     fig, axes = plt.subplots(2, 2, figsize=(9, 7))
@@ -94,7 +95,8 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
         axes[1, column].text(0.02, -0.35, inside_outside_text(
             vertices, impulse, normal, palm["polyhedron_verdict"]["inside"]),
             transform=axes[1, column].transAxes, fontsize=7, va="top")
-    legend_beside(axes[0, 1])
+    if axes[0, 1].get_legend_handles_labels()[0]:
+        legend_beside(axes[0, 1])
     paths.append(save_figure(fig, directory / "fig12_impulse_polyhedra.png"))
 
     touched = [p["impact_time"] for p in summary["contacts"] if p.get("verdict") is not None]
