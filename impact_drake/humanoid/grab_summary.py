@@ -60,89 +60,10 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
     summary = {"contacts": []}
     q_index, v_index = ActuatedIndices(nominal)
     for side in SIDES:
-        contact = {"name": f"{side} palm", "contact": False}
-        summary["contacts"].append(contact)
         force_log = logs[f"{side}_force"]
-        force, t_force = force_log.data(), force_log.sample_times()
-        interval = first_impact_interval(t_force, force, threshold=0.0)
-        if interval is None:
-            continue
-        transient = impact_transient(t_force, force, interval)
-        iota = transient.impulse_W
-        window_iota = impact_window_impulse(t_force, force, interval, IMPULSE_WINDOW)
-        magnitude = np.linalg.norm(force, axis=0)
-        first = int(np.searchsorted(t_force, interval.start))
-        before = int(np.searchsorted(times, t_force[first])) - 1
-        nominal.SetPositionsAndVelocities(context, g1_state[:, before])
-        chain = ArmChain(nominal, side)
-        n = chain.PalmNormalWorld(context)
-        J = chain.PalmJacobianWorld(context)
-        v_minus = J @ nominal.GetVelocities(context)
-        p = chain.palm_frame.CalcPoseInWorld(context).translation()
-        crb = chain.CompositeRigidBody(context)
-        W_chain = inverse_inertia_crb(crb.mass, crb.com_W, crb.inertia_com_W, p)
-        whole = nominal.CalcSpatialInertia(
-            context, nominal.world_frame(),
-            nominal.GetBodyIndices(nominal.GetModelInstanceByName(MODEL_NAME)))
-        W_whole = inverse_inertia_crb(whole.get_mass(), whole.get_com(), whole.Shift(
-            whole.get_com()).CalcRotationalInertia().CopyToFullMatrix3(), p)
-        W_gm = inverse_inertia_gm(nominal.CalcMassMatrix(context), J)
-        if n @ v_minus >= 0.0:  # touched while not approaching: no impact to judge
-            contact.update({"contact": True, "impact_time": float(t_force[first]),
-                            "approach_speed_at_impact": -float(n @ v_minus), "verdict": None})
-            continue
-        poly = ImpulsePolyhedron.build(W_chain, n, v_minus, bounds.palm_friction,
-                                       bounds.restitution)
-        J_chain = (chain.palm_frame.CalcPoseInWorld(context).rotation().matrix()
-                   @ chain.BodyJacobian(context)[:3])
-        torque_map = impulse_to_torque(J_chain, bounds.peak_factor, bounds.impact_duration)[9:]
-        arm_actuators = [int(np.flatnonzero(v_index == v)[0])
-                         for v in chain.velocity_indices[3:]]
-        speed = -float(n @ v_minus)
-        compression = _compression_end(nominal, context, chain, n, g1_state, times, before)
-        in_compression = (t_force >= t_force[max(first - 1, 0)]) & (t_force <= compression)
-        iota_compression = float(n @ np.trapezoid(force[:, in_compression],
-                                                  t_force[in_compression], axis=1))
-        arm_bounds = bounds.impulsive_torque[arm_actuators]
-        arm_limits = bounds.joint_velocity[arm_actuators]
-        post = (times >= t_force[first]) & (times <= t_force[first] + IMPULSE_WINDOW
-                                             + POST_IMPACT_WINDOW)
-        post_velocity = np.abs(g1_state[nominal.num_positions() + v_index[arm_actuators]][
-            :, post]).max(axis=1)
-        torque, window_torque = torque_map @ iota, torque_map @ window_iota
-        contact.update({
-            "contact": True, "impact_time": float(t_force[first]),
-            "detection_time": float(t_force[np.argmax(magnitude >= detection_force)])
-            if magnitude.max() >= detection_force else None,
-            "approach_speed_at_impact": speed,
-            "approach_speed_mean": float(tracks.approach_speed[side][
-                (times >= t_force[first] - APPROACH_MEAN_TIME) & (times < t_force[first])].mean()),
-            "peak_contact_force": float(magnitude.max()),
-            "impulse_W": iota.tolist(), "normal_impulse": float(n @ iota),
-            "impact_duration": transient.duration,
-            "polyhedron": {"normal": n.tolist(), "tangents": poly.tangents.tolist(),
-                           "vertices": poly.vertices.tolist()},
-            "measured_mass": float(n @ iota) / speed,
-            "impact_window_impulse_W": window_iota.tolist(),
-            "impact_window_duration": IMPULSE_WINDOW,
-            "window_measured_mass": float(n @ window_iota) / speed,
-            "window_normal_impulse_by_rate": _impulse_by_rate(t_force, n @ force,
-                                                              interval.start),
-            "compression_time": float(compression - t_force[first]),
-            "compression_mass": iota_compression / speed,
-            "effective_mass": {"chain_crb": 1.0 / float(n @ W_chain @ n),
-                               "whole_crb": 1.0 / float(n @ W_whole @ n),
-                               "gm": 1.0 / float(n @ W_gm @ n)},
-            "measured_impulsive_torque": torque.tolist(),
-            "impulsive_torque_bounds": arm_bounds.tolist(),
-            "max_abs_post_impact_joint_velocity": post_velocity.tolist(),
-            "joint_velocity_limits": arm_limits.tolist(),
-            "verdict": JudgeBounds(torque, arm_bounds, post_velocity, arm_limits).to_json(),
-            "polyhedron_verdict": JudgePolyhedron(poly, iota, tol=1e-6).to_json(),
-            "window_verdict": JudgeBounds(window_torque, arm_bounds, post_velocity,
-                                          arm_limits).to_json(),
-            "window_polyhedron_verdict": JudgePolyhedron(poly, window_iota, tol=1e-6).to_json(),
-        })
+        summary["contacts"].append({"name": f"{side} palm", "contact": False, **_PalmImpact(
+            nominal, context, side, force_log.sample_times(), force_log.data(), g1_state,
+            times, tracks, bounds, detection_force)})
     touched = [c for c in summary["contacts"] if c["contact"]]
     summary["impact_time_difference"] = (abs(touched[0]["impact_time"] - touched[1][
         "impact_time"]) if len(touched) == 2 else None)
@@ -161,6 +82,108 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
                for x in logs["state"].data().T[[0, -1]]]
     summary["box_height_change"] = float(heights[1] - heights[0])
     return summary
+
+
+@dataclasses.dataclass(frozen=True)
+class _ImpactModel:
+    """The controller model's impact figures of one palm at the last state
+    before contact: its normal n, pre-impact velocity, the inverse inertias
+    W (chain CRB, eq. 24; whole robot CRB; generalized momentum, jump paper
+    eq. 22), eq. 30's map from impulse to the arm's impulsive torques and
+    the arm's actuator indices."""
+    normal: np.ndarray
+    v_minus: np.ndarray
+    W: dict
+    torque_map: np.ndarray
+    arm_actuators: list
+
+
+def _CalcImpactModel(nominal, context, chain, bounds) -> _ImpactModel:
+    n = chain.PalmNormalWorld(context)
+    J = chain.PalmJacobianWorld(context)
+    p = chain.palm_frame.CalcPoseInWorld(context).translation()
+    crb = chain.CompositeRigidBody(context)
+    whole = nominal.CalcSpatialInertia(
+        context, nominal.world_frame(),
+        nominal.GetBodyIndices(nominal.GetModelInstanceByName(MODEL_NAME)))
+    W = {"chain_crb": inverse_inertia_crb(crb.mass, crb.com_W, crb.inertia_com_W, p),
+         "whole_crb": inverse_inertia_crb(whole.get_mass(), whole.get_com(), whole.Shift(
+             whole.get_com()).CalcRotationalInertia().CopyToFullMatrix3(), p),
+         "gm": inverse_inertia_gm(nominal.CalcMassMatrix(context), J)}
+    J_chain = (chain.palm_frame.CalcPoseInWorld(context).rotation().matrix()
+               @ chain.BodyJacobian(context)[:3])
+    _, v_index = ActuatedIndices(nominal)
+    return _ImpactModel(
+        normal=n, v_minus=J @ nominal.GetVelocities(context), W=W,
+        torque_map=impulse_to_torque(J_chain, bounds.peak_factor, bounds.impact_duration)[9:],
+        arm_actuators=[int(np.flatnonzero(v_index == v)[0])
+                       for v in chain.velocity_indices[3:]])
+
+
+def _PalmImpact(nominal, context, side, t_force, force, g1_state, times, tracks, bounds,
+                detection_force) -> dict:
+    """`side`'s contact entry after its name (see SummarizeGrab), {} without
+    a contact; the impact only when the palm was approaching."""
+    interval = first_impact_interval(t_force, force, threshold=0.0)
+    if interval is None:
+        return {}
+    first = int(np.searchsorted(t_force, interval.start))
+    before = int(np.searchsorted(times, t_force[first])) - 1
+    nominal.SetPositionsAndVelocities(context, g1_state[:, before])
+    chain = ArmChain(nominal, side)
+    model = _CalcImpactModel(nominal, context, chain, bounds)
+    n, speed = model.normal, -float(model.normal @ model.v_minus)
+    if speed <= 0.0:  # touched while not approaching: no impact to judge
+        return {"contact": True, "impact_time": float(t_force[first]),
+                "approach_speed_at_impact": speed, "verdict": None}
+    transient = impact_transient(t_force, force, interval)
+    iota = transient.impulse_W
+    window_iota = impact_window_impulse(t_force, force, interval, IMPULSE_WINDOW)
+    magnitude = np.linalg.norm(force, axis=0)
+    poly = ImpulsePolyhedron.build(model.W["chain_crb"], n, model.v_minus,
+                                   bounds.palm_friction, bounds.restitution)
+    compression = _compression_end(nominal, context, chain, n, g1_state, times, before)
+    in_compression = (t_force >= t_force[max(first - 1, 0)]) & (t_force <= compression)
+    iota_compression = float(n @ np.trapezoid(force[:, in_compression],
+                                              t_force[in_compression], axis=1))
+    arm_bounds = bounds.impulsive_torque[model.arm_actuators]
+    arm_limits = bounds.joint_velocity[model.arm_actuators]
+    _, v_index = ActuatedIndices(nominal)
+    post = (times >= t_force[first]) & (times <= t_force[first] + IMPULSE_WINDOW
+                                         + POST_IMPACT_WINDOW)
+    post_velocity = np.abs(g1_state[nominal.num_positions() + v_index[model.arm_actuators]][
+        :, post]).max(axis=1)
+    torque, window_torque = model.torque_map @ iota, model.torque_map @ window_iota
+    return {
+        "contact": True, "impact_time": float(t_force[first]),
+        "detection_time": float(t_force[np.argmax(magnitude >= detection_force)])
+        if magnitude.max() >= detection_force else None,
+        "approach_speed_at_impact": speed,
+        "approach_speed_mean": float(tracks.approach_speed[side][
+            (times >= t_force[first] - APPROACH_MEAN_TIME) & (times < t_force[first])].mean()),
+        "peak_contact_force": float(magnitude.max()),
+        "impulse_W": iota.tolist(), "normal_impulse": float(n @ iota),
+        "impact_duration": transient.duration,
+        "polyhedron": {"normal": n.tolist(), "tangents": poly.tangents.tolist(),
+                       "vertices": poly.vertices.tolist()},
+        "measured_mass": float(n @ iota) / speed,
+        "impact_window_impulse_W": window_iota.tolist(),
+        "impact_window_duration": IMPULSE_WINDOW,
+        "window_measured_mass": float(n @ window_iota) / speed,
+        "window_normal_impulse_by_rate": _impulse_by_rate(t_force, n @ force, interval.start),
+        "compression_time": float(compression - t_force[first]),
+        "compression_mass": iota_compression / speed,
+        "effective_mass": {key: 1.0 / float(n @ W @ n) for key, W in model.W.items()},
+        "measured_impulsive_torque": torque.tolist(),
+        "impulsive_torque_bounds": arm_bounds.tolist(),
+        "max_abs_post_impact_joint_velocity": post_velocity.tolist(),
+        "joint_velocity_limits": arm_limits.tolist(),
+        "verdict": JudgeBounds(torque, arm_bounds, post_velocity, arm_limits).to_json(),
+        "polyhedron_verdict": JudgePolyhedron(poly, iota, tol=1e-6).to_json(),
+        "window_verdict": JudgeBounds(window_torque, arm_bounds, post_velocity,
+                                      arm_limits).to_json(),
+        "window_polyhedron_verdict": JudgePolyhedron(poly, window_iota, tol=1e-6).to_json(),
+    }
 
 
 def contact_of(summary: dict, side: str) -> dict:

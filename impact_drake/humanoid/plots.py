@@ -35,10 +35,18 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
     and `tracks`: the run's SummarizeGrab and CalcGrabTracks."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    paths = []
+    return [save_figure(draw(built, root_context, summary, tracks), directory / name)
+            for draw, name in ((_Fig13, "fig13_palm_velocities.png"),
+                               (_Fig11, "fig11_impulse_sampling.png"),
+                               (_Fig12, "fig12_impulse_polyhedra.png"),
+                               (_Balance, "balance.png"))]
+
+
+def _Fig13(built, root_context, summary, tracks):
+    """Fig. 13: each palm's approach speed against the reference, the aware
+    phase shaded."""
     qp = built.loggers["qp"].FindLog(root_context)
     times = tracks.times
-
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
     for ax, side in zip(axes, SIDES):
         approach = qp.data()[LOG_FIELDS.index(f"approach_{side}")]
@@ -57,8 +65,12 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
         ax.set(title=f"Fig. 13: {side} palm", xlabel="time [s]",
                ylabel="approach speed $-n^\\top v$ [m/s]")
     legend_beside(axes[1])
-    paths.append(save_figure(fig, directory / "fig13_palm_velocities.png"))
+    return fig
 
+
+def _Fig11(built, root_context, summary, tracks):
+    """Fig. 11: the 18 ms normal impulse as 1000, 500 and 200 Hz sampling
+    would sum it (range over the sampling phases)."""
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for offset, side in ((-0.1, "left"), (0.1, "right")):
         palm = contact_of(summary, side)
@@ -75,8 +87,12 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
            title="Fig. 11: the impulse as sampled (range over sampling phases)")
     if ax.get_legend_handles_labels()[0]:  # no impact: nothing to label
         legend_beside(ax)
-    paths.append(save_figure(fig, directory / "fig11_impulse_sampling.png"))
+    return fig
 
+
+def _Fig12(built, root_context, summary, tracks):
+    """Fig. 12: each palm's chain-CRB polyhedron, projected, with the
+    measured impulses."""
     fig, axes = plt.subplots(2, 2, figsize=(9, 7))
     for column, side in enumerate(SIDES):
         palm = contact_of(summary, side)
@@ -97,8 +113,13 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
             transform=axes[1, column].transAxes, fontsize=7, va="top")
     if axes[0, 1].get_legend_handles_labels()[0]:
         legend_beside(axes[0, 1])
-    paths.append(save_figure(fig, directory / "fig12_impulse_polyhedra.png"))
+    return fig
 
+
+def _Balance(built, root_context, summary, tracks):
+    """The COM velocity against the capture region before and after the
+    impacts, the capture point in the feet, the pelvis tilt."""
+    times = tracks.times
     touched = [p["impact_time"] for p in summary["contacts"] if p.get("verdict") is not None]
     # Without an impact, both points are the last sample.
     first = min(touched) if touched else times[-1]
@@ -122,5 +143,4 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
     axes[1].legend(fontsize=7)
     axes[2].plot(times, tracks.pelvis_tilt_deg)
     axes[2].set(xlabel="time [s]", ylabel="pelvis tilt [deg]", title="pelvis tilt")
-    paths.append(save_figure(fig, directory / "balance.png"))
-    return paths
+    return fig
