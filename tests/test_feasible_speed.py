@@ -325,6 +325,75 @@ def test_cli_model_limits_only(tmp_path):
     assert study["simulated_safe_speed"] is None
 
 
+#: A synthetic calibrated set at Experiment 1 (not a fit: boxes of the shape
+#: `calibrate` measures there, docs/calibration.md), along n, t, l; N s and kg.
+SYNTHETIC_SET = """
+base: {base}
+controller:
+  form: calibrated
+  calibrated_set:
+    normal_W: [-1.0, 0.0, 0.0]
+    tangent_W: [0.0, 0.0, -1.0]
+    offset_impulse: [[0.12, 0.47], [-0.03, 0.07], [-0.006, 0.006]]
+    impulse_per_speed: [[12.6, 15.4], [1.6, 2.0], [0.0, 0.004]]
+    max_speed: {max_speed}
+    q_contact: [0.0, 0.098, 0.0, -1.806, 0.0, 3.474, 0.785]
+    plant_drive_model: fr3_reflected_inertia
+    speeds: [0.015, 0.022, 0.03]
+    impulses_W: [[-0.54, 0.0, -0.06], [-0.63, 0.0, -0.07], [-0.74, 0.0, -0.08]]
+"""
+
+
+@pytest.mark.parametrize("max_speed", [0.046, 0.01])
+def test_cli_model_limits_show_the_calibrated_form_of_a_scenario_with_a_set(tmp_path,
+                                                                           max_speed):
+    """A scenario holding a (synthetic) calibrated set: feasible_speed.json's
+    limits and the table have a calibrated row, binding a joint's torque or,
+    below it, the set's max_speed; the efficiency rows against an oracle
+    include it, and a calibrated limit above the oracle's safe speed warns."""
+    from impact_drake.feasible_speed.study import (
+        FormatFeasibleSpeedTable, StudyWarnings, form_efficiencies)
+    from impact_drake.paths import DIAGRAMS_DIR
+    scenario = tmp_path / "calibrated.yaml"
+    scenario.write_text(SYNTHETIC_SET.format(base=DIAGRAMS_DIR / "experiment1.yaml",
+                                             max_speed=max_speed))
+    result = _cli("feasible-speed", str(scenario), "--no-simulation", "--out",
+                  str(tmp_path / "fs"))
+    assert result.returncode == 0, result.stderr
+    study = json.loads((tmp_path / "fs" / "feasible_speed.json").read_text())
+    limit = study["limits"]["calibrated"]
+    row = next(line for line in result.stdout.splitlines() if line.startswith("| calibrated |"))
+    if max_speed == 0.01:
+        assert limit == {"speed": 0.01, "binding": {"joint": None,
+                                                   "quantity": "calibration_max_speed"}}
+        assert row.startswith("| calibrated | 0.0100 | calibration_max_speed | - | - |")
+    else:
+        assert 0.0 < limit["speed"] < max_speed
+        assert limit["binding"]["quantity"] == "impulsive_torque"
+        assert row.startswith(f"| calibrated | {limit['speed']:.4f} | joint "
+                              f"{limit['binding']['joint']} impulsive_torque | - | - |")
+    safe = 0.9 * limit["speed"]
+    study["simulated_safe_speed"] = {"speed": safe, "contact_velocity": safe, "binding": None,
+                                     "tolerance": 0.02, "impacts_simulated": 9}
+    study["efficiency"] = form_efficiencies(study, safe)
+    assert study["efficiency"]["calibrated"] == {"efficiency": pytest.approx(1 / 0.9),
+                                                 "safe": False}
+    assert "| calibrated | " + f"{limit['speed']:.4f} | " in FormatFeasibleSpeedTable(study)
+    assert f"| {1 / 0.9:.2f} | False | - | - |" in next(
+        line for line in FormatFeasibleSpeedTable(study).splitlines()
+        if line.startswith("| calibrated |"))
+    assert any(w.startswith("calibrated: its model limit") for w in StudyWarnings(study))
+
+
+def test_a_scenario_without_a_set_has_no_calibrated_row(tmp_path):
+    result = _cli("feasible-speed", "diagrams/experiment1_predicted.yaml", "--no-simulation",
+                  "--out", str(tmp_path / "fs"))
+    assert result.returncode == 0, result.stderr
+    assert "| predicted |" in result.stdout and "calibrated" not in result.stdout
+    study = json.loads((tmp_path / "fs" / "feasible_speed.json").read_text())
+    assert "calibrated" not in study["limits"]
+
+
 @pytest.mark.parametrize("flags", [["--postures", "0"], ["--postures", "100000"],
                                    ["--jobs", "0"], ["--set", "controller.form=fast"]])
 def test_cli_refuses_bad_input(tmp_path, flags):

@@ -11,11 +11,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from impact_drake.figures import legend_beside, save_figure  # noqa: E402
-from impact_drake.form_limits import FORMS  # noqa: E402
 from impact_drake.feasible_speed.study import study_posture_table  # noqa: E402
 
 _STYLES = {"frictionless_normal": ("tab:gray", "^"), "robust": ("tab:blue", "o"),
-           "lambda": ("tab:orange", "s"), "predicted": ("tab:green", "D")}
+           "lambda": ("tab:orange", "s"), "predicted": ("tab:green", "D"),
+           "calibrated": ("tab:purple", "v")}
 
 
 def PlotFeasibleSpeeds(study: dict, path: str | Path) -> Path:
@@ -25,7 +25,8 @@ def PlotFeasibleSpeeds(study: dict, path: str | Path) -> Path:
     rows = study_posture_table(study)
     x = range(1, len(rows) + 1)
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for form in FORMS:
+    # The forms of the study's rows (the calibrated one with a set).
+    for form in (f for f in _STYLES if rows and f in rows[0]):
         color, marker = _STYLES[form]
         ax.plot(x, [r[form] for r in rows], marker=marker, linestyle="none", color=color,
                 label=form)

@@ -24,13 +24,22 @@ from impact_drake.scenario import ImpactAwareQpConfig
 #: The seed of --postures' posture set.
 POSTURE_SEED = 0
 
+#: The form a scenario with a `controller.calibrated_set` adds to FORMS.
+CALIBRATED = "calibrated"
 
-def _efficiency(limits: dict, safe_speed: float | None) -> dict:
+
+def study_forms(limits: dict) -> tuple[str, ...]:
+    """The forms of a study, in table order: form_limits.FORMS, then the
+    calibrated form when its `limits` hold one (a scenario with a set)."""
+    return FORMS + ((CALIBRATED,) if CALIBRATED in limits else ())
+
+
+def form_efficiencies(limits: dict, safe_speed: float | None) -> dict:
     """Each form's speed / the simulated safe contact speed, and whether it is
     safe (its speed at or below the highest contact speed the simulation
     held)."""
     out = {}
-    for form in FORMS:
+    for form in study_forms(limits["limits"]):
         speed = limits["limits"][form]["speed"]
         out[form] = {"efficiency": None if safe_speed is None or speed is None
                      else speed / safe_speed,
@@ -141,7 +150,7 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
                                            progress=progress, oracle=oracle)
             for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
                 entry[key] = result.to_json()
-                entry[efficiency_key] = _efficiency(entry, result.contact_speed)
+                entry[efficiency_key] = form_efficiencies(entry, result.contact_speed)
     first = per_posture[0]
     study = {
         "scenario": scenario_path, "overrides": list(overrides),
@@ -165,7 +174,7 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
             "count": len(postures), "seed": POSTURE_SEED, "sampling": "self_motion",
             "q_std_rad": spread.tolist(), "per_posture": per_posture,
             "stats": {**{form: _stats(p["limits"][form]["speed"] for p in per_posture)
-                         for form in FORMS},
+                         for form in study_forms(first["limits"])},
                       **{key: _stats(p[key]["speed"] for p in per_posture if p.get(key))
                          for key in ("simulated_safe_speed", "reference_safe_speed")}}}
     study["wall_time"] = time.perf_counter() - start
@@ -184,14 +193,13 @@ def FormatFeasibleSpeedTable(study: dict) -> str:
                          if v is not None), "",
              "| form | speed, m/s | binding | efficiency | safe | reference efficiency | "
              "reference safe |", "|---|---|---|---|---|---|---|"]
-    for form in FORMS:
+    forms = study_forms(study["limits"])
+    for form in forms:
         limit = study["limits"][form]
-        binding = limit["binding"]
         eff = (study["efficiency"] or {}).get(form, {})
         ref = (study.get("reference_efficiency") or {}).get(form, {})
-        lines.append(f"| {form} | {limit['speed']:.4f} | "
-                     + (f"joint {binding['joint']} {binding['quantity']}" if binding else "-")
-                     + f" | {_fmt(eff.get('efficiency'), '.2f')} | {_fmt(eff.get('safe'))} | "
+        lines.append(f"| {form} | {limit['speed']:.4f} | {_binding(limit['binding'])}"
+                     f" | {_fmt(eff.get('efficiency'), '.2f')} | {_fmt(eff.get('safe'))} | "
                      f"{_fmt(ref.get('efficiency'), '.2f')} | {_fmt(ref.get('safe'))} |")
     for name, oracle in (("simulated safe speed (closed loop)", safe),
                          ("reference safe speed (baseline)", reference)):
@@ -225,7 +233,7 @@ def FormatFeasibleSpeedTable(study: dict) -> str:
         lines += ["", f"Over {study['postures']['count']} postures (seed "
                   f"{study['postures']['seed']}):", "",
                   "| form | min | median | max |", "|---|---|---|---|"]
-        for key in (*FORMS, "simulated_safe_speed", "reference_safe_speed"):
+        for key in (*forms, "simulated_safe_speed", "reference_safe_speed"):
             s = stats[key]
             lines.append(f"| {key} | {_fmt(s['min'], '.4f')} | {_fmt(s['median'], '.4f')} | "
                          f"{_fmt(s['max'], '.4f')} |")
@@ -262,6 +270,15 @@ def _optimized_posture_lines(block: dict) -> list[str]:
     return lines
 
 
+def _binding(binding: dict | None) -> str:
+    """A limit's binding row: `joint J quantity`, the quantity alone where no
+    joint binds (the calibrated set's max_speed), `-` for none."""
+    if binding is None:
+        return "-"
+    return (binding["quantity"] if binding["joint"] is None
+            else f"joint {binding['joint']} {binding['quantity']}")
+
+
 def _fmt(value, spec: str = "") -> str:
     return "-" if value is None else format(value, spec)
 
@@ -269,7 +286,7 @@ def _fmt(value, spec: str = "") -> str:
 def study_posture_table(study: dict) -> list[dict]:
     """Per posture: each form's speed and the simulated safe speed, sorted by
     the simulated safe speed (then the robust speed)."""
-    rows = [{**{form: p["limits"][form]["speed"] for form in FORMS},
+    rows = [{**{form: p["limits"][form]["speed"] for form in study_forms(p["limits"])},
              "simulated_safe_speed": (p.get("simulated_safe_speed") or {}).get("speed")}
             for p in study["postures"]["per_posture"]]
     return sorted(rows, key=lambda r: (r["simulated_safe_speed"] or 0.0, r["robust"]))
