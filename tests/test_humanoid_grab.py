@@ -74,5 +74,6 @@ def test_the_figures_are_written(grab, tmp_path):
     built, context, summary, tracks = grab
     paths = WriteGrabPlots(built, context, summary, tracks, tmp_path)
     assert [p.name for p in paths] == ["fig13_palm_velocities.png", "fig11_impulse_sampling.png",
-                                       "fig12_impulse_polyhedra.png", "balance.png"]
+                                       "fig12_impulse_polyhedra.png", "balance.png",
+                                       "fig10_snapshots.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)

@@ -5,6 +5,7 @@ from impact_drake.humanoid.scenario import (
     HumanoidScenarioWarnings, LoadHumanoidScenario, ValidateHumanoidScenario)
 from impact_drake.kinds import ScenarioKind, SimulationRun
 from impact_drake.scenario import ApplyOverrides, ScenarioFiles
+from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
 
 
 def _override(scenario, overrides):
@@ -17,7 +18,7 @@ def _inputs(path, scenario):
 
 
 def _make_diagram(scenario):
-    from impact_drake.humanoid.diagram import MakeGrabDiagram
+    from impact_drake.humanoid.diagram import MakeGrabDiagram  # deferred: as in _simulate
     return MakeGrabDiagram(scenario).diagram
 
 
@@ -29,6 +30,7 @@ def _check(scenario):
 
 
 def _simulate(scenario, meshcat, duration, record, warnings):
+    # deferred: the Diagram's systems and matplotlib, which the registry's readers do not need
     from impact_drake.humanoid.plots import WriteGrabPlots
     from impact_drake.humanoid.simulation import RunHumanoidSimulation, SummarizeHumanoid
     result = RunHumanoidSimulation(scenario, meshcat=meshcat, duration=duration, record=record)
@@ -44,7 +46,6 @@ def _simulate(scenario, meshcat, duration, record, warnings):
 def ConsoleLines(summary: dict) -> list:
     """The run's figures, then a `verdict:` line per palm (its contact speed,
     safe or not with the tightest bound, the impulse against its polyhedron)."""
-    from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
     difference = summary["impact_time_difference"]
     lines = [f"real-time factor {summary['real_time_factor']:.2f}; {summary['form']} form; "
              "impact time difference "

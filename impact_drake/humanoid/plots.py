@@ -1,4 +1,5 @@
-"""PNG plots of one humanoid grab, named after the QP paper's figures: Fig. 11
+"""PNG plots of one humanoid grab, named after the QP paper's figures: Fig. 10
+(snapshots, snapshots.py), Fig. 11
 (the 18 ms impulse as a 1000, 500 or 200 Hz controller would sum it), Fig. 12
 (each palm's chain-CRB impulse polyhedron with the measured impulse), Fig. 13
 (palm approach speeds against the reference, the aware phase shaded), and the
@@ -18,6 +19,7 @@ from scipy.spatial import ConvexHull  # noqa: E402
 from impact_drake.figures import (  # noqa: E402
     draw_impulse_projection, inside_outside_text, legend_beside, save_figure, tangent_axes)
 from impact_drake.humanoid.grab_summary import contact_of  # noqa: E402
+from impact_drake.humanoid.snapshots import DrawSnapshots  # noqa: E402
 from impact_drake.humanoid.whole_body_qp import SIDES  # noqa: E402
 from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS  # noqa: E402
 
@@ -39,7 +41,12 @@ def WriteGrabPlots(built, root_context, summary: dict, tracks, directory) -> lis
             for draw, name in ((_Fig13, "fig13_palm_velocities.png"),
                                (_Fig11, "fig11_impulse_sampling.png"),
                                (_Fig12, "fig12_impulse_polyhedra.png"),
-                               (_Balance, "balance.png"))]
+                               (_Balance, "balance.png"),
+                               (_Fig10, "fig10_snapshots.png"))]
+
+
+def _Fig10(built, root_context, summary, tracks):
+    return DrawSnapshots(built, root_context, summary)
 
 
 def _Fig13(built, root_context, summary, tracks):
