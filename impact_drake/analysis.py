@@ -7,6 +7,10 @@ same functions serve the simulation summary, the sweep and the tests.
 import dataclasses
 
 import numpy as np
+from pydrake.multibody.tree import RotationalInertia, SpatialInertia
+
+from impact_drake.impact.metrics import condition_number
+from impact_drake.impact_point import CalcInverseInertia
 
 CONTACT_FORCE_THRESHOLD = 1.0
 """Newtons: a sample with ||f|| above this is in contact (filters the
@@ -156,7 +160,6 @@ def measured_velocity_jump(times: np.ndarray, velocities: np.ndarray, detection_
 def CalcMassMatrixConditionNumbers(impact_model, postures: dict) -> dict:
     """cond_2(M(q)) (the jump paper's eq. 9 figure) of `impact_model`'s plant
     (a robot.RobotImpactModel) at each posture {name: q}."""
-    from impact_drake.impact.metrics import condition_number
     return {name: condition_number(impact_model.Calc(np.asarray(q, float),
                                                      np.zeros(len(q))).M)
             for name, q in postures.items()}
@@ -183,7 +186,6 @@ def scaled_central_moments(body, scale: float):
     I_zz, mass and COM kept. ValueError when the result is not physically
     valid (the triangle inequality of the principal moments: for Panda link 1,
     0.70337 s + 0.009117 >= 0.70661 s needs s <= 2.8)."""
-    from pydrake.multibody.tree import RotationalInertia, SpatialInertia
     M_BBo_B = body.default_spatial_inertia()
     p_BoBcm_B = M_BBo_B.get_com()
     I_BBcm_B = M_BBo_B.Shift(p_BoBcm_B).CalcRotationalInertia()
@@ -203,7 +205,6 @@ def CalcCrbInertiaSensitivity(impact_model, body_name: str, q, normal_W,
     arm they cannot be identified (joint 1 turns it about z only), yet the
     composite rigid body includes them. Evaluated in a fresh context of the
     model's plant, so the model itself keeps its published values."""
-    from impact_drake.impact_point import CalcInverseInertia
     plant = impact_model.plant
     body = plant.GetBodyByName(body_name)
     context = plant.CreateDefaultContext()

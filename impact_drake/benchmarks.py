@@ -11,8 +11,11 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer
+from pydrake.systems.primitives import (
+    ConstantVectorSource, Demultiplexer, MatrixGain, Multiplexer)
 
+from impact_drake.batch import MakeJobDiagram
+from impact_drake.dual_arm.scene import MakeDualArmScene
 from impact_drake.impact.impulses import (
     check_restitution, normal_impulse, normal_impulse_unchecked)
 from impact_drake.impact.inverse_inertia import as_vector, inverse_inertia_crb
@@ -22,6 +25,8 @@ from impact_drake.impact.predictions import (
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import ImpactPointKinematics, RobotImpactModel
 from impact_drake.scene import MakeScene
+from impact_drake.sweep import LoadBenchmark, MakeImpactJobs
+from impact_drake.sweep.measure import JobScenario, MeasureImpact, SimulateImpact
 
 
 def median_us(function: Callable[[], object], repeats: int) -> float:
@@ -145,9 +150,6 @@ def DualArmPlantOnlyRealTimeFactor(scenario, duration: float) -> float:
     plant (MakeDualArmScene: both arms and the free box), each arm's joint PD
     holding initial_q and the gravity feed-forward on the two-arm controller
     model, wired as the closed loop wires it (dual_arm/diagram.py)."""
-    from pydrake.systems.primitives import MatrixGain, Multiplexer
-
-    from impact_drake.dual_arm.scene import MakeDualArmScene
     builder = DiagramBuilder()
     scene = MakeDualArmScene(scenario, builder)
     plant, robots = scene.plant, [arm.robot for arm in scene.arms]
@@ -182,9 +184,6 @@ def SweepFigures(benchmark_path, impacts: int = SWEEP_SAMPLE_IMPACTS) -> dict:
     sample; `cpu_to_plant_only_ratio` is the median of the impacts' own
     ratios. The Diagram's one build (and numba's cache load) happens in an
     untimed warm-up impact, and is reported as `diagram_build_cpu_s`."""
-    from impact_drake.batch import MakeJobDiagram
-    from impact_drake.sweep import LoadBenchmark, MakeImpactJobs
-    from impact_drake.sweep.measure import JobScenario, MeasureImpact, SimulateImpact
     jobs = MakeImpactJobs(LoadBenchmark(benchmark_path))
     sample = [jobs[int(i)] for i in np.unique(np.linspace(0, len(jobs) - 1, impacts).round())]
     first = sample[0]

@@ -48,6 +48,7 @@ def draw_impulse_projection(ax, vertices, impulse, tangent, normal, label):
     convex hull of its projected vertices (a linear image of a polytope) and
     the measured impulse. A point inside a projection can be outside the 3-D
     set; the figure says which (write_inside_outside)."""
+    # deferred: scipy.spatial (0.6 s) only for a projection that draws a hull
     from scipy.spatial import ConvexHull
     points = np.column_stack([vertices @ tangent, vertices @ normal])
     hull = ConvexHull(points)

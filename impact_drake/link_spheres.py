@@ -31,6 +31,7 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
+from impact_drake.paths import MODELS_DIR
 
 SPHERES_PER_LINK = 12
 
@@ -258,7 +259,6 @@ def read_obj(path) -> tuple[np.ndarray, np.ndarray]:
 
 def main() -> int:
     """Prints PANDA_LINK_SPHERES fitted again from models/meshes/."""
-    from impact_drake.paths import MODELS_DIR
     for body in PANDA_LINK_SPHERES:
         mesh = read_obj(MODELS_DIR / "meshes" / f"{body.removeprefix('panda_')}.obj")
         spheres = fit_link_spheres(face_points(*mesh))

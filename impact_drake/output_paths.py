@@ -5,6 +5,7 @@ procfs or sysfs entry, a FIFO or a socket, or loops (ResolveOutput); the
 inputs a run reads are closed over the model files and meshes they load
 (InputClosure)."""
 
+import errno
 import os
 import re
 import stat
@@ -45,7 +46,6 @@ def _resolve_hops(path) -> tuple[Path, list[str]]:
     """(the real path, every path met on the way) of `path`, resolving each
     symlink component by component as the kernel does; OSError(ELOOP) on a
     symlink loop (more than MAX_SYMLINKS links)."""
-    import errno
     pending = list(Path(os.path.abspath(path)).parts[1:])
     current, hops, links = Path("/"), [], 0
     while pending:
@@ -149,6 +149,7 @@ _REFERENCE = re.compile(
 def _referenced(path: Path) -> list[Path]:
     """The files `path` (a directives, URDF, SDF or scenario file) refers to,
     resolved: package://impact_drake_models/, file:// and relative paths."""
+    # deferred: paths' importlib.resources, 40 ms of the CLI's start-up
     from impact_drake.paths import MODELS_DIR, PACKAGE_NAME
     try:
         with open(path, "rb") as file:

@@ -28,6 +28,8 @@ import numpy as np
 
 from impact_drake.errors import ImpactDrakeError
 from impact_drake.scenario import MAX_DURATION, ImpactAwareQpConfig, Scenario
+from impact_drake.single_arm.simulation import RunSimulation
+from impact_drake.single_arm.summary import Summarize
 
 #: The slowest calibration speed, as a fraction of the calibration ceiling.
 SPEED_FRACTION_LOW = 0.5
@@ -97,8 +99,6 @@ def RunApproach(scenario: Scenario, speed: float) -> tuple[CalibrationImpact, ob
     """(the CalibrationImpact, the RunSummary) of one run of `scenario`,
     whose approach is meant to meet the wall at `speed`, until SETTLE_TIME
     after the detection."""
-    from impact_drake.single_arm.simulation import RunSimulation
-    from impact_drake.single_arm.summary import Summarize
 
     summary = Summarize(RunSimulation(scenario, progress=False,
                                       stop_after_detection=SETTLE_TIME))

@@ -197,6 +197,7 @@ class DualArmImpactAwareQp:
         self._compiled_block = False
         if not (compiled and COMPILED_KERNELS_AVAILABLE):
             return None
+        # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
         from impact_drake.compiled_kinematics import CompiledTreeKinematics
         from impact_drake.impact import compiled as kernels  # loads numba's cache once
         from impact_drake.impact import compiled_dual_arm

@@ -202,6 +202,7 @@ class ImpactAwareQp:
         self._compiled_block = False
         if not (c.compiled and COMPILED_KERNELS_AVAILABLE):
             return None
+        # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
         from impact_drake.compiled_kinematics import CompiledTreeKinematics
         from impact_drake.impact import compiled  # compiles or loads numba's cache once
         self._tree = CompiledTreeKinematics(

@@ -4,6 +4,7 @@ the registry of impact_drake/kinds.py."""
 from impact_drake.dual_arm.scenario import LoadDualArmScenario, ValidateDualArmScenario
 from impact_drake.kinds import ScenarioKind, SimulationRun
 from impact_drake.scenario import ApplyOverrides, ScenarioFiles, resolve_model_path
+from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
 
 
 def _override(scenario, overrides):
@@ -16,7 +17,7 @@ def _inputs(path, scenario):
 
 
 def _make_diagram(scenario):
-    from impact_drake.dual_arm.diagram import MakeDualArmDiagram
+    from impact_drake.dual_arm.diagram import MakeDualArmDiagram  # deferred: as in _simulate
     return MakeDualArmDiagram(scenario).diagram
 
 
@@ -28,10 +29,10 @@ def _check(scenario):
 
 
 def _simulate(scenario, meshcat, duration, record, warnings):
+    # deferred: the Diagram's systems, plots: 0.3 s more than the registry's readers need
     from impact_drake.dual_arm.plots import WriteDualArmPlots
     from impact_drake.dual_arm.simulation import RunDualArmSimulation
     from impact_drake.dual_arm.summary import SummarizeDualArm
-    from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
     result = RunDualArmSimulation(scenario, meshcat=meshcat, duration=duration, record=record)
     summary = SummarizeDualArm(result)
 

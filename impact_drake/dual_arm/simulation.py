@@ -10,6 +10,7 @@ from impact_drake.dual_arm.diagram import DualArmDiagram, MakeDualArmDiagram
 from impact_drake.scenario import ScenarioError
 from impact_drake.running import AdvanceWithProgress, ControllerFailedError
 from impact_drake.systems.dual_arm_qp_controller import DUAL_ARM_STEP_MS_ROW
+from impact_drake.dual_arm.scenario import ValidateDualArmScenario
 
 
 @dataclasses.dataclass
@@ -69,7 +70,6 @@ def _check_controller_ran(scenario, built, context) -> None:
 def RunDualArmSimulation(scenario, meshcat=None, duration=None, progress=True,
                          record=False) -> DualArmResult:
     if duration is not None:  # --duration: the cap and the periods' step counts
-        from impact_drake.dual_arm.scenario import ValidateDualArmScenario
         try:
             ValidateDualArmScenario(dataclasses.replace(scenario, duration=float(duration)),
                                     "--duration")

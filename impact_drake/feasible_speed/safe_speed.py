@@ -31,6 +31,8 @@ from impact_drake.postures import ImpactPostureSolver
 from impact_drake.output import to_json
 from impact_drake.verdict import JudgeBounds, impact_bounds
 from impact_drake.scenario import ImpactAwareQpConfig, ReferenceControllerConfig, Scenario
+from impact_drake.single_arm.impact_report import JUMP_WINDOW_AFTER, AnalyzeImpact
+from impact_drake.single_arm.simulation import RunSimulation
 
 #: The bisection's bracket (m/s) and its relative tolerance (the issue's 2 %).
 SPEED_FLOOR, SPEED_CEILING, SPEED_TOLERANCE = 0.005, 0.5, 0.02
@@ -126,7 +128,6 @@ def link_torque_jump(result, report) -> np.ndarray:
     """Peak |tau_J(t) - tau_J(t^-)| per joint from the first contact to the
     report's post-impact window, tau_J = u - B q_ddot (the link-side sensor,
     systems/joint_torque_sensor.py) from the logged actuation and velocities."""
-    from impact_drake.single_arm.impact_report import JUMP_WINDOW_AFTER
     B = result.built.scene.reflected_inertia
     q_ddot = np.gradient(result.v, result.times, axis=1)
     tau_J = result.net_actuation - B[:, None] * q_ddot
@@ -139,8 +140,6 @@ def link_torque_jump(result, report) -> np.ndarray:
 
 def RunSafeSpeedJob(job: SafeSpeedJob) -> SafeSpeedRun:
     """Simulates one impact and checks it against the bounds."""
-    from impact_drake.single_arm.impact_report import AnalyzeImpact
-    from impact_drake.single_arm.simulation import RunSimulation
 
     base = LoadJobScenario(job.scenario, job.overrides)
     scene = MakeJobScene(job.scenario, job.overrides)

@@ -3,6 +3,8 @@ the registry of impact_drake/kinds.py."""
 
 from impact_drake.kinds import ScenarioKind, SimulationRun
 from impact_drake.scenario import ApplyOverrides, LoadScenario, ScenarioFiles, resolve_model_path
+from impact_drake.single_arm.scene_warnings import ScenarioWarnings
+from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
 
 
 def _inputs(path, scenario):
@@ -10,19 +12,19 @@ def _inputs(path, scenario):
 
 
 def _make_diagram(scenario):
-    from impact_drake.single_arm.diagram import MakeSimulationDiagram
+    from impact_drake.single_arm.diagram import MakeSimulationDiagram  # deferred: as in _simulate
     return MakeSimulationDiagram(scenario).diagram
 
 
 def _check(scenario):
     """The diagram built once headless (an error of the diagram comes before
     Meshcat and folders), then the scenario's warnings."""
-    from impact_drake.single_arm.diagram import MakeSimulationDiagram
-    from impact_drake.single_arm.scene_warnings import ScenarioWarnings
+    from impact_drake.single_arm.diagram import MakeSimulationDiagram  # deferred: as in _simulate
     return ScenarioWarnings(scenario, MakeSimulationDiagram(scenario).scene)
 
 
 def _simulate(scenario, meshcat, duration, record, warnings):
+    # deferred: the Diagram's systems, plots: 0.3 s more than the registry's readers need
     from impact_drake.single_arm.impact_report import AnalyzeImpact
     from impact_drake.single_arm.plots import WriteSimulationPlots
     from impact_drake.single_arm.simulation import RunSimulation
@@ -47,7 +49,6 @@ def VerdictLine(summary) -> str:
     """The run's answer on one line: the contact speed, safe or not with the
     tightest bound, and the measured impulse (whole contact) against the
     polyhedron with the reason."""
-    from impact_drake.verdict import PolyhedronVerdict, SafetyVerdict
     if summary.verdict is None:
         return "verdict: no impact measured (see the warnings)"
     normal = sum(n * x for n, x in zip(summary.wall_normal_W, summary.impact_impulse_W))

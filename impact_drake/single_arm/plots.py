@@ -9,6 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from impact_drake.figures import (  # noqa: E402
     draw_impulse_projection, inside_outside_text, legend_beside, save_figure,
@@ -133,8 +135,6 @@ def _verdict_row(verdict, N):
 def _draw_polyhedron_3d(ax, poly, iota, row):
     """The polyhedron in world axes, the face `row` (the one the impulse lies
     beyond, None: inside) in red, and the measured impulse."""
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-    from matplotlib.ticker import MaxNLocator
     V, N = poly.vertices, poly.num_generators
     faces = _polyhedron_faces(V, N)
     ax.add_collection3d(Poly3DCollection([f for k, f in enumerate(faces) if k != row],

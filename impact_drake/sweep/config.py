@@ -16,6 +16,7 @@ from impact_drake.impact.impulses import check_restitution
 from impact_drake.impact.polyhedron import APPROXIMATIONS
 from impact_drake.scenario import NUM_JOINTS, LoadTypedYamlFile, ScenarioError
 from impact_drake.sweep.paper import PAPER_VELOCITIES
+from impact_drake.robot import joint_velocity_limits
 
 
 class BenchmarkError(ImpactDrakeError):
@@ -198,7 +199,6 @@ def CheckBenchmarkVelocities(benchmark: Benchmark) -> Benchmark:
     The second bound is necessary, not sufficient (it ignores the tool's
     orientation task), so a velocity that passes may still saturate a joint.
     """
-    from impact_drake.robot import joint_velocity_limits
 
     scene = MakeJobScene(*benchmark.scenario_source())
     n = scene.wall_normal_W

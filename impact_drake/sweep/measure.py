@@ -26,6 +26,7 @@ from impact_drake.impact.polyhedron_parameters import INVERSE_INERTIAS
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.scenario import Scenario
 from impact_drake.single_arm.simulation_result import SimulationResult
+from impact_drake.single_arm.simulation import RunSimulation
 
 EXTREMUM_RULE = (
     "per joint i, dq°_i = v_i(t*) - v_i(t0): t0 is the first sample of the window "
@@ -115,7 +116,6 @@ def SimulateImpact(job: ImpactJob, reuse_diagram: bool = True) -> SimulationResu
     scenario = JobScenario(job)
     stop = job.measurement.record_after_detection
     if not reuse_diagram:
-        from impact_drake.single_arm.simulation import RunSimulation
         return RunSimulation(scenario, duration=job.duration, progress=False,
                              initial_v=np.asarray(job.initial_v), stop_after_detection=stop)
 

@@ -45,6 +45,7 @@ class FrankaRateLimiter(LeafSystem):
         # 42 -> a few us a tick) when numba is installed; else the numpy rule.
         self._kernel = None
         if compiled and COMPILED_KERNELS_AVAILABLE:
+            # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
             from impact_drake.impact.compiled import franka_rate_limited_command
             self._kernel = franka_rate_limited_command
         q0 = np.asarray(initial_q, float)

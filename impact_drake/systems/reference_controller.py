@@ -74,6 +74,7 @@ class ToolVelocityReferenceController(LeafSystem):
         self._kernels = None
         if config.compiled and COMPILED_KERNELS_AVAILABLE and \
                 plant.num_positions() == self._n == plant.num_velocities():
+            # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
             from impact_drake.compiled_kinematics import CompiledTreeKinematics
             from impact_drake.impact import compiled  # compiles or loads numba's cache once
             self._kernels = compiled
