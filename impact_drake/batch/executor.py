@@ -21,6 +21,7 @@ import typing
 
 from impact_drake.batch.records import RunInfo
 from impact_drake.errors import ImpactDrakeError
+from impact_drake.impact import compiled_kernels_available
 
 Job = typing.TypeVar("Job")
 Result = typing.TypeVar("Result")
@@ -47,8 +48,8 @@ def _probe_scheduler(address: str, timeout: float) -> dict:
     """The scheduler's identity, asked over a new connection; SchedulerError
     naming `address` when it does not answer within `timeout` seconds (Dask's
     Client waits forever on a server that accepts and stays silent)."""
+    # deferred: distributed takes about 1 s to import, and only a Dask run needs it
     import asyncio
-
     from distributed.comm import connect
 
     async def identity():
@@ -81,6 +82,7 @@ def _dask_modules():
     timeout that is no duration (DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=x:
     the cluster would fail only after its start)."""
     try:
+        # deferred: about 1 s, and reading Dask's configuration, for Dask runs only
         import dask
         import distributed  # also loads the "distributed" defaults
     except ValueError as error:  # dask's own: "A dask config file at ... is malformed"
@@ -160,6 +162,9 @@ def _client(num_workers: int, scheduler: str | None):
     # whole process group interrupts this process alone, which cancels the
     # tasks and closes the cluster, instead of printing a traceback per worker.
     _check_loopback()
+    # Decided here, before the workers start: a missing numba cache is said
+    # once, by this process (the workers inherit that it was), not by each.
+    compiled_kernels_available()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with dask.config.set({"distributed.worker.profile.enabled": False}):
@@ -203,6 +208,7 @@ def RunJobs(function: typing.Callable[[Job], Result], jobs: typing.Sequence[Job]
             if progress:
                 PrintProgress(progress, index + 1, len(jobs), start)
     else:
+        # deferred: distributed, for Dask runs only (_dask_modules imported it)
         from distributed import wait
         from distributed.utils import silence_logging_cmgr
         # Dask's log lines silenced, as a LocalCluster's silence_logs does: a

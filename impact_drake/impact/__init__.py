@@ -53,11 +53,17 @@ def _numba_can_cache_here() -> bool:
     return False
 
 
-def __getattr__(name):
-    """COMPILED_KERNELS_AVAILABLE: whether impact_drake.impact.compiled (numba,
-    the `fast` extra) can be imported, decided when first read (it imports
+def compiled_kernels_available() -> bool:
+    """Whether impact_drake.impact.compiled (numba, the `fast` extra) can be
+    imported: _numba_can_cache_here, decided once a process (it imports
     numba: 0.6 s that a command without a controller does not spend)."""
+    if "COMPILED_KERNELS_AVAILABLE" not in globals():
+        globals()["COMPILED_KERNELS_AVAILABLE"] = _numba_can_cache_here()
+    return globals()["COMPILED_KERNELS_AVAILABLE"]
+
+
+def __getattr__(name):
+    """COMPILED_KERNELS_AVAILABLE, compiled_kernels_available() when first read."""
     if name == "COMPILED_KERNELS_AVAILABLE":
-        value = globals()[name] = _numba_can_cache_here()
-        return value
+        return compiled_kernels_available()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
