@@ -126,7 +126,7 @@ def test_violations_of_a_summary(summary, torque, velocity, finite, expected):
     assert violations(summary, verdict, finite) == expected
 
 
-def _record(index, form, violations, precondition, torque_margin):
+def _record(index, form, violations, precondition, torque_margin, inside=None):
     return FaultImpactRecord(
         index=index, fault="wall_position", value=0.01 * index, unit="m", form=form,
         repetition=0, precondition_holds=precondition, violations=violations,
@@ -136,7 +136,9 @@ def _record(index, form, violations, precondition, torque_margin):
         predicted_normal_impulse_crb=0.1, impulse_inside_polyhedron=True,
         peak_contact_force=30.0, impulsive_torque=(1.0,), impulsive_torque_bounds=(87.0,),
         torque_ratio=(torque_margin + 1.0,), torque_margin=torque_margin,
-        post_impact_velocity_ratio=(0.1,), velocity_margin=-0.9, qp_failures=0)
+        post_impact_velocity_ratio=(0.1,), velocity_margin=-0.9, qp_failures=0,
+        calibration_inside=inside,
+        calibration_mismatch=None if inside in (None, True) else "normal impulse 0.9 N s")
 
 
 def test_counts_and_table_break_violations_down_by_kind_and_precondition(campaign):
@@ -158,6 +160,48 @@ def test_counts_and_table_break_violations_down_by_kind_and_precondition(campaig
     assert "| wall_position | robust | 3 | 2 | 1 | 0 | 1 | 0 | 0 | 0 | 2 | 1 | +2.00 |" in table
     # The safety count excludes the polyhedron and the run outside the precondition.
     assert "2 runs with the precondition holding, 0 of them" in table
+
+
+def test_the_calibrated_form_counts_its_fallbacks_apart_from_its_violations(campaign):
+    """A calibrated run whose impulse left its set is a fallback (the next
+    approach takes the predicted set), counted per fault and in the headline
+    with how many held the precondition; other forms have no fallback count."""
+    records = [_record(0, "calibrated", (), True, -0.5, inside=True),
+               _record(1, "calibrated", (), True, -0.3, inside=False),
+               _record(2, "calibrated", ("impulsive_torque",), False, 1.5, inside=False),
+               _record(3, "robust", (), True, -0.5)]
+    calibrated, robust = count_violations(records)
+    assert (calibrated.fallbacks, calibrated.violating_precondition_runs) == (2, 0)
+    assert robust.fallbacks is None
+    table = FormatTable(CampaignResults(campaign, VIOLATIONS, (calibrated, robust),
+                                        tuple(records), RunInfo(2, None, 4, 1.0)))
+    assert "| wall_position | calibrated | 3 | 1 |" in table
+    assert "+1.50 | -0.90 | 2 |" in table                      # the calibrated row
+    assert "| -0.50 | -0.90 | - |" in table                     # the robust row
+    assert ("Calibrated form: 2 runs with the precondition holding, 0 of them with a torque, "
+            "q_dot, NaN or QP-failure violation. 2 runs measured an impulse outside the "
+            "calibrated set") in table and "1 of them with the precondition" in table
+    assert "| mismatch: normal impulse 0.9 N s |" in table and "| inside |" in table
+
+
+def test_the_shipped_calibrated_form_was_calibrated_on_the_nominal_wall(campaign, tmp_path):
+    """faults.yaml's calibrated scenario holds a set taken on the campaign's
+    nominal wall and drives; the same set on another wall is refused before
+    anything runs, naming the wall."""
+    calibrated = next(f for f in campaign.forms if f.name == "calibrated")
+    scenario = JobScenario(next(j for j in MakeFaultJobs(campaign)
+                                if j.form == "calibrated" and j.fault == NOMINAL))
+    assert scenario.controller.form == "calibrated"
+    assert dataclasses.asdict(scenario.controller.calibrated_set.wall) == \
+        dataclasses.asdict(scenario.wall)
+    moved = tmp_path / "moved.yaml"
+    moved.write_text(f"base: {calibrated.scenario}\nwall: {{friction: 0.4}}\n")
+    path = _write(tmp_path, f"""
+forms: [{{name: calibrated, scenario: {moved}}}]
+faults: [{{name: f, key: wall.dissipation, values: [5.0]}}]
+""")
+    with pytest.raises(CampaignError, match="form 'calibrated': its set was taken on the wall"):
+        MakeFaultJobs(LoadCampaign(path))
 
 
 @pytest.mark.parametrize("argv, message", [

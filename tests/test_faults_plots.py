@@ -76,3 +76,31 @@ def test_every_run_outside_its_polyhedron_is_ringed(figure):
     # Each ring sits on its run's torque ratio.
     assert sorted(float(np.ravel(line.get_ydata())[0]) for line in rings) == pytest.approx(
         sorted(r.torque_margin + 1.0 for r in outside))
+
+
+def test_a_calibrated_run_outside_its_set_is_crossed_and_the_legend_says_so(monkeypatch):
+    """The calibrated form's mismatch fallbacks: a black cross on the torque
+    ratio of each run whose impulse left the calibrated set, none on a run
+    inside it, and a legend entry only when the campaign ran that form."""
+    import dataclasses
+    calibrated = (
+        dataclasses.replace(_record(6, "wall_position", 0.01, "calibrated", -0.4, -0.9, False,
+                                    True), calibration_inside=True),
+        dataclasses.replace(_record(7, "wall_position", 0.02, "calibrated", 12.0, -0.6, False,
+                                    False), calibration_inside=False))
+    caught = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: caught.append(fig) or path)
+    plots.WriteMarginPlot(types.SimpleNamespace(impacts=RECORDS + calibrated), "unused.png")
+    fig, = caught
+    ax = next(ax for ax in fig.axes if ax.get_visible())
+    crosses = [line for line in ax.get_lines() if line.get_gid() == "calibration_mismatch"]
+    assert [float(np.ravel(line.get_ydata())[0]) for line in crosses] == pytest.approx([13.0])
+    legend, = fig.legends
+    assert "crossed: outside the calibrated set (fallback)" in [t.get_text()
+                                                                for t in legend.get_texts()]
+    plots.plt.close(fig)
+
+
+def test_without_the_calibrated_form_the_legend_has_no_cross(figure):
+    legend, = figure.legends
+    assert not any("calibrated" in t.get_text() for t in legend.get_texts())

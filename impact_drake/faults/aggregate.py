@@ -1,4 +1,5 @@
-"""The campaign's counts: violations per fault and form."""
+"""The campaign's counts: violations per fault and form, and the calibrated
+form's mismatch fallbacks."""
 
 from impact_drake.faults.records import VIOLATIONS, FaultImpactRecord, FormCount
 
@@ -23,5 +24,7 @@ def count_violations(records: list[FaultImpactRecord]) -> list[FormCount]:
             precondition_runs=len(held),
             violating_precondition_runs=sum(bool(r.violations) for r in held),
             max_torque_margin=_max(r.torque_margin for r in group),
-            max_velocity_margin=_max(r.velocity_margin for r in group)))
+            max_velocity_margin=_max(r.velocity_margin for r in group),
+            fallbacks=(sum(r.calibration_inside is False for r in group)
+                       if form == "calibrated" else None)))
     return counts

@@ -13,9 +13,10 @@ from impact_drake.scenario import (
     MAX_DURATION, controller_form, ImpactAwareQpConfig, LoadTypedYamlFile, ScenarioError)
 
 #: The controller forms a campaign compares: the robust vertex form, the QP
-#: paper's lambda form (one chosen impulse), the predicted-set form and the
-#: impact-unaware QP.
-FORMS = ("robust", "lambda", "predicted", "unaware")
+#: paper's lambda form (one chosen impulse), the predicted-set form, the
+#: calibrated form (a set measured in its own loop, docs/calibration.md) and
+#: the impact-unaware QP.
+FORMS = ("robust", "lambda", "predicted", "calibrated", "unaware")
 
 
 class CampaignError(ImpactDrakeError):
@@ -132,4 +133,21 @@ def CheckFormScenario(form: str, scenario) -> None:
     if actual != form:
         raise CampaignError(f"form '{form}': the scenario's controller is the {actual} form "
                             f"(impact_aware {config.impact_aware}, form {actual})")
+
+
+def CheckCalibratedOnNominal(scenario) -> None:
+    """A calibrated form's set must have been taken where the campaign's
+    fault-free run is: the same wall and simulated drives as `scenario` (the
+    form's scenario without a fault). CampaignError naming the difference."""
+    calibrated_set = getattr(scenario.controller, "calibrated_set", None)
+    if calibrated_set is None:
+        return  # CheckFormScenario refuses the scenario when the jobs are made
+    taken, nominal = dataclasses.asdict(calibrated_set.wall), dataclasses.asdict(scenario.wall)
+    if taken != nominal:
+        raise CampaignError(f"form 'calibrated': its set was taken on the wall {taken}, not "
+                            f"the campaign's nominal wall {nominal}: calibrate on it")
+    if calibrated_set.plant_drive_model != scenario.plant_drive_model:
+        raise CampaignError(f"form 'calibrated': its set was taken on the "
+                            f"{calibrated_set.plant_drive_model} drives, not the campaign's "
+                            f"{scenario.plant_drive_model}: calibrate on them")
 

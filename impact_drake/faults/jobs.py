@@ -3,7 +3,8 @@
 import dataclasses
 
 from impact_drake.batch import LoadJobScenario
-from impact_drake.faults.config import Campaign, CampaignError, CheckFormScenario
+from impact_drake.faults.config import (
+    Campaign, CampaignError, CheckCalibratedOnNominal, CheckFormScenario)
 from impact_drake.scenario import Scenario, ScenarioError
 
 #: The `fault` of a campaign's fault-free runs.
@@ -39,7 +40,14 @@ def JobScenario(job: FaultJob) -> Scenario:
 def MakeFaultJobs(campaign: Campaign) -> list[FaultJob]:
     """Every impact, in index order: per repetition, the nominal runs (one
     per form), then each fault value x form. Checks every job's scenario
-    here, before anything runs (CampaignError naming the fault and value)."""
+    here, before anything runs (CampaignError naming the fault and value),
+    and that a calibrated form's set was taken on the nominal wall."""
+    for form in campaign.forms:
+        if form.name == "calibrated":
+            try:
+                CheckCalibratedOnNominal(LoadJobScenario(form.scenario, ()))
+            except ScenarioError as error:
+                raise CampaignError(f"form 'calibrated': {error}") from None
     runs = [(NOMINAL, 0.0, "", [], {})] if campaign.nominal else []
     runs += [(fault.name, value, fault.unit, [*fault.set, f"{fault.key}={value!r}"],
               fault.durations) for fault in campaign.faults for value in fault.values]

@@ -69,6 +69,7 @@ def RunFaultJob(job: FaultJob) -> FaultImpactRecord:
                         and slack is not None and slack <= SLACK_TOLERANCE)
     compression = summary.compression_impulse_W
     predicted = summary.predicted_normal_impulse
+    calibration = summary.calibration
     run = {f.name: getattr(job, f.name) for f in dataclasses.fields(FaultRun)}
     return FaultImpactRecord(
         **run, precondition_holds=precondition,
@@ -89,4 +90,6 @@ def RunFaultJob(job: FaultJob) -> FaultImpactRecord:
         torque_margin=max(torque_ratio) - 1.0 if torque_ratio else None,
         post_impact_velocity_ratio=velocity_ratio,
         velocity_margin=max(velocity_ratio) - 1.0 if velocity_ratio else None,
-        qp_failures=int(summary.qp_failures or 0))
+        qp_failures=int(summary.qp_failures or 0),
+        calibration_inside=None if calibration is None else bool(calibration["inside"]),
+        calibration_mismatch=None if calibration is None else calibration["mismatch"])

@@ -17,7 +17,7 @@ from impact_drake.faults.records import CampaignResults  # noqa: E402
 from impact_drake.figures import save_figure  # noqa: E402
 
 FORM_COLORS = {"robust": "tab:blue", "lambda": "tab:orange", "predicted": "tab:green",
-               "unaware": "tab:red"}
+               "calibrated": "tab:purple", "unaware": "tab:red"}
 #: (margin field, marker, line style, legend label) per bounded quantity.
 QUANTITIES = (("torque_margin", "o", "-", "impulsive torque (eq. 30)"),
               ("velocity_margin", "s", "--", "post-impact joint velocity (eq. 29)"))
@@ -36,7 +36,8 @@ def _ratio(margin):
 def _draw_form(ax, runs, color, transform):
     """One form's runs of one fault: per quantity a line and a marker per run,
     hollow where the precondition does not hold, ringed where the impulse lies
-    outside its polyhedron. Drawn through the form's dodged `transform`, which
+    outside its polyhedron, crossed where it lies outside the calibrated set
+    (a mismatch fallback). Drawn through the form's dodged `transform`, which
     autoscaling ignores: the data limits are updated by hand."""
     values = [r.value for r in runs]
     for field, marker, style, _ in QUANTITIES:
@@ -51,11 +52,15 @@ def _draw_form(ax, runs, color, transform):
             ax.plot(r.value, _ratio(r.torque_margin), ls="none", marker="o", ms=10,
                     mfc="none", mec="k", mew=0.8, transform=transform,
                     gid="outside_polyhedron")
+        if r.calibration_inside is False:
+            ax.plot(r.value, _ratio(r.torque_margin), ls="none", marker="x", ms=9, color="k",
+                    mew=1.0, transform=transform, gid="calibration_mismatch")
 
 
 def _legend_handles(forms):
     """Markers as drawn: a colour per form, a marker and line per quantity,
-    hollow, ring, the fault-free run and the bound."""
+    hollow, ring, cross (with the calibrated form), the fault-free run and
+    the bound."""
     handles = [Line2D([], [], color=FORM_COLORS[f], marker="o", ls="-", label=f)
                for f in forms]
     handles += [Line2D([], [], color="0.3", marker=marker, ls=style, label=label)
@@ -64,7 +69,11 @@ def _legend_handles(forms):
         Line2D([], [], color="0.3", marker="o", mfc="none", ls="none",
                label="hollow: precondition does not hold"),
         Line2D([], [], color="k", marker="o", ms=10, mfc="none", mew=0.8, ls="none",
-               label="ringed: impulse outside its polyhedron"),
+               label="ringed: impulse outside its polyhedron")]
+    if "calibrated" in forms:
+        handles.append(Line2D([], [], color="k", marker="x", ms=9, ls="none",
+                              label="crossed: outside the calibrated set (fallback)"))
+    handles += [
         Line2D([], [], color="0.3", lw=0.8, ls=":", label="dotted: the form's fault-free "
                "run (torque)"),
         Line2D([], [], color="k", lw=1.2, label="the bound (ratio 1)")]
@@ -84,7 +93,7 @@ def WriteMarginPlot(results: CampaignResults, path: Path) -> Path:
     and |post-impact q_dot| over its bound (max over the joints) against the
     fault's value, on a log axis where 1 is the bound; hollow markers where the
     precondition does not hold, a ring where the impulse lies outside its
-    polyhedron, the fault-free run's torque ratio as a dotted line."""
+    polyhedron, a cross where it lies outside the calibrated set, the fault-free run's torque ratio as a dotted line."""
     faults = list(dict.fromkeys(r.fault for r in results.impacts if r.fault != NOMINAL))
     forms = [f for f in FORM_COLORS if any(r.form == f for r in results.impacts)]
     columns = min(3, len(faults))

@@ -28,7 +28,12 @@ class FaultImpactRecord(FaultRun):
     the simulated wall (wall_error < aware_distance) and the controller met its
     aware constraints without the normal-velocity slack at its last aware tick
     before the detection. False when the aware constraints were never on.
-    Ratios are |figure| / bound per joint; margins max ratio - 1 (> 0: over)."""
+    Ratios are |figure| / bound per joint; margins max ratio - 1 (> 0: over).
+    `calibration_inside`: for the calibrated form, whether the measured
+    impulse lay inside its set at its contact speed (the summary's
+    `calibration` block; False: a mismatch, the next approach falls back to
+    the predicted set), `calibration_mismatch` why not; None for other forms
+    and without an impact."""
     precondition_holds: bool
     violations: tuple[str, ...]
     wall_error: float
@@ -50,13 +55,17 @@ class FaultImpactRecord(FaultRun):
     post_impact_velocity_ratio: Optional[Vector]
     velocity_margin: Optional[float]
     qp_failures: int
+    calibration_inside: Optional[bool] = None
+    calibration_mismatch: Optional[str] = None
 
 
 @dataclasses.dataclass(frozen=True)
 class FormCount:
     """violations of one fault and form: runs, runs with any violation, runs
     per kind (VIOLATIONS), and the same among the runs whose precondition
-    holds; the largest torque and velocity margins."""
+    holds; the largest torque and velocity margins; for the calibrated form
+    the runs whose impulse was outside its set (`fallbacks`: each sends the
+    next approach back to the predicted set), None for the other forms."""
     fault: str
     form: str
     runs: int
@@ -66,6 +75,7 @@ class FormCount:
     violating_precondition_runs: int
     max_torque_margin: Optional[float]
     max_velocity_margin: Optional[float]
+    fallbacks: Optional[int] = None
 
 
 @dataclasses.dataclass(frozen=True)
