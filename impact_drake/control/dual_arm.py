@@ -28,59 +28,18 @@ target becomes the grasp: the admittance k_a (f_squeeze - f_n,i) along its
 approach direction, plus the common lift velocity once the lift started.
 """
 
-import dataclasses
-import typing
-
 import numpy as np
-from pydrake.math import RotationMatrix
 from pydrake.solvers import MathematicalProgram
 
+from impact_drake.control import dual_arm_rows
 from impact_drake.control.solver import SLACK_COST, SLACK_SCALE, QpSolver
 from impact_drake.control.ticks import ArmPlan, ArmTickState, DualArmTick, GraspInputs
 from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.impulses import ImpactSetError
-from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.linalg import unit_vector
-from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
-from impact_drake.impact.predictions import task_space_jump_map
-from impact_drake.impact_point import CalcInverseInertia, CalcPredictedImpulseSet
-from impact_drake.robot import (
-    joint_effort_limits, joint_position_limits, joint_velocity_limits, orientation_error_W)
-
-
-class _PalmKinematics(typing.NamedTuple):
-    """A palm frame's spatial Jacobian J (6 x n) and bias acceleration Jdot_v
-    (6), rows [angular; translational], its orientation R_WF (3 x 3) and
-    origin, the contact point, p_WF (3); `point`, the arm's
-    ImpactPointKinematics, None where the plan builds it only if its aware
-    rows need it (the compiled kinematics)."""
-    J: np.ndarray
-    Jdot_v: np.ndarray
-    R_WF: np.ndarray
-    p_WF: np.ndarray
-    point: object = None
-
-
-@dataclasses.dataclass(frozen=True)
-class _Gains:
-    """DualArmQpConfig.task_gains, read once."""
-    velocity: float
-    orientation: float
-    posture_kp: float
-    posture_kd: float
-    synchronization_kp: float
-    synchronization_kd: float
-
-
-@dataclasses.dataclass(frozen=True)
-class _Weights:
-    """DualArmQpConfig.weights, read once."""
-    velocity: float
-    orientation: float
-    posture: float
-    regularization: float
-    synchronization: float
+from impact_drake.impact.polyhedron import friction_cone_generators
+from impact_drake.robot import joint_effort_limits, joint_position_limits, joint_velocity_limits
 
 
 class DualArmImpactAwareQp:
@@ -144,12 +103,12 @@ class DualArmImpactAwareQp:
             self._maps_upper.append(np.concatenate([self._velocity_limits[1][idx],
                                                     self._torque_bounds]))
         k, w = config.task_gains, config.weights
-        self._gains = _Gains(
+        self._gains = dual_arm_rows.TaskGains(
             velocity=k["contact_velocity"], orientation=k["orientation"],
             posture_kp=k["posture_kp"], posture_kd=k["posture_kd"],
             synchronization_kp=k["synchronization_kp"],
             synchronization_kd=k["synchronization_kd"])
-        self._weights = _Weights(
+        self._weights = dual_arm_rows.TaskWeights(
             velocity=w["contact_velocity"], orientation=w["orientation"],
             posture=w["posture"], regularization=w["regularization"],
             synchronization=w["synchronization"])
@@ -206,7 +165,7 @@ class DualArmImpactAwareQp:
             self._plant, self._context,
             [(arm.palm_frame, arm.impact_model.moving_body_indices) for arm in self._arms])
         tree = self._tree.result  # the palms' views of its buffers, made once
-        self._tree_palms = [_PalmKinematics(tree.J_V[i], tree.bias_V[i], tree.R_WF[i],
+        self._tree_palms = [dual_arm_rows.PalmKinematics(tree.J_V[i], tree.bias_V[i], tree.R_WF[i],
                                             tree.p_WF[i]) for i in range(len(self._arms))]
         n, num_arms = self.n, len(self._arms)
         self._Q, self._b = np.zeros((self.num_x, self.num_x)), np.zeros(self.num_x)
@@ -312,7 +271,7 @@ class DualArmImpactAwareQp:
         return target
 
     def _kinematics(self, q, v):
-        """([_PalmKinematics per arm], M, h = C v - tau_g) at (q, v): from the
+        """([PalmKinematics per arm], M, h = C v - tau_g) at (q, v): from the
         compiled twin (CompiledTreeKinematics, both palms in one call; views
         of its buffers) with the kernels, else from the plant
         (RobotImpactModel.CalcFromContextWithFrame per arm)."""
@@ -324,7 +283,7 @@ class DualArmImpactAwareQp:
         palms = []
         for arm in self._arms:
             point, palm = arm.impact_model.CalcFromContextWithFrame(ctx, arm.palm_frame)
-            palms.append(_PalmKinematics(palm.J, palm.Jdot_v, palm.X_WF.rotation().matrix(),
+            palms.append(dual_arm_rows.PalmKinematics(palm.J, palm.Jdot_v, palm.X_WF.rotation().matrix(),
                                          point.contact_point_W, point))
         # M: the whole plant's, as every arm's point holds it.
         return (palms, palms[0].point.M,
@@ -343,7 +302,8 @@ class DualArmImpactAwareQp:
                 q, v, self.q0, kp, k.posture_kd, w.posture, w.regularization, SLACK_SCALE, M,
                 h, self._effort, Q, b, self._A, self._lower, self._upper)
         else:
-            Q, b = self._numpy_common_rows(q, v, kp, M, h)
+            Q, b = dual_arm_rows.common_rows(q, v, self.q0, kp, k.posture_kd, w, M, h,
+                                             self._effort, self._A, self._lower, self._upper)
         A, lower, upper = self._A, self._lower, self._upper
         slack_box = self._box_upper
         slack_box[n:] = 0.0
@@ -360,8 +320,9 @@ class DualArmImpactAwareQp:
                     arm.velocity_indices, w.velocity, w.orientation, k.velocity,
                     k.orientation, dt, Q, b, J_n, g)
             else:
-                J_n, J_n_v, normal_bias, distance, c0, g = self._numpy_arm_cost(
-                    i, palm.point, palm, target, v, Q, b)
+                J_n, J_n_v, normal_bias, distance, c0, g = dual_arm_rows.arm_cost(
+                    palm.point, palm, self._R_WP0[i], self._normals[i], self._face_points[i],
+                    arm.velocity_indices, target, v, k, w, dt, Q, b)
             sync.append((J_n, J_n_v, normal_bias, distance))
             plan = ArmPlan(c0=c0, g=g, distance=distance)
             if c.impact_aware and not grasp.detected[i] and distance <= c.aware_distance:
@@ -381,63 +342,20 @@ class DualArmImpactAwareQp:
         if not any(grasp.detected):  # synchronisation until the first detection
             (g_l, ds_l, bias_l, s_l), (g_r, ds_r, bias_r, s_r) = sync
             e = s_l - s_r + c.reference_velocity * c.arrival_offset
-            if self._kernels is not None:
-                self._dual_kernels.synchronization_cost(
-                    g_l, g_r, e, ds_l - ds_r, bias_l - bias_r, k.synchronization_kp,
-                    k.synchronization_kd, w.synchronization, Q, b)
-            else:
-                g_s = g_l - g_r
-                r_s = -k.synchronization_kp * e - k.synchronization_kd * (ds_l - ds_r) \
-                    - (bias_l - bias_r)
-                Q[:n, :n] += 2.0 * w.synchronization * np.outer(g_s, g_s)
-                b[:n] -= 2.0 * w.synchronization * r_s * g_s
+            builders = self._dual_kernels if self._kernels is not None else dual_arm_rows
+            builders.synchronization_cost(
+                g_l, g_r, e, ds_l - ds_r, bias_l - bias_r, k.synchronization_kp,
+                k.synchronization_kd, w.synchronization, Q, b)
         self._box_lower[:n], slack_box[:n] = box
         self._cost.UpdateCoefficients(Q, b, 0.0, is_convex=True)
         self._box.set_bounds(self._box_lower, slack_box)
         self._rows.UpdateCoefficients(A, lower, upper)
         return plans
 
-    def _numpy_common_rows(self, q, v, kp, M, h):
-        """The program's arm-independent coefficients, fresh Q and b:
-        Q = 2 w_r I (slacks in SLACK_SCALE units) + 2 w_p I_qq, b_q = -2 w_p
-        (kp (q0 - q) - kd v), the torque rows (eq. 2) -tau_max - h <= M q_ddot
-        <= tau_max - h, every other row reset to unbounded."""
-        n, w = self.n, self._weights
-        Q = 2.0 * w.regularization * np.eye(self.num_x)
-        Q[n:, n:] *= SLACK_SCALE**2  # the slacks in the program's unit (SLACK_SCALE)
-        b = np.zeros(self.num_x)
-        Q[range(n), range(n)] += 2.0 * w.posture
-        b[:n] -= 2.0 * w.posture * (kp * (self.q0 - q) - self._gains.posture_kd * v)
-        A, lower, upper = self._A, self._lower, self._upper
-        A[:] = 0.0
-        lower[:], upper[:] = -np.inf, np.inf
-        A[:n, :n] = M
-        lower[:n], upper[:n] = -self._effort - h, self._effort - h
-        return Q, b
-
-    def _numpy_arm_cost(self, i, point, palm, target, v, Q, b):
-        """Arm i's contact velocity and palm orientation tasks added into Q_qq
-        and b_q (eq. 5; see compiled_dual_arm.dual_arm_arm_cost); returns (J_n = n^T J,
-        J_n v, n.Jdot v, distance to the face, c0, g) (normal_velocity_prediction
-        over the arm's joints)."""
-        n, k, w = self.n, self._gains, self._weights
-        normal, idx = self._normals[i], self._arms[i].velocity_indices
-        J, J_w = point.J, palm.J[:3]
-        r_v = k.velocity * (target - J @ v) - point.Jdot_v
-        e_R = orientation_error_W(self._R_WP0[i], RotationMatrix(palm.R_WF))
-        r_o = k.orientation**2 * e_R - 2.0 * k.orientation * (J_w @ v) - palm.Jdot_v[:3]
-        Q[:n, :n] += 2.0 * w.velocity * (J.T @ J) + 2.0 * w.orientation * (J_w.T @ J_w)
-        b[:n] -= 2.0 * (w.velocity * (J.T @ r_v) + w.orientation * (J_w.T @ r_o))
-        distance = float(normal @ (point.contact_point_W - self._face_points[i]))
-        J_n, normal_bias = normal @ J, float(normal @ point.Jdot_v)
-        c0, g = rows.normal_velocity_prediction(normal @ J[:, idx], v[idx], normal_bias,
-                                                self.dt)
-        return J_n, float(J_n @ v), normal_bias, distance, c0, g
-
     def _aware_rows(self, i, plan, point, v):
         """Arm i's aware block (LinearRows in its 7 joint accelerations), with
         plan.E: compiled.robust_aware_block when it applies and its checks
-        pass, else _numpy_aware_rows (which raises or decides)."""
+        pass, else dual_arm_rows.aware_rows (which raises or decides)."""
         idx = self._arms[i].velocity_indices
         if self._compiled_block:
             block, E = self._blocks[i], self._compiled_E[i]
@@ -451,29 +369,10 @@ class DualArmImpactAwareQp:
             if status == self._kernels.OK:
                 plan.E, plan.compiled = E, True
                 return block
-        block, plan.E = self._numpy_aware_rows(i, point, v, plan.c0, plan.g)
+        block, plan.E = dual_arm_rows.aware_rows(
+            point, self._normals[i], self._K[i], idx, v, plan.c0, plan.g, self._parameters,
+            self._config.form, self._maps_lower[i], self._maps_upper[i], self.dt)
         return block
-
-    def _numpy_aware_rows(self, i, point, v, c0, g):
-        """Eqs. 29-30 at every vertex of arm i's polyhedron (robust form) or of
-        its predicted set (predicted form), in
-        that arm's 7 joint accelerations; E = [J_dq; J^T a / dt] C."""
-        normal, K, idx = self._normals[i], self._K[i], self._arms[i].velocity_indices
-        J = point.J[:, idx]
-        W = (rigid_body_inverse_inertia_unchecked(point.mass, point.inertia_com_W,
-                                                  point.com_to_contact_W)
-             if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-        if self._config.form == "predicted":
-            C = CalcPredictedImpulseSet(point, normal, self._parameters, W).T
-        else:
-            C = vertex_coefficients(W, normal, K, self._parameters.restitution).T
-        J_Delta = np.vstack([task_space_jump_map(J, W),
-                             J.T * self._parameters.peak_force_per_impulse])
-        E = J_Delta @ C
-        d = np.concatenate([v[idx], np.zeros(7)])
-        block = rows.robust_form_rows(d, E, c0, g, self._maps_lower[i], self._maps_upper[i],
-                                      self.dt)
-        return block, E
 
     def _solve(self, warm_start):
         """x = [q_ddot; sigma / dt per arm], or None on failure; the program

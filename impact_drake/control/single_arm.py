@@ -4,29 +4,18 @@ on plain arrays, without a Context. ImpactAwareQpController wraps it in Drake st
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
+from impact_drake.control import single_arm_rows
 from impact_drake.control.solver import SLACK_COST, SLACK_SCALE, QpSolver
-from impact_drake.control.ticks import AwarePredictions, QpTick
+from impact_drake.control.ticks import AwarePredictions, QpTick, TickPlan
 from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.impulses import ImpactSetError
-from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
-from impact_drake.impact.linalg import skew, unit_vector
-from impact_drake.impact.polyhedron import friction_cone_generators, vertex_coefficients
-from impact_drake.impact.predictions import task_space_jump_map
-from impact_drake.impact_point import CalcInverseInertia, CalcPredictedImpulseSet
+from impact_drake.impact.linalg import unit_vector
+from impact_drake.impact.polyhedron import friction_cone_generators
+from impact_drake.impact_point import CalcPredictedImpulseSet
 from impact_drake.robot import (
     joint_effort_limits, joint_position_limits, joint_velocity_limits, orientation_error_W)
 from impact_drake.scenario import ResolveCalibratedSet, ValidateQpConfig, controller_form
-
-class _Plan:
-    """One tick's kinematics and program coefficients (see `ImpactAwareQp._plan`):
-    M and h = C v - tau_g; `point`, the ImpactPointKinematics, where the
-    aware rows need it (every tick on the plant's kinematics, aware ticks on
-    the compiled ones)."""
-
-    def __init__(self, M, h, point=None):
-        self.M, self.h, self.point = M, h, point
-        self.compiled = False  # the aware block came from the compiled kernel
 
 
 class ImpactAwareQp:
@@ -156,29 +145,11 @@ class ImpactAwareQp:
         # The robust form's rows are written in place (robust_form_rows' `out`).
         self._aware_block = rows.LinearRows(
             self._A[n:, :n], self._lower[n:], self._upper[n:], np.empty(aware_rows))
-        # The aware maps of eqs. 29-32 stacked into one template (eqs. 26-28),
-        # d + d_qdd q_ddot + J_Delta iota within [lo, hi]: their constant parts.
-        self._maps_d_qdd = np.zeros((2 * n + centroidal, n))
-        self._maps_d_qdd[:n] = self.dt * np.eye(n)  # eq. 29: q_dot+ = v + dt q_ddot
-        self._maps_d = np.zeros(2 * n + centroidal)
-        self._maps_J = np.zeros((2 * n + centroidal, 3))
-        (v_lo, v_hi), tau_bar = self._velocity_limits, self._torque_bounds
-        self._maps_lower = np.concatenate([v_lo, -tau_bar])
-        self._maps_upper = np.concatenate([v_hi, tau_bar])
-        if centroidal:
-            L_bar = np.asarray(c.angular_momentum_bounds, float)
-            c_bar = np.asarray(c.com_velocity_bounds, float)
-            self._maps_lower = np.concatenate([self._maps_lower, -L_bar, -c_bar])
-            self._maps_upper = np.concatenate([self._maps_upper, L_bar, c_bar])
+        self._maps = single_arm_rows.aware_maps(n, self.dt, self._velocity_limits,
+                                                self._torque_bounds, c)
         w, k = c.weights, c.task_gains
         self._weights = w
-        # The task cost (eq. 5) in the tool frame's 6 rows [J_w; J] (see
-        # _numpy_task_cost): per-row weights 2 w, gains on J v and the targets' gains.
-        self._row_weights = np.repeat([2.0 * w["orientation"], 2.0 * w["contact_velocity"]], 3)
-        self._row_weights_column = self._row_weights[:, None]
-        self._row_velocity_gains = np.repeat(
-            [2.0 * k["orientation"], k["contact_velocity"]], 3)
-        self._q_ddot_diagonal = 2.0 * w["regularization"] + 2.0 * w["posture"]
+        self._cost_rows = single_arm_rows.task_cost_rows(w, k)
         self._Q = 2.0 * w["regularization"] * np.eye(self._num_x)
         self._Q[n + N:, n + N:] *= SLACK_SCALE**2
         #: x in the program's units is x / _x_unit: sigma / dt over SLACK_SCALE.
@@ -284,20 +255,22 @@ class ImpactAwareQp:
         """_plan's kinematics from the plant (RobotImpactModel) and its
         coefficients of every tick in numpy: the task cost (eq. 5), the
         torque rows (eq. 2: -tau_max <= M q_ddot + h <= tau_max), the
-        acceleration box and v_n^- = c0 + g . q_ddot; returns the _Plan."""
+        acceleration box and v_n^- = c0 + g . q_ddot; returns the TickPlan."""
         n, dt = self.n, self.dt
         plant, ctx = self._plant, self._plant_context
         # The arm's joints are the plant's only ones (checked in __init__).
         plant.SetPositionsAndVelocities(ctx, np.concatenate([q, v]))
         point, tool = self._impact_model.CalcFromContextWithFrame(ctx, self._tool_frame)
         # h = C v - tau_g
-        plan = _Plan(point.M, plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx),
+        plan = TickPlan(point.M, plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx),
                      point)
         plan.c0, plan.g = rows.normal_velocity_prediction(
             self._normal @ point.J, v, self._normal @ point.Jdot_v, dt)
         plan.distance = self._normal @ (point.contact_point_W - self._wall_point)
         e_R = orientation_error_W(self._R_WT0, tool.X_WF.rotation())
-        self._numpy_task_cost(tool, e_R, q, v, v_target)
+        single_arm_rows.task_cost(tool.J, tool.Jdot_v, e_R, q, v, self.q0, v_target,
+                                  self._config.task_gains, self._weights["posture"],
+                                  self._cost_rows, self._Q, self._b)
         self._A[:n, :n] = point.M
         np.subtract(-self._effort, plan.h, out=self._lower[:n])
         np.subtract(self._effort, plan.h, out=self._upper[:n])
@@ -307,40 +280,22 @@ class ImpactAwareQp:
     def _compiled_plan(self, v_target, q, v):
         """_numpy_plan by the compiled kinematics (CompiledTreeKinematics: the
         tool frame at the contact point, the arm's CRB) and
-        compiled.tick_coefficients. The _Plan's arrays are the kernels'
+        compiled.tick_coefficients. The TickPlan's arrays are the kernels'
         buffers, overwritten at the next tick."""
         tree = self._tree.Calc(q, v)
         k, bounds, out = self._config.task_gains, self._acceleration_bounds, self._plan_rows
-        plan = _Plan(tree.M, tree.h)
+        plan = TickPlan(tree.M, tree.h)
         plan.g = self._compiled_g
         plan.c0, plan.distance = self._kernels.tick_coefficients(
             tree.J_V[0], tree.bias_V[0], self._R_WT0_matrix, tree.R_WF[0], v_target,
-            q, v, self.q0, self._row_weights,
-            self._row_velocity_gains, k["orientation"], k["contact_velocity"],
-            k["posture_kp"], k["posture_kd"], self._weights["posture"], self._q_ddot_diagonal,
+            q, v, self.q0, self._cost_rows.row_weights,
+            self._cost_rows.row_velocity_gains, k["orientation"], k["contact_velocity"],
+            k["posture_kp"], k["posture_kd"], self._weights["posture"],
+            self._cost_rows.q_ddot_diagonal,
             tree.M, tree.h, self._effort, self._normal, tree.p_WF[0],
             self._wall_point, self.dt, bounds.q_limit, bounds.v_limit,
             bounds.acceleration_limit, bounds.two_a_b, *out, plan.g)
         return plan
-
-    def _numpy_task_cost(self, tool, e_R, q, v, v_target):
-        """0.5 x^T Q x + b^T x = sum_i w_i ||A_i q_ddot - r_i||^2 + w_r ||x||^2 (eq. 5),
-        with A_i = J (tool-tip velocity), J_w (orientation), I (posture), the
-        first two as the tool frame's 6 rows J_6 = [J_w; J] with row weights
-        D = 2 diag(w_o, w_o, w_o, w_v, w_v, w_v): writes Q's and b's q_ddot part,
-
-          Q_qq = J_6^T D J_6 + 2 (w_r + w_p) I,  b_q = -J_6^T D r_6 - 2 w_p r_p,
-          r_6 = [k_o^2 e_R - 2 k_o J_w v - Jdot_w v; K_v (v_target - J v) - Jdot v]."""
-        k, n = self._config.task_gains, self.n
-        J6, bias = tool.J, tool.Jdot_v
-        targets = np.concatenate([k["orientation"]**2 * e_R,
-                                  k["contact_velocity"] * v_target])
-        r6 = targets - self._row_velocity_gains * (J6 @ v) - bias
-        r_p = k["posture_kp"] * (self.q0 - q) - k["posture_kd"] * v
-        Q_qq = J6.T @ (self._row_weights_column * J6)
-        Q_qq.flat[::n + 1] += self._q_ddot_diagonal
-        self._Q[:n, :n] = Q_qq
-        self._b[:n] = -(J6.T @ (self._row_weights * r6)) - 2.0 * self._weights["posture"] * r_p
 
     def _aware_rows(self, plan, v):
         """Writes the impact-aware block (rows n:) of the program: eq. 33 and
@@ -357,31 +312,21 @@ class ImpactAwareQp:
         """_aware_rows' block (without the slack column) in numpy; returns its
         normal_velocity_coefficient."""
         c, n, point = self._config, self.n, plan.point
-        W = (rigid_body_inverse_inertia_unchecked(
-            point.mass, point.inertia_com_W, point.com_to_contact_W)
-             if self._parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-        C = vertex_coefficients(W, self._normal, self._K, self._restitution,
-                                self._K_norms).T
-        J_dq = task_space_jump_map(point.J, W)
-        J_tau = point.J.T * self._peak_force_per_impulse  # J^T a / dt (eqs. 14, 16)
+        W, C, J_dq, J_tau = single_arm_rows.impact_maps(
+            point, self._parameters, self._normal, self._K, self._restitution, self._K_norms)
         plan.W, plan.J_dq = W, J_dq
         # The stacked maps: eq. 29 (d = q_dot, J_Delta = J_dq), eq. 30 (d = 0,
         # J_Delta = J^T a / dt) and, if on, eqs. 31-32 (centroidal).
-        d, J_Delta = self._maps_d, self._maps_J
+        d, J_Delta = self._maps.d, self._maps.J_Delta
         d[:n], J_Delta[:n], J_Delta[n:2 * n] = v, J_dq, J_tau
         if c.centroidal_constraints:
             ctx, instances = self._plant_context, self._moving_instances
             if self._kernels is not None:  # compiled kinematics: the context is not at (q, v)
                 self._plant.SetPositionsAndVelocities(ctx, np.concatenate([point.q, v]))
-            d[2 * n:2 * n + 3] = self._plant.CalcSpatialMomentumInWorldAboutPoint(
-                ctx, instances, point.com_W).rotational()                      # eq. 31
-            d[2 * n + 3:] = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(
-                ctx, instances)[:2]                                            # eq. 32
-            J_Delta[2 * n:2 * n + 3] = skew(point.com_to_contact_W)
-            J_Delta[2 * n + 3:] = np.eye(3)[:2] / point.mass
+            single_arm_rows.CalcCentroidalMaps(self._plant, ctx, instances, point, self._maps, n)
         if self.form == "predicted":
             C = CalcPredictedImpulseSet(point, self._normal, self._parameters, W).T
-        lower, upper = self._maps_lower, self._maps_upper
+        lower, upper = self._maps.lower, self._maps.upper
         if self.form == "calibrated":
             # B_P + s B_m (impact/calibrated_impulses.py): the vertex rows on the
             # slope box B_m, the bounds moved by the offset box's extremes.
@@ -395,16 +340,8 @@ class ImpactAwareQp:
                                           out=self._aware_block, max_speed=self._max_speed)
         else:
             plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
-            planes = rows.restitution_plane_rows(self._normal @ W @ self._K, plan.c0, plan.g,
-                                                 self._restitution)
-            template = rows.lambda_form_rows(d, self._maps_d_qdd, J_Delta @ self._K,
-                                             self._maps_lower, self._maps_upper)
-            block = rows.LinearRows(
-                np.vstack([planes.A, template.A]),
-                np.concatenate([planes.lower, template.lower]),
-                np.concatenate([planes.upper, template.upper]),
-                np.concatenate([planes.normal_velocity_coefficient,
-                                np.zeros(len(template.lower))]))
+            block = single_arm_rows.lambda_block(self._normal, W, self._K, self._restitution,
+                                                 plan.c0, plan.g, self._maps)
             N = self._num_lambda
             self._A[n:, :n + N] = block.A
             self._lower[n:], self._upper[n:] = block.lower, block.upper
@@ -419,7 +356,7 @@ class ImpactAwareQp:
         status = kernels.robust_aware_block(
             point.J, point.mass, point.inertia_com_W, point.com_to_contact_W, self._normal,
             self._K, self._restitution_scales, self._peak_force_per_impulse, v, self.dt,
-            self._maps_lower, self._maps_upper, plan.c0, plan.g,
+            self._maps.lower, self._maps.upper, plan.c0, plan.g,
             block.A, block.lower, block.upper, block.normal_velocity_coefficient,
             self._compiled_E, self._compiled_W, self._compiled_J_dq)
         if status != kernels.OK:

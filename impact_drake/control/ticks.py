@@ -68,6 +68,17 @@ class DualArmTick:
     arms: tuple
 
 
+class TickPlan:
+    """One single-arm tick's kinematics and program coefficients (ImpactAwareQp):
+    M and h = C v - tau_g; `point`, the ImpactPointKinematics, where the
+    aware rows need it (every tick on the plant's kinematics, aware ticks on
+    the compiled ones)."""
+
+    def __init__(self, M, h, point=None):
+        self.M, self.h, self.point = M, h, point
+        self.compiled = False  # the aware block came from the compiled kernel
+
+
 @dataclasses.dataclass(eq=False, slots=True)
 class ArmPlan:
     """One arm's part of a planned tick: v_n^-(t_k+1) = c0 + g . q_ddot_arm,

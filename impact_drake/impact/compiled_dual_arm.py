@@ -18,7 +18,7 @@ from impact_drake.impact.compiled import F1, F2, I1, R1, R2, orientation_error
 def dual_arm_common_rows(q, v, q0, posture_kp, posture_kd, posture_weight,
                          regularization_weight, slack_scale, M, h, effort,
                          Q, b, A, lower, upper):
-    """DualArmImpactAwareQp._numpy_common_rows: resets the program's arrays and
+    """control/dual_arm_rows.common_rows: resets the program's arrays and
     writes what does not depend on an arm: Q = 2 w_r I (the slacks' diagonal
     times slack_scale^2) + 2 w_p I_qq, b_q = -2 w_p (kp (q0 - q) - kd v)
     (posture, kp per joint) and, from h = C v - tau_g, the torque rows
@@ -51,7 +51,7 @@ def dual_arm_common_rows(q, v, q0, posture_kp, posture_kd, posture_weight,
 def dual_arm_arm_cost(J, bias, J_w, bias_w, R_WD, R_WT, v_target, v, normal, contact_point,
                       face_point, indices, velocity_weight, orientation_weight, velocity_gain,
                       orientation_gain, dt, Q, b, J_n, g):
-    """One arm's part of DualArmImpactAwareQp._numpy_arm_cost, added into Q_qq
+    """One arm's part of control/dual_arm_rows.arm_cost, added into Q_qq
     and b_q: the contact velocity and palm orientation tasks (eq. 5),
 
       Q_qq += 2 w_v J^T J + 2 w_o J_w^T J_w,  b_q -= 2 (w_v J^T r_v + w_o J_w^T r_o),
