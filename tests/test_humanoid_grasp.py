@@ -51,3 +51,4 @@ def test_the_box_is_tossed_onto_the_ramp_and_the_palms_return_on_their_feet(toss
     assert tossed["capture_margin_min"] > 0.0 and tossed["pelvis_tilt_max_deg"] < 3.0
     assert tossed["qp_failures"] == 0 and tossed["qp_torque_ratio"] <= 1.0 + 1e-3
     assert tossed["joint_velocity_ratio"] < 1.0
+    assert tossed["joint_position_margin_min"]["margin"] > 0.0  # inside the URDF's limits

@@ -77,6 +77,7 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
     velocity_limits = bounds.joint_velocity
     summary["joint_velocity_ratio"] = float(np.max(np.abs(
         g1_state[nominal.num_positions() + v_index]) / velocity_limits[:, None]))
+    summary["joint_position_margin_min"] = _position_margin(nominal, g1_state)
     box = plant.GetBodyByName("grab_box")
     heights = [plant.EvalBodyPoseInWorld(_context(plant, x), box).translation()[2]
                for x in logs["state"].data().T[[0, -1]]]
@@ -190,6 +191,18 @@ def contact_of(summary: dict, side: str) -> dict:
     """`side`'s palm entry of a SummarizeGrab summary's `contacts`."""
     (contact,) = [c for c in summary["contacts"] if c["name"] == f"{side} palm"]
     return contact
+
+
+def _position_margin(nominal, g1_state) -> dict:
+    """The smallest distance of any joint from its URDF position limits over
+    the run (rad; negative beyond): {joint, margin}."""
+    joints = [nominal.get_joint_actuator(i).joint() for i in nominal.GetJointActuatorIndices()]
+    q = g1_state[[j.position_start() for j in joints]]
+    lower = np.array([j.position_lower_limits()[0] for j in joints])[:, None]
+    upper = np.array([j.position_upper_limits()[0] for j in joints])[:, None]
+    margin = np.minimum(q - lower, upper - q).min(axis=1)
+    worst = int(np.argmin(margin))
+    return {"joint": joints[worst].name(), "margin": float(margin[worst])}
 
 
 def _impulse_by_rate(times, normal_force, start) -> dict:

@@ -24,6 +24,8 @@ H21_SPEED_FRACTION = 0.9
 #: H-2.2 (synchronised impacts): the palms' first contacts at most this far
 #: apart (s): two plant steps.
 H22_TIME_DIFFERENCE = 0.002
+#: A joint closer than this to its URDF position limit (rad) has reached it.
+POSITION_LIMIT_REACHED = 1e-3
 #: Where each bound of a verdict comes from, for the warnings.
 BOUND_SOURCES = {"impulsive_torque": "the URDF's <limit effort>",
                  "post_impact_velocity": "the URDF's <limit velocity>"}
@@ -202,6 +204,11 @@ def _run_warnings(summary: dict) -> list:
     if summary["capture_margin_min"] < 0.0:
         warnings.append(f"the LIP capture point left the support polygon by "
                         f"{-summary['capture_margin_min']:.3f} m: the robot would need a step")
+    position = summary["joint_position_margin_min"]
+    if position["margin"] < POSITION_LIMIT_REACHED:
+        warnings.append(f"{position['joint']} reached its URDF position limit (margin "
+                        f"{position['margin']:+.1e} rad): the plant stops it there, and the QP "
+                        "has no position-limit rows")
     if summary["qp_failures"]:
         warnings.append(f"the whole-body QP failed on {summary['qp_failures']} ticks")
     return warnings
