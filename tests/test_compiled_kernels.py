@@ -340,17 +340,17 @@ def test_solve_in_place_is_numpys_solve():
     """Gaussian elimination with partial pivoting against numpy.linalg.solve
     (LAPACK's dgesv) on random 6 x 6 systems, some needing row swaps (a zero
     leading entry), and False on a singular matrix."""
-    from impact_drake.impact import compiled
+    from impact_drake.impact import compiled_commands
     rng = np.random.default_rng(17)
     for k in range(500):
         A, b = rng.normal(size=(6, 6)), rng.normal(size=6)
         if k % 5 == 0:
             A[0, 0] = 0.0  # the first pivot must come from another row
         x = b.copy()
-        assert compiled._solve_in_place(A.copy(), x)
+        assert compiled_commands._solve_in_place(A.copy(), x)
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9,
                                    atol=1e-12 * np.linalg.cond(A))
     singular = rng.normal(size=(6, 6))
     singular[3] = singular[1]
     singular[5] = 0.0
-    assert not compiled._solve_in_place(singular, np.ones(6))
+    assert not compiled_commands._solve_in_place(singular, np.ones(6))

@@ -283,8 +283,8 @@ class DualArmImpactAwareQp:
         palms = []
         for arm in self._arms:
             point, palm = arm.impact_model.CalcFromContextWithFrame(ctx, arm.palm_frame)
-            palms.append(dual_arm_rows.PalmKinematics(palm.J, palm.Jdot_v, palm.X_WF.rotation().matrix(),
-                                         point.contact_point_W, point))
+            palms.append(dual_arm_rows.PalmKinematics(
+                palm.J, palm.Jdot_v, palm.X_WF.rotation().matrix(), point.contact_point_W, point))
         # M: the whole plant's, as every arm's point holds it.
         return (palms, palms[0].point.M,
                 plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))

@@ -48,7 +48,7 @@ class ReferenceControllerConfig:
     orientation_gain: float = 5.0
     posture_gain: float = 1.0
     control_period: float = 0.001
-    # The tick's math by a numba kernel (compiled.reference_joint_velocity) when
+    # The tick's math by a numba kernel (compiled_commands.reference_joint_velocity) when
     # numba is installed (the `fast` extra); false, or without numba: numpy.
     compiled: bool = True
 

@@ -41,12 +41,12 @@ class FrankaRateLimiter(LeafSystem):
                  max_acceleration=PANDA_MAX_JOINT_ACCELERATION,
                  max_jerk=PANDA_MAX_JOINT_JERK, compiled: bool = True):
         super().__init__()
-        # The output by one numba call (impact/compiled.franka_rate_limited_command,
+        # The output by one numba call (impact/compiled_commands.franka_rate_limited_command,
         # 42 -> a few us a tick) when numba is installed; else the numpy rule.
         self._kernel = None
         if compiled and COMPILED_KERNELS_AVAILABLE:
             # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
-            from impact_drake.impact.compiled import franka_rate_limited_command
+            from impact_drake.impact.compiled_commands import franka_rate_limited_command
             self._kernel = franka_rate_limited_command
         q0 = np.asarray(initial_q, float)
         n = self._n = len(q0)

@@ -76,8 +76,8 @@ class ToolVelocityReferenceController(LeafSystem):
                 plant.num_positions() == self._n == plant.num_velocities():
             # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
             from impact_drake.compiled_kinematics import CompiledTreeKinematics
-            from impact_drake.impact import compiled  # compiles or loads numba's cache once
-            self._kernels = compiled
+            from impact_drake.impact import compiled_commands  # compiles or loads numba's cache
+            self._kernels = compiled_commands
             # The tool frame's pose and Jacobian (its CRB, one body, goes unread).
             self._tree = CompiledTreeKinematics(plant, self._plant_context,
                                                 [(tool_frame, [tool_frame.body().index()])])
@@ -141,7 +141,7 @@ class ToolVelocityReferenceController(LeafSystem):
 
     @property
     def uses_compiled_kernels(self) -> bool:
-        """Whether the ticks run compiled.reference_joint_velocity on the
+        """Whether the ticks run compiled_commands.reference_joint_velocity on the
         compiled kinematics (numba; a plant whose only joints are the arm's)."""
         return self._kernels is not None
 
