@@ -1,4 +1,4 @@
-"""scene.py's directive loading from model text (`_process_directives`'s fast
+"""directives.py's directive loading from model text (ProcessDirectives' fast
 path) against Drake's ProcessModelDirectives, and the per-process controller
 model."""
 
@@ -10,6 +10,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import BodyIndex, FrameIndex, JointIndex, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
 
+from impact_drake import directives as loading
 from impact_drake import scene
 from impact_drake.paths import MODELS_DIR, PACKAGE_XML
 
@@ -25,7 +26,7 @@ def load(name, fast):
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(PACKAGE_XML))
     directives = LoadModelDirectives(str(MODELS_DIR / name))
-    if not (fast and scene._add_models_from_text(directives, plant, parser)):
+    if not (fast and loading._add_models_from_text(directives, plant, parser)):
         assert not fast or name not in FROM_TEXT
         ProcessModelDirectives(directives, plant, parser)
     plant.Finalize()
@@ -121,7 +122,7 @@ def test_other_directives_fall_back_to_drake(tmp_path):
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=5e-4), builder)
     parser = Parser(plant)
-    assert not scene._add_models_from_text(LoadModelDirectives(str(directives_file)), plant,
+    assert not loading._add_models_from_text(LoadModelDirectives(str(directives_file)), plant,
                                            parser)
     assert plant.num_model_instances() == 2  # world and default: nothing added
 
@@ -144,7 +145,7 @@ def test_the_controller_model_cache_is_keyed_and_bounded(experiment):
     """One model per (name, mass scale, ...) reused while it is kept; at most
     MAX_BUILT_CONTROLLER_MODELS are kept, the least recently used dropped."""
     import dataclasses
-    from impact_drake import scene
+    from impact_drake import directives
     first = scene.MakeControllerModel(experiment)
     assert scene.MakeControllerModel(experiment) is first
     for k in range(scene.MAX_BUILT_CONTROLLER_MODELS + 1):

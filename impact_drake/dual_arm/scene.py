@@ -14,10 +14,11 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex, RigidBody
 from pydrake.systems.framework import DiagramBuilder
 
+from impact_drake.directives import ProcessDirectives
 from impact_drake.dual_arm.scenario import ARMS, DualArmScenario
 from impact_drake.robot import RobotImpactModel, reflected_inertia
 from impact_drake.scenario import DRIVE_MODELS, ScenarioError
-from impact_drake.scene import ProcessDirectives, RemoveDriveInertia
+from impact_drake.scene import RemoveDriveInertia
 
 BOX_MODEL = "box"
 
