@@ -41,10 +41,11 @@ def test_bench_serves_both_kinds_with_set(capsys, path):
     (["polyhedron", "--scenario", DUAL, "--q", "0,0,0,-2,0,2,0.7", "--velocity", "0.1,0,0"],
      "impact state"),
     (["feasible-speed", DUAL, "--no-simulation"], "feasible_speed block"),
+    (["faults", DUAL], "fault injection"),   # the scenario itself in place of a campaign
 ])
 def test_single_arm_commands_refuse_a_dual_arm_file_naming_what_it_lacks(
         tmp_path, capsys, argv, lacks):
-    with_out = argv[0] == "feasible-speed"   # the commands here that write files
+    with_out = argv[0] in ("feasible-speed", "faults")   # the commands here that write files
     assert main([*argv, "--out", str(tmp_path / "o")] if with_out else argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1

@@ -163,10 +163,7 @@ def _humanoid_figures(scenario, duration, period):
         return HumanoidPlantOnlyRealTimeFactor(scenario, duration)
     _plant_alone(plant_runs, plant)
     result = RunHumanoidSimulation(scenario, duration=duration)
-    steps_us = result.controller_step_ms * 1e3
-    figures = {"controller_step_us_median": float(np.median(steps_us)),
-               "controller_step_us_p99": float(np.percentile(steps_us, 99)),
-               "real_time_factor": result.sim_duration / result.wall_time}
+    figures = _step_figures(result)
     figures["controller_step_fraction_of_period_median"] = \
         figures["controller_step_us_median"] * 1e-6 / period
     while len(plant_runs) < PLANT_ONLY_RUNS:

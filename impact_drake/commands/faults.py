@@ -52,11 +52,11 @@ def run(args):
     # deferred: the command's work (pydrake: 2-3 s) waits for run(); the CLI starts in 0.25 s
     from impact_drake.faults import FormatTable, LoadCampaign, RunCampaign
     from impact_drake.faults.plots import WriteMarginPlot
-    from impact_drake.registry import RequireSingleArm, ScenarioKindOf
+    from impact_drake.registry import RequireSingleArm
 
     jobs = check_batch_arguments(args)
-    if ScenarioKindOf(args.campaign).lacks:  # a scenario of a kind without faults
-        RequireSingleArm(args.campaign, "impact-drake faults", "no fault injection")
+    # A scenario of another kind given in place of a campaign (a campaign reads as single-arm).
+    RequireSingleArm(args.campaign, "impact-drake faults", "no fault injection")
     campaign = LoadCampaign(args.campaign)
     if args.repetitions is not None:
         campaign = dataclasses.replace(campaign, repetitions=args.repetitions)
