@@ -37,6 +37,7 @@ def _numba_can_cache_here() -> bool:
     if importlib.util.find_spec("numba") is None:
         return False
     try:
+        # deferred: numba takes 0.6 s to import, and only a controller's kernels need it
         from numba.core.caching import FunctionCache
         FunctionCache(note_first_compile)  # a function of this directory: the same locators
         return True
