@@ -291,7 +291,9 @@ def test_lock_held_by_a_run_in_another_pid_namespace_real_namespaces(tmp_path):
     if subprocess.run(["unshare", "--pid", "--fork", "true"], capture_output=True).returncode:
         pytest.skip("no pid namespaces here (unshare --pid needs privileges)")
     out = tmp_path / "o"
-    scenario = scenario_file(tmp_path, duration=3.0)
+    # Killed below; 30 s so that a loaded machine's slow start of the second
+    # run cannot outlast it (3 s did, once).
+    scenario = scenario_file(tmp_path, duration=30.0)
     first = subprocess.Popen(_in_pid_namespace("simulate", scenario, "--no-record", "--out", out),
                              start_new_session=True, stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
