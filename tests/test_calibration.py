@@ -2,7 +2,8 @@
 (impact/calibrated_impulses.py) contains its impacts and flags an outlier, the
 calibrated QP's rows hold at every vertex of the set at random states, its
 model limit is the set's, the run-time check, the command's input checks, and
-one short closed loop of `calibrate` then the calibrated form."""
+short closed loops of `calibrate` then the calibrated form (at Experiment 1's
+posture, and calibrated at each of three self-motion postures)."""
 
 import dataclasses
 import json
@@ -12,13 +13,18 @@ import types
 import numpy as np
 import pytest
 
+from impact_drake.batch import LoadJobScenario
+from impact_drake.calibration.impacts import ApproachScenario, RunApproach
+from impact_drake.calibration.study import RunCalibration
+from impact_drake.commands.calibrate import DEFAULT_IMPACTS
 from impact_drake.control.single_arm import ImpactAwareQp
 from impact_drake.form_limits import CalcFeasibleSpeedLimits, CalcPostureMaps
 from impact_drake.impact.calibrated_impulses import (
     CalibrationError, FitCalibratedSet, restitution_estimates)
 from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_point import CalcInverseInertia
-from impact_drake.postures import ImpactPosture, ImpactPostureSolver, ImpactTarget
+from impact_drake.postures import (
+    ImpactPosture, ImpactPostureSolver, ImpactTarget, SampleImpactPostures)
 from impact_drake.robot import joint_velocity_limits
 from impact_drake.scenario import (
     CalibratedSetConfig, LoadScenario, ResolveCalibratedSet, ResolvePolyhedronParameters,
@@ -308,3 +314,41 @@ def test_the_learning_plot_draws_every_form_and_the_oracle(tmp_path):
     path = PlotLearning({"hits": hits, "oracle_safe_contact_speed": 0.05},
                         tmp_path / "learning.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("posture", range(3))
+def test_the_calibrated_form_stays_within_its_bounds_at_three_postures(experiment, posture):
+    """Issue 29's closed-loop test, calibrated at each posture: Experiment 1's
+    contact point from three self-motion postures (SampleImpactPostures, seed
+    11, as test_feasible_speed's predicted-form test), each started 1.5 cm back
+    along the normal; `calibrate`'s default 6 calibration impacts in that same
+    short loop (bounds held), then one run of the calibrated form on its own
+    set: a limit above 0, every measured bound held, no QP failure, the
+    contact speed within the set's model limit. (With 3 impacts the fit has
+    one degree of freedom: at posture 1 its 3-sigma offset box alone broke
+    joint 6's bound, a limit of 0, and the form never reached the wall.)"""
+    scene = MakeScene(experiment)
+    solver = ImpactPostureSolver(scene.controller_model)
+    q0 = np.asarray(experiment.initial_q, float)
+    n = scene.wall_normal_W
+    target, R_WT = ImpactTarget(solver, q0, n, scene.wall_point_W)
+    q_contact = SampleImpactPostures(solver, ImpactPosture(solver, q0, target, R_WT), target, 3,
+                                     seed=11)[posture]
+    X_WT, _ = solver.ToolPose(q_contact)
+    q_start = solver.Solve(q_contact, X_WT.translation() + 0.015 * n, target.tool_axis_T, -n,
+                           X_WT.rotation())
+    path = str(DIAGRAMS_DIR / "experiment1_predicted.yaml")
+    overrides = (f"initial_q={q_start.tolist()}", "controller.solver=daqp")
+    scenario = LoadJobScenario(path, overrides)
+    calibration = RunCalibration(path, overrides, scenario, MakeScene(scenario),
+                                 DEFAULT_IMPACTS, progress=False)
+    assert calibration.report["bounds_broken"] == 0
+    calibrated = LoadScenario(data=calibration.overlay)
+    limit = calibration.report["model_limits"]["calibrated"]["speed"]
+    assert limit > 0.0
+    impact, summary = RunApproach(ApproachScenario(calibrated, calibrated.controller, limit),
+                                  limit)
+    assert summary.form == "calibrated" and summary.qp_failures == 0
+    assert impact.verdict["safe"], impact.verdict["tightest"]
+    assert impact.contact_speed <= 1.05 * limit
