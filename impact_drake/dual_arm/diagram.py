@@ -50,6 +50,39 @@ def _state_permutation():
     return np.eye(28)[order]
 
 
+def _add_controller_state(builder, scene):
+    """The controller plant's state from the two arms' measured states (C++:
+    a Multiplexer and the _state_permutation's MatrixGain); its output port."""
+    mux = builder.AddSystem(Multiplexer([14, 14]))
+    for i, arm in enumerate(scene.arms):
+        builder.Connect(scene.plant.get_state_output_port(arm.robot), mux.get_input_port(i))
+    permute = builder.AddSystem(MatrixGain(_state_permutation()))
+    permute.set_name("controller_state")
+    builder.Connect(mux.get_output_port(), permute.get_input_port())
+    return permute.get_output_port()
+
+
+def _add_polyhedron_visualizers(builder, scene, sensors, builders, meshcat, scenario,
+                                parameters):
+    """Per arm, its impulse polyhedron and measured impulse (the contact force
+    integrated at the plant's step) drawn in Meshcat."""
+    period = scenario.plant_config.time_step
+    for arm, sensor, polyhedron in zip(scene.arms, sensors, builders):
+        impulse = builder.AddSystem(DiscreteTimeIntegrator(3, period))
+        impulse.set_name(f"{arm.name}_measured_impulse")
+        builder.Connect(sensor.get_output_port(), impulse.get_input_port())
+        drawing = builder.AddSystem(ImpulsePolyhedronVisualizer(
+            meshcat, num_generators=parameters.num_generators,
+            publish_period=scenario.visualization.publish_period,
+            meters_per_newton_second=scenario.visualization.polyhedron_scale,
+            prefix=f"{arm.name}_impulse_polyhedron",
+            rgba=Rgba(0.15, 0.75, 0.3, 0.35)))
+        drawing.set_name(f"{arm.name}_impulse_polyhedron_visualizer")
+        builder.Connect(polyhedron.GetOutputPort("impulse_polyhedron"),
+                        drawing.GetInputPort("impulse_polyhedron"))
+        builder.Connect(impulse.get_output_port(), drawing.GetInputPort("measured_impulse_W"))
+
+
 def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagram:
     builder = DiagramBuilder()
     scene = MakeDualArmScene(scenario, builder)
@@ -60,14 +93,7 @@ def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagra
             raise ScenarioError(f"'initial_q' is outside the joint limits: "
                                 f"{describe_limit_violations(outside)}")
     parameters = ResolveDualArmPolyhedronParameters(scenario)
-    # The controller plant's state from the two arms' measured states (C++).
-    mux = builder.AddSystem(Multiplexer([14, 14]))
-    for i, arm in enumerate(scene.arms):
-        builder.Connect(plant.get_state_output_port(arm.robot), mux.get_input_port(i))
-    permute = builder.AddSystem(MatrixGain(_state_permutation()))
-    permute.set_name("controller_state")
-    builder.Connect(mux.get_output_port(), permute.get_input_port())
-    state = permute.get_output_port()
+    state = _add_controller_state(builder, scene)
 
     gravity = builder.AddSystem(InverseDynamics(
         model.plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
@@ -129,21 +155,8 @@ def MakeDualArmDiagram(scenario: DualArmScenario, meshcat=None) -> DualArmDiagra
     if meshcat is not None:
         visualizer = AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization)
         if scenario.visualization.show_polyhedron:
-            for arm, sensor, polyhedron in zip(scene.arms, sensors, builders):
-                impulse = builder.AddSystem(DiscreteTimeIntegrator(3, period))
-                impulse.set_name(f"{arm.name}_measured_impulse")
-                builder.Connect(sensor.get_output_port(), impulse.get_input_port())
-                drawing = builder.AddSystem(ImpulsePolyhedronVisualizer(
-                    meshcat, num_generators=parameters.num_generators,
-                    publish_period=scenario.visualization.publish_period,
-                    meters_per_newton_second=scenario.visualization.polyhedron_scale,
-                    prefix=f"{arm.name}_impulse_polyhedron",
-                    rgba=Rgba(0.15, 0.75, 0.3, 0.35)))
-                drawing.set_name(f"{arm.name}_impulse_polyhedron_visualizer")
-                builder.Connect(polyhedron.GetOutputPort("impulse_polyhedron"),
-                                drawing.GetInputPort("impulse_polyhedron"))
-                builder.Connect(impulse.get_output_port(),
-                                drawing.GetInputPort("measured_impulse_W"))
+            _add_polyhedron_visualizers(builder, scene, sensors, builders, meshcat, scenario,
+                                        parameters)
     diagram = builder.Build()
     diagram.set_name("impact_drake_dual_arm")
     return DualArmDiagram(diagram=diagram, scene=scene, polyhedron_parameters=parameters,

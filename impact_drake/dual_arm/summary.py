@@ -165,6 +165,23 @@ class DualArmSummary:
         return to_json(self)
 
 
+def _contact_polyhedra(result, kinematics, normal, v_minus, parameters, impulse, k0):
+    """(the one-body polyhedron at the pre-impact state, the impulse's verdict
+    against it, the two-body polyhedron, the relative contact velocity, whether
+    the impulse lies inside the two-body one); None where one cannot be built."""
+    try:
+        one_body = CalcPolyhedronSnapshot(kinematics, normal, v_minus, parameters).polyhedron
+        polyhedron_verdict = JudgePolyhedron(one_body, impulse, tol=1e-6)
+    except ImpactValueError:  # no impact ahead, a singular J, an unbounded set
+        one_body, polyhedron_verdict = None, None
+    try:
+        two_body, v_rel = TwoBodyPolyhedron(result, kinematics, normal, k0)
+        inside_two_body = two_body.contains(impulse, tol=1e-6)
+    except ImpactValueError:  # the same, for the two bodies' relative velocity
+        two_body, v_rel, inside_two_body = None, None, None
+    return one_body, polyhedron_verdict, two_body, v_rel, inside_two_body
+
+
 def ContactRecord(result, i) -> ContactSummary:
     """One hand's entry of `contacts`; impact keys None without a contact."""
     built, times = result.built, result.times
@@ -196,16 +213,8 @@ def ContactRecord(result, i) -> ContactSummary:
     post = (times >= interval.start) & (times <= interval.start + parameters.impact_duration
                                         + POST_IMPACT_WINDOW)
     detection = result.impact_state[i][1, -1]
-    try:
-        one_body = CalcPolyhedronSnapshot(kinematics, normal, v_minus, parameters).polyhedron
-        polyhedron_verdict = JudgePolyhedron(one_body, impulse, tol=1e-6)
-    except ImpactValueError:  # no impact ahead, a singular J, an unbounded set
-        one_body, polyhedron_verdict = None, None
-    try:
-        two_body, v_rel = TwoBodyPolyhedron(result, kinematics, normal, k0)
-        inside_two_body = two_body.contains(impulse, tol=1e-6)
-    except ImpactValueError:  # the same, for the two bodies' relative velocity
-        two_body, v_rel, inside_two_body = None, None, None
+    one_body, polyhedron_verdict, two_body, v_rel, inside_two_body = _contact_polyhedra(
+        result, kinematics, normal, v_minus, parameters, impulse, k0)
     # The impulse up to the end of compression: for a rigid-body impact it
     # lies on the c_r = 0 plane of the polyhedron whose W is right.
     k_end = compression_end(result, i, k0 + 1, normal)

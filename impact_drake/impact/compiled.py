@@ -88,6 +88,8 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
     Writes A (2 n + 1 x n), lower, upper, coefficient (2 n + 1), E (2 n x 2N),
     W, J_dq (n x 3); `lower_maps`, `upper_maps` (2 n) the bounds of eqs. 37, 30.
     Returns OK, or the code of the first check that fails (nothing complete).
+    One kernel of about 100 lines on purpose: one compiled call a tick writes
+    the whole block, and a failed check returns before the caller reads it.
     """
     n, num_generators = J.shape[1], K.shape[1]
     P, det = _symmetric_3x3_inverse(inertia_com)

@@ -136,6 +136,8 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
       bias_V (npts x 6): [alpha; a_Fo] at vdot = 0, A_WF = J_V vdot + bias_V;
       crb_mass, crb_com (npts x 3), crb_inertia (npts x 3 x 3, about the CRB's
         centre of mass): the CRB's inertia, its bodies' spatial inertias summed.
+    One kernel of about 160 lines on purpose: its four passes share the
+    workspace, and one compiled call a tick (CompiledTreeKinematics.Calc) runs them.
     """
     nb, nv, npts = len(parent), M.shape[0], len(point_body)
     if len(q) != nv or len(v) != nv:

@@ -191,6 +191,34 @@ def _require_bounded_polyhedron(scenario, scene, parameters):
             f"{parameters.approximation})")
 
 
+def _add_impact_detector(builder, scene, scenario, sensor, torque_sensor, gravity, controller):
+    """The ImpactDetector on the measured contact force (with the scenario's
+    force noise) and joint torques, its reference torque and its detection
+    into the controller."""
+    detector_config = scenario.impact_detector
+    detector = builder.AddSystem(ImpactDetector(
+        scene.plant.num_actuated_dofs(scene.drives), rules=detector_config.rules,
+        force_threshold=detector_config.force_threshold,
+        torque_threshold=detector_config.torque_threshold,
+        torque_joints=detector_config.torque_joints))
+    detector.set_name("impact_detector")
+    faults = scenario.faults
+    measured_force = _measured(builder, sensor.get_output_port(), [faults.force_noise_std] * 3,
+                               scenario.plant_config.time_step, faults.noise_seed,
+                               FORCE_NOISE_STREAM, "force_noise")
+    builder.Connect(measured_force, detector.GetInputPort("contact_force_W"))
+    builder.Connect(torque_sensor.GetOutputPort("joint_torque"),
+                    detector.GetInputPort("joint_torque"))
+    # tau_ref: the QP's expected torque M q_ddot + h, else the gravity feed-forward.
+    reference_torque = (controller.GetOutputPort("expected_torque")
+                        if isinstance(scenario.controller, ImpactAwareQpConfig)
+                        else gravity.get_output_port_generalized_force())
+    builder.Connect(reference_torque, detector.GetInputPort("reference_torque"))
+    builder.Connect(_detection_signal(builder, detector, scenario),
+                    controller.GetInputPort("impact_detected"))
+    return detector
+
+
 def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram:
     """Builds the Diagram of `scenario`; draws it in `meshcat` when given.
     Raises ScenarioError when `initial_q` is outside the joint limits."""
@@ -225,27 +253,8 @@ def MakeSimulationDiagram(scenario: Scenario, meshcat=None) -> SimulationDiagram
         "controller.control_period")
     if limiter is not None:
         limiter.set_name("franka_rate_limiter")
-    detector_config = scenario.impact_detector
-    detector = builder.AddSystem(ImpactDetector(
-        plant.num_actuated_dofs(scene.drives), rules=detector_config.rules,
-        force_threshold=detector_config.force_threshold,
-        torque_threshold=detector_config.torque_threshold,
-        torque_joints=detector_config.torque_joints))
-    detector.set_name("impact_detector")
-    faults = scenario.faults
-    measured_force = _measured(builder, sensor.get_output_port(), [faults.force_noise_std] * 3,
-                               scenario.plant_config.time_step, faults.noise_seed,
-                               FORCE_NOISE_STREAM, "force_noise")
-    builder.Connect(measured_force, detector.GetInputPort("contact_force_W"))
-    builder.Connect(torque_sensor.GetOutputPort("joint_torque"),
-                    detector.GetInputPort("joint_torque"))
-    # tau_ref: the QP's expected torque M q_ddot + h, else the gravity feed-forward.
-    reference_torque = (controller.GetOutputPort("expected_torque")
-                        if isinstance(scenario.controller, ImpactAwareQpConfig)
-                        else gravity.get_output_port_generalized_force())
-    builder.Connect(reference_torque, detector.GetInputPort("reference_torque"))
-    builder.Connect(_detection_signal(builder, detector, scenario),
-                    controller.GetInputPort("impact_detected"))
+    detector = _add_impact_detector(builder, scene, scenario, sensor, torque_sensor, gravity,
+                                    controller)
 
     polyhedron = builder.AddSystem(
         ImpulsePolyhedronBuilder(model, scene.wall_normal_W, parameters))

@@ -122,6 +122,39 @@ def _list(array):
     return None if array is None else np.asarray(array, float).tolist()
 
 
+def _impact_fields(result, report, interval) -> dict:
+    """The summary's keys of the run's impact (ImpactReport `report`, None
+    without an impact; `interval` the first contact's), its feasible-speed
+    block and the command limiter's activity."""
+    return {
+        "contact_velocity_at_impact": report.contact_velocity if report else None,
+        "impact_window_impulse_W": _list(report.window_impulse_W) if report else None,
+        "impact_window_duration": min(report.impact_duration, interval.duration)
+        if report else None,
+        "impact_impulse_W": _list(report.impact_impulse_W) if report else None,
+        "impact_impulse_duration": report.impact_impulse_duration if report else None,
+        "impulse_inside_polyhedron": report.inside_polyhedron if report else None,
+        "predicted_dq_crb": _list(report.predictions.dq_crb[report.actuated])
+        if report and report.predictions else None,
+        "measured_dq": _list(report.measured_dq) if report else None,
+        "max_abs_post_impact_joint_velocity":
+            _list(report.max_abs_post_impact_joint_velocity) if report else None,
+        "measured_impulsive_torque": _list(report.measured_impulsive_torque) if report else None,
+        "cond_M_controller": condition_number(report.kinematics.M) if report else None,
+        "predicted_dq_gm": _list(report.predictions.dq_gm[report.actuated])
+        if report and report.predictions else None,
+        "predicted_normal_impulse": {
+            name: float(report.normal_W @ getattr(report.predictions, f"impulse_{name}"))
+            for name in ("crb", "gm", "classical")} if report and report.predictions else None,
+        "compression_end_time": report.compression_end if report else None,
+        "compression_impulse_W": _list(report.compression_impulse_W) if report else None,
+        "measured_dq_compression": _list(report.measured_dq_compression) if report else None,
+        "feasible_speed": FeasibleSpeedBlock(result, report),
+        "command_limiter": CommandLimiterActivity(result.built.rate_limiter,
+                                                  result.root_context),
+    }
+
+
 def Summarize(result: SimulationResult, report: ImpactReport | None = None,
               warnings: typing.Iterable[str] = ()) -> RunSummary:
     """The RunSummary of `result` (`<scenario>.summary.json` is its to_json()).
@@ -167,33 +200,7 @@ def Summarize(result: SimulationResult, report: ImpactReport | None = None,
     if summary["qp_failures"]:
         summary["warnings"].append(
             f"{summary['qp_failures']} QP ticks failed and got the safe fallback")
-    summary.update({
-        "contact_velocity_at_impact": report.contact_velocity if report else None,
-        "impact_window_impulse_W": _list(report.window_impulse_W) if report else None,
-        "impact_window_duration": min(report.impact_duration, interval.duration)
-        if report else None,
-        "impact_impulse_W": _list(report.impact_impulse_W) if report else None,
-        "impact_impulse_duration": report.impact_impulse_duration if report else None,
-        "impulse_inside_polyhedron": report.inside_polyhedron if report else None,
-        "predicted_dq_crb": _list(report.predictions.dq_crb[report.actuated])
-        if report and report.predictions else None,
-        "measured_dq": _list(report.measured_dq) if report else None,
-        "max_abs_post_impact_joint_velocity":
-            _list(report.max_abs_post_impact_joint_velocity) if report else None,
-        "measured_impulsive_torque": _list(report.measured_impulsive_torque) if report else None,
-        "cond_M_controller": condition_number(report.kinematics.M) if report else None,
-        "predicted_dq_gm": _list(report.predictions.dq_gm[report.actuated])
-        if report and report.predictions else None,
-        "predicted_normal_impulse": {
-            name: float(report.normal_W @ getattr(report.predictions, f"impulse_{name}"))
-            for name in ("crb", "gm", "classical")} if report and report.predictions else None,
-        "compression_end_time": report.compression_end if report else None,
-        "compression_impulse_W": _list(report.compression_impulse_W) if report else None,
-        "measured_dq_compression": _list(report.measured_dq_compression) if report else None,
-        "feasible_speed": FeasibleSpeedBlock(result, report),
-        "command_limiter": CommandLimiterActivity(result.built.rate_limiter,
-                                                  result.root_context),
-    })
+    summary.update(_impact_fields(result, report, interval))
     # A reference-controller run is held to the QP paper's bounds (impact_bounds).
     verdict = JudgeBounds(
         report.measured_impulsive_torque,

@@ -87,6 +87,102 @@ def _honesty(summary: SweepSummary) -> str:
     return " ".join(text)
 
 
+def _normal_lines(summary: SweepSummary, normal: list[CellRecord]) -> list[str]:
+    """table.md's Table I of the normal set, with the mean error reduction."""
+    lines = ["## Table I: average prediction error (26), rad/s: simulation (paper)", ""]
+    lines += _table_i(normal)
+    s = summary.normal
+    lines += [
+        "",
+        "Mean over the cells: " + ", ".join(
+            f"{label} {s.mean_average_error[m]:.4f}" for m, label in TABLE_LABELS)
+        + f"; classical with the full ι_c {s.mean_average_error['classical_full']:.4f}.",
+        "",
+        f"**Error reduction of CRB over classical: "
+        f"{s.crb_reduction_over_classical_percent:.2f} %** (normal set; all cells "
+        f"incl. tangential: {summary.all.crb_reduction_over_classical_percent:.2f} %)."
+        f" Paper: {PAPER_REDUCTION_PERCENT} % stated; "
+        f"{summary.paper.table_i_reduction_percent:.2f} % from its Table I cells.",
+        ""]
+    return lines
+
+
+def _tangential_lines(summary: SweepSummary, tangential: list[CellRecord], b) -> list[str]:
+    """table.md's tangential set's table (benchmark `b`'s tangential block)."""
+    t = b.tangential
+    lines = [
+        f"## Tangential set: configuration ({t.configuration}), v_n = "
+        f"{t.normal_velocity:g} m/s, average error (26), rad/s", "",
+        "| v_y ref [m/s] | v_t⁻ sim [m/s] | CRB | classical | GM | classical, full ι_c |",
+        "|---|---|---|---|---|---|"]
+    for c in tangential:
+        lines.append(
+            f"| {c.tangential_velocity:.2f} | {c.mean_tangential_speed:.3f} | "
+            + " | ".join(f"{_cell_error(c, m):.4f}"
+                         for m in ("crb", "classical", "gm", "classical_full")) + " |")
+    s = summary.tangential
+    lines += ["", "Mean: " + ", ".join(
+        f"{label} {s.mean_average_error[m]:.4f}" for m, label in TABLE_LABELS)
+        + f"; CRB reduction over classical {s.crb_reduction_over_classical_percent:.2f}"
+        " % (the paper plots this set in Fig. 4, right, without a table).", ""]
+    return lines
+
+
+def _variants_lines(summary: SweepSummary) -> list[str]:
+    """table.md's variants table: each set's errors by state and impulse."""
+    lines = ["## Variants (mean over cells, rad/s)", "",
+             "| set | error of | CRB | classical | GM | classical, full ι_c |",
+             "|---|---|---|---|---|---|"]
+    for kind, s in (("normal", summary.normal), ("tangential", summary.tangential)):
+        if s is None:
+            continue
+        lines.append(f"| {kind} | mean state, calculated ι | " + " | ".join(
+            f"{s.mean_average_error[m]:.4f}" for m in MODELS + ("classical_full",)) + " |")
+        lines.append(f"| {kind} | mean state, measured ι° (Fig. 5) | " + " | ".join(
+            f"{s.mean_average_error_measured_impulse[m]:.4f}" for m in MODELS)
+            + " | (= classical) |")
+        lines.append(f"| {kind} | per impact, calculated ι | " + " | ".join(
+            f"{s.mean_per_impact_average_error[m]:.4f}"
+            for m in MODELS + ("classical_full",)) + " |")
+        lines.append(f"| {kind} | commanded change (diagnostic) | "
+                     f"{s.commanded_change_mean_average_error:.4f} | | | |")
+    return lines
+
+
+def _impulse_lines(summary: SweepSummary, b) -> list[str]:
+    """table.md's impulse, contact and state section."""
+    imp, contact, spread = summary.impulse, summary.contact, summary.state_spread
+    lines = [
+        "", "With the measured impulse ι° the classical prediction uses the whole ι°.", "",
+        "## Impulse, contact and state", "",
+        "- measured / calculated normal impulse: " + ", ".join(
+            f"{m} {imp.measured_over_calculated[m].mean:.2f} ± "
+            f"{imp.measured_over_calculated[m].std:.2f}" for m in ("crb", "gm", "classical"))
+        + f"; position between GM (0) and CRB (1): {imp.gm_to_crb_position.mean:.2f}",
+        f"- measured impulse inside the impulse polyhedron (W_crb, wall friction, c_r "
+        f"{list(b.prediction.polyhedron_restitution)}, {b.prediction.num_generators} "
+        f"generators, {b.prediction.approximation}): "
+        f"{100 * imp.in_polyhedron_fraction:.1f} % of the impacts (with W_gm: "
+        f"{100 * imp.in_polyhedron_gm_fraction:.1f} %)",
+        f"- contact duration {1e3 * contact.duration.mean:.1f} ± "
+        f"{1e3 * contact.duration.std:.1f} ms (paper: about 15 ms); detection at "
+        f"{1e3 * contact.detection_delay.mean:+.1f} ± {1e3 * contact.detection_delay.std:.1f} "
+        "ms from the first contact sample (paper: 3-5 ms, by the torque rule)",
+        f"- simulated c_r = post / pre normal velocity at the contact's end: "
+        f"{contact.restitution.mean:.2f} ± {contact.restitution.std:.2f} "
+        "(includes the retract command)",
+        f"- max |q̇_i| / limit_i over all runs: {contact.max_velocity_ratio:.2f}",
+        "- cond(M) at the mean pre-impact state: " + ", ".join(
+            f"({k}) {v:.0f}" for k, v in contact.condition_number_M.items())
+        + " (paper: 2944, 3159, 3991)",
+    ]
+    if spread:
+        lines.append(f"- spread of the pre-impact state across repetitions (mean over joints "
+                     f"of the std): q {spread.q_std:.6f} rad, q̇ {spread.v_std:.4f} "
+                     f"rad/s (paper: {spread.paper['q']} rad, {spread.paper['v']} rad/s)")
+    return lines
+
+
 def FormatTable(results: SweepResults) -> str:
     """table.md: Table I's layout with the paper's figures beside ours."""
     summary, cells, b = results.summary, results.cells, results.benchmark
@@ -117,83 +213,11 @@ def FormatTable(results: SweepResults) -> str:
         "the normal component of ι_c (5), as the paper's Sec. VI does.", "",
     ]
     if normal:
-        lines += ["## Table I: average prediction error (26), rad/s: simulation (paper)", ""]
-        lines += _table_i(normal)
-        s = summary.normal
-        lines += [
-            "",
-            "Mean over the cells: " + ", ".join(
-                f"{label} {s.mean_average_error[m]:.4f}" for m, label in TABLE_LABELS)
-            + f"; classical with the full ι_c {s.mean_average_error['classical_full']:.4f}.",
-            "",
-            f"**Error reduction of CRB over classical: "
-            f"{s.crb_reduction_over_classical_percent:.2f} %** (normal set; all cells "
-            f"incl. tangential: {summary.all.crb_reduction_over_classical_percent:.2f} %)."
-            f" Paper: {PAPER_REDUCTION_PERCENT} % stated; "
-            f"{summary.paper.table_i_reduction_percent:.2f} % from its Table I cells.",
-            ""]
+        lines += _normal_lines(summary, normal)
     if tangential:
-        t = b.tangential
-        lines += [
-            f"## Tangential set: configuration ({t.configuration}), v_n = "
-            f"{t.normal_velocity:g} m/s, average error (26), rad/s", "",
-            "| v_y ref [m/s] | v_t⁻ sim [m/s] | CRB | classical | GM | classical, full ι_c |",
-            "|---|---|---|---|---|---|"]
-        for c in tangential:
-            lines.append(
-                f"| {c.tangential_velocity:.2f} | {c.mean_tangential_speed:.3f} | "
-                + " | ".join(f"{_cell_error(c, m):.4f}"
-                             for m in ("crb", "classical", "gm", "classical_full")) + " |")
-        s = summary.tangential
-        lines += ["", "Mean: " + ", ".join(
-            f"{label} {s.mean_average_error[m]:.4f}" for m, label in TABLE_LABELS)
-            + f"; CRB reduction over classical {s.crb_reduction_over_classical_percent:.2f}"
-            " % (the paper plots this set in Fig. 4, right, without a table).", ""]
-    lines += ["## Variants (mean over cells, rad/s)", "",
-              "| set | error of | CRB | classical | GM | classical, full ι_c |",
-              "|---|---|---|---|---|---|"]
-    for kind, s in (("normal", summary.normal), ("tangential", summary.tangential)):
-        if s is None:
-            continue
-        lines.append(f"| {kind} | mean state, calculated ι | " + " | ".join(
-            f"{s.mean_average_error[m]:.4f}" for m in MODELS + ("classical_full",)) + " |")
-        lines.append(f"| {kind} | mean state, measured ι° (Fig. 5) | " + " | ".join(
-            f"{s.mean_average_error_measured_impulse[m]:.4f}" for m in MODELS)
-            + " | (= classical) |")
-        lines.append(f"| {kind} | per impact, calculated ι | " + " | ".join(
-            f"{s.mean_per_impact_average_error[m]:.4f}"
-            for m in MODELS + ("classical_full",)) + " |")
-        lines.append(f"| {kind} | commanded change (diagnostic) | "
-                     f"{s.commanded_change_mean_average_error:.4f} | | | |")
-    imp, contact, spread = summary.impulse, summary.contact, summary.state_spread
-    lines += [
-        "", "With the measured impulse ι° the classical prediction uses the whole ι°.", "",
-        "## Impulse, contact and state", "",
-        "- measured / calculated normal impulse: " + ", ".join(
-            f"{m} {imp.measured_over_calculated[m].mean:.2f} ± "
-            f"{imp.measured_over_calculated[m].std:.2f}" for m in ("crb", "gm", "classical"))
-        + f"; position between GM (0) and CRB (1): {imp.gm_to_crb_position.mean:.2f}",
-        f"- measured impulse inside the impulse polyhedron (W_crb, wall friction, c_r "
-        f"{list(b.prediction.polyhedron_restitution)}, {b.prediction.num_generators} "
-        f"generators, {b.prediction.approximation}): "
-        f"{100 * imp.in_polyhedron_fraction:.1f} % of the impacts (with W_gm: "
-        f"{100 * imp.in_polyhedron_gm_fraction:.1f} %)",
-        f"- contact duration {1e3 * contact.duration.mean:.1f} ± "
-        f"{1e3 * contact.duration.std:.1f} ms (paper: about 15 ms); detection at "
-        f"{1e3 * contact.detection_delay.mean:+.1f} ± {1e3 * contact.detection_delay.std:.1f} "
-        "ms from the first contact sample (paper: 3-5 ms, by the torque rule)",
-        f"- simulated c_r = post / pre normal velocity at the contact's end: "
-        f"{contact.restitution.mean:.2f} ± {contact.restitution.std:.2f} "
-        "(includes the retract command)",
-        f"- max |q̇_i| / limit_i over all runs: {contact.max_velocity_ratio:.2f}",
-        "- cond(M) at the mean pre-impact state: " + ", ".join(
-            f"({k}) {v:.0f}" for k, v in contact.condition_number_M.items())
-        + " (paper: 2944, 3159, 3991)",
-    ]
-    if spread:
-        lines.append(f"- spread of the pre-impact state across repetitions (mean over joints "
-                     f"of the std): q {spread.q_std:.6f} rad, q̇ {spread.v_std:.4f} "
-                     f"rad/s (paper: {spread.paper['q']} rad, {spread.paper['v']} rad/s)")
+        lines += _tangential_lines(summary, tangential, b)
+    lines += _variants_lines(summary)
+    lines += _impulse_lines(summary, b)
     inside = results.inside_polyhedron_fraction
     lines += [
         "", "## Impact-window impulse in the impulse polyhedron", "",
