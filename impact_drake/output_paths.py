@@ -149,7 +149,7 @@ _REFERENCE = re.compile(
 def _referenced(path: Path) -> list[Path]:
     """The files `path` (a directives, URDF, SDF or scenario file) refers to,
     resolved: package://impact_drake_models/, file:// and relative paths."""
-    # deferred: paths' importlib.resources, 40 ms of the CLI's start-up
+    # deferred: paths' importlib.resources, 14 ms of the CLI's 75 ms start-up
     from impact_drake.paths import MODELS_DIR, PACKAGE_NAME
     try:
         with open(path, "rb") as file:

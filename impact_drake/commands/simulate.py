@@ -191,7 +191,7 @@ def PrintOutputsAndServe(args: argparse.Namespace, paths: SimulateOutputs, plots
 
 
 def run(args):
-    # deferred: the command's work (pydrake: 2-3 s) waits for run(); the CLI starts in 0.25 s
+    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
     from impact_drake.registry import ScenarioKindOf
 
     kind = ScenarioKindOf(args.scenario)
