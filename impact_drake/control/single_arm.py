@@ -29,7 +29,6 @@ class ImpactAwareQp:
         plant, model_instance = controller_model.plant, controller_model.robot
         tool_frame = controller_model.tool_frame
         self._plant = plant
-        self._instance = model_instance
         self._impact_model = controller_model.impact_model
         self._tool_frame = tool_frame
         self._config = config
