@@ -14,7 +14,6 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource, Demultiplexer, MatrixGain, Multiplexer)
 
-from impact_drake.batch import MakeJobDiagram
 from impact_drake.dual_arm.scene import MakeDualArmScene
 from impact_drake.impact.impulses import (
     check_restitution, normal_impulse, normal_impulse_unchecked)
@@ -25,8 +24,6 @@ from impact_drake.impact.predictions import (
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import ImpactPointKinematics, RobotImpactModel
 from impact_drake.scene import MakeScene
-from impact_drake.sweep import LoadBenchmark, MakeImpactJobs
-from impact_drake.sweep.measure import JobScenario, MeasureImpact, SimulateImpact
 
 
 def median_us(function: Callable[[], object], repeats: int) -> float:
@@ -184,6 +181,10 @@ def SweepFigures(benchmark_path, impacts: int = SWEEP_SAMPLE_IMPACTS) -> dict:
     sample; `cpu_to_plant_only_ratio` is the median of the impacts' own
     ratios. The Diagram's one build (and numba's cache load) happens in an
     untimed warm-up impact, and is reported as `diagram_build_cpu_s`."""
+    # deferred: the sweep and batch, 0.4 s of every CLI start (commands/bench imports this)
+    from impact_drake.batch import MakeJobDiagram
+    from impact_drake.sweep import LoadBenchmark, MakeImpactJobs
+    from impact_drake.sweep.measure import JobScenario, MeasureImpact, SimulateImpact
     jobs = MakeImpactJobs(LoadBenchmark(benchmark_path))
     sample = [jobs[int(i)] for i in np.unique(np.linspace(0, len(jobs) - 1, impacts).round())]
     first = sample[0]

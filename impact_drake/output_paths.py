@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Iterable
 
 from impact_drake.errors import ImpactDrakeError
+from impact_drake.paths import MODELS_DIR, PACKAGE_NAME
 
 #: Directories whose entries are devices or kernel interfaces, never output files.
 SPECIAL_ROOTS = ("/dev", "/proc", "/sys")
@@ -149,8 +150,6 @@ _REFERENCE = re.compile(
 def _referenced(path: Path) -> list[Path]:
     """The files `path` (a directives, URDF, SDF or scenario file) refers to,
     resolved: package://impact_drake_models/, file:// and relative paths."""
-    # deferred: paths' importlib.resources, 14 ms of the CLI's 75 ms start-up
-    from impact_drake.paths import MODELS_DIR, PACKAGE_NAME
     try:
         with open(path, "rb") as file:
             text = file.read(4 * 1024 * 1024).decode("utf-8", "replace")

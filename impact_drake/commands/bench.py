@@ -84,14 +84,14 @@ def run(args):
     if args.sweep and not 1 <= args.sweep_impacts <= MAX_SWEEP_IMPACTS:
         raise UsageError(f"--sweep-impacts must be in [1, {MAX_SWEEP_IMPACTS}] (the "
                          f"benchmark's impacts), got {args.sweep_impacts}")
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.dual_arm.kind import DUAL_ARM
     from impact_drake.registry import ScenarioKindOf
     kind = ScenarioKindOf(args.scenario)
     scenario = LoadCommandScenario(args, kind)
     dual_arm, humanoid = kind is DUAL_ARM, kind.name == "humanoid"
     if humanoid:
-        # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+        # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
         from impact_drake.humanoid.whole_body_qp_controller import CONTROL_PERIOD as period
     else:
         period = (scenario.dual_arm if dual_arm else scenario.controller).control_period
@@ -135,7 +135,7 @@ def _plant_alone(runs: list, measure) -> None:
 def _dual_arm_figures(scenario, duration):
     """The dual-arm closed loop's real-time factor and its controller's step
     times, with the plant alone (PLANT_ONLY_RUNS runs, the first before it)."""
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.dual_arm.simulation import RunDualArmSimulation
     plant_runs = []
 
@@ -154,7 +154,7 @@ def _humanoid_figures(scenario, duration, period):
     """The humanoid's closed loop (the whole-body QP at 200 Hz) and its plant
     alone (the same scene held standing; PLANT_ONLY_RUNS runs, the first
     before it), with the QP tick's times against the control `period`."""
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.humanoid.simulation import (
         HumanoidPlantOnlyRealTimeFactor, RunHumanoidSimulation)
     plant_runs = []
@@ -176,7 +176,7 @@ def _single_arm_figures(scenario, duration):
     """The closed loop (each solver, numpy alone), the plant alone (a run
     before each closed loop, at least PLANT_ONLY_RUNS), the polyhedron and
     the prediction."""
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.single_arm.simulation import RunSimulation
     period, plant_runs = scenario.controller.control_period, []
 

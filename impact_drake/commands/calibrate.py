@@ -53,7 +53,7 @@ def add_parser(sub):
 
 
 def run(args):
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.scenario import ImpactAwareQpConfig
     from impact_drake.scene import MakeScene
 
@@ -70,7 +70,7 @@ def run(args):
     if not MIN_IMPACTS <= impacts <= MAX_RECORDED_IMPACTS:
         raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
                          f"fit's line and its spread need {MIN_IMPACTS}), got {impacts}")
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.calibration.study import overrides_mapping
     overrides_mapping(args.overrides)  # each one recordable in calibration.yaml
     out = OutputPath("--out", args.out)
@@ -99,7 +99,7 @@ def run(args):
 def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> tuple:
     """Runs the calibration and stages its files; returns (its report, its
     table)."""
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.calibration.study import RunCalibration, calibration_table
     calibration = RunCalibration(path, tuple(args.overrides), scenario, scene, impacts)
     staged.WriteText(paths["calibration.yaml"], calibration.overlay)
@@ -110,7 +110,7 @@ def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> tuple:
 def _Learn(staged, paths, path, args, scenario, scene, hits) -> tuple:
     """Runs the online learning and stages its files; returns (its report,
     its table)."""
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.calibration.learning import RunOnlineLearning, learning_table
     from impact_drake.calibration.plots import PlotLearning
     from impact_drake.calibration.study import CalibrationOverlay

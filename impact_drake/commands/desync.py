@@ -43,7 +43,7 @@ def parse_offsets(text: str) -> list[float]:
 
 
 def run(args) -> int:
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.dual_arm.desync import (
         TIME_AFTER_CONTACT, format_desync_table, SweepArrivalOffset)
     from impact_drake.dual_arm.scenario import IsDualArmScenarioFile, LoadDualArmScenario

@@ -92,7 +92,7 @@ def render_with_dot(dot_text: str, suffix: str, out: Path) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.registry import ScenarioKindOf
 
     kind = ScenarioKindOf(args.scenario)

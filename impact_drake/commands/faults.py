@@ -49,7 +49,7 @@ def add_parser(sub):
 
 
 def run(args):
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.faults import FormatTable, LoadCampaign, RunCampaign
     from impact_drake.faults.plots import WriteMarginPlot
     from impact_drake.registry import RequireSingleArm

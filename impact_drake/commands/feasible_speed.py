@@ -72,7 +72,7 @@ def add_parser(sub):
 
 
 def run(args):
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.feasible_speed.plots import PlotFeasibleSpeeds, PlotPostureProfile
     from impact_drake.feasible_speed.study import FormatFeasibleSpeedTable, RunFeasibleSpeedStudy
 

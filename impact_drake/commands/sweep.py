@@ -25,7 +25,7 @@ def add_parser(sub):
 
 
 def run(args):
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.batch import LoadJobScenario
     from impact_drake.scenario import ScenarioError
     from impact_drake.sweep import FormatTable, LoadBenchmark, RunSweep
@@ -40,7 +40,7 @@ def run(args):
         raise UsageError(f"--set {error}") from None
     if args.repetitions is not None:
         benchmark = dataclasses.replace(benchmark, repetitions=args.repetitions)
-    # deferred: the command's work (pydrake, 0.7-1.3 s) waits for run(); the CLI starts in 75 ms
+    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.sweep.jobs import BenchmarkCells
     check_batch_size(len(BenchmarkCells(benchmark)), benchmark.repetitions, args.benchmark)
     out = OutputPath("--out", args.out)

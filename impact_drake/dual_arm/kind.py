@@ -29,7 +29,7 @@ def _check(scenario):
 
 
 def _simulate(scenario, meshcat, duration, record, warnings):
-    # deferred: the Diagram's systems, plots: 0.3 s more than the registry's readers need
+    # deferred: the Diagram's systems and matplotlib, 0.6 s the registry's readers skip
     from impact_drake.dual_arm.plots import WriteDualArmPlots
     from impact_drake.dual_arm.simulation import RunDualArmSimulation
     from impact_drake.dual_arm.summary import SummarizeDualArm

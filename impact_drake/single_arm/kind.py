@@ -24,7 +24,7 @@ def _check(scenario):
 
 
 def _simulate(scenario, meshcat, duration, record, warnings):
-    # deferred: the Diagram's systems, plots: 0.3 s more than the registry's readers need
+    # deferred: the Diagram's systems and matplotlib, 0.6 s the registry's readers skip
     from impact_drake.single_arm.impact_report import AnalyzeImpact
     from impact_drake.single_arm.plots import WriteSimulationPlots
     from impact_drake.single_arm.simulation import RunSimulation
