@@ -223,7 +223,7 @@ def joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_
 def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
               orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
               q_ddot_diagonal, Q, b):
-    """ImpactAwareQp._numpy_task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
+    """control/single_arm_rows.task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
     rows J_6 = [J_w; J]): Q_qq = J_6^T D J_6 + diagonal I, b_q = -J_6^T D r_6
     - 2 w_p r_p, r_6 = [k_o^2 e_R; K_v v_target] - gains J_6 v - Jdot_6 v,
     r_p = kp (q0 - q) - kd v."""
