@@ -193,7 +193,7 @@ def test_unbounded_jobs_capped_at_tasks_and_warned_above_cores(capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["sweep", BENCHMARK, "--repetitions", "1000000000"], "--repetitions must be <= 100000"),
     (["sweep", BENCHMARK, "--repetitions", "50000"], "repetitions = 1250000, more than"),
-    (["faults", CAMPAIGN, "--repetitions", "1000"], "repetitions = 140000, more than"),
+    (["faults", CAMPAIGN, "--repetitions", "1000"], "175 impacts x 1000 repetitions = 175000, more than"),
     (["bench", "--steps", "1000000000"], "--steps must be <= 60000"),
     (["desync", DIAGRAMS_DIR / "experiment2_desync.yaml", "--offsets",
       ",".join(["0.01"] * 20000)], "--offsets has 20000 entries, more than 50"),
