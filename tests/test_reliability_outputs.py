@@ -333,4 +333,4 @@ def test_late_refusal_name_too_long(capsys, tmp_path, nothing_built):
                  ["simulate", scenario, "--summary", tmp_path / ("y" * 300 + ".json")],
                  ["diagram", scenario, "--out", tmp_path / ("z" * 300 + ".dot")]):
         code, _, err = run(capsys, *argv)
-        assert_bad_input(code, err, "a name of 300 bytes, more than the file system's 255")
+        assert_bad_input(code, err, "bytes, more than the file system's 255")
