@@ -26,6 +26,7 @@ import importlib
 import os
 import signal
 import sys
+from importlib.metadata import PackageNotFoundError, version
 
 from impact_drake.errors import ImpactDrakeError
 from impact_drake.output import CONTROL_ESCAPES, GuardedStandardOutput, StandardOutputError
@@ -44,7 +45,6 @@ VECTOR_FLAGS = ("--q", "--velocity", "--normal", "--restitution")
 
 def _package_version() -> str:
     """The installed distribution's version (pyproject.toml's)."""
-    from importlib.metadata import PackageNotFoundError, version
     try:
         return version("impact_drake")
     except PackageNotFoundError:

@@ -78,6 +78,7 @@ from typing import Any, Iterable, Iterator
 from impact_drake.output_paths import (
     STDOUT, InputClosure, OutputError, OutputPath, ResolveOutput, StdoutIsNoDirectory,
     check_directory, same_file)
+from impact_drake.paths import MODELS_DIR
 
 LOCK_NAME = ".impact-drake.lock"
 STAGING_NAME = ".impact-drake.staging"
@@ -87,7 +88,6 @@ class OutputSet:
     """The outputs of one run; see the module docstring."""
 
     def __init__(self, inputs: Iterable[str | Path] = ()):
-        from impact_drake.paths import MODELS_DIR
         self._inputs: list[Path] = []
         self._input_ids: dict = {}  # resolved path or (st_dev, st_ino) -> the input
         self._files: list[tuple[str, Path]] = []        # (flag, path as given)

@@ -141,3 +141,74 @@ def test_the_kinds_import_neither_each_other_nor_the_studies():
     for kind in KINDS:
         forbidden = (set(KINDS) | set(STUDIES)) - {kind}
         assert graph[kind] & forbidden == set(), kind
+
+
+#: The function-local imports there may be, each saying why it is not at
+#: module level in a `# deferred: <reason>` comment (on the import or on the
+#: line above its block of imports): the CLI's start-up (its parser imports
+#: every command module), numba's compile, an optional dependency (scipy), a
+#: process that only loads scenarios. A new one raises this number on purpose.
+MAX_DEFERRED_IMPORTS = 65
+
+
+def _function_local_imports():
+    """(path:line, says why) of every import inside a function of the package."""
+    return [(f"{path.relative_to(REPO_ROOT)}:{line}", says_why)
+            for path in sorted(PACKAGE.rglob("*.py"))
+            for line, says_why in _local_imports_in(path.read_text())]
+
+
+def _local_imports_in(source: str):
+    """(line, says why) of every import inside a function of `source`; an
+    import says why with `# deferred:` in a comment on its lines or on the
+    line above the run of consecutive imports it belongs to."""
+    lines = source.splitlines()
+    for function in ast.walk(ast.parse(source)):
+        if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for body in _statement_lists(function):
+            first = None
+            for statement in body:
+                if not isinstance(statement, (ast.Import, ast.ImportFrom)):
+                    first = None
+                    continue
+                first = first or statement
+                comments = lines[statement.lineno - 1:statement.end_lineno] + [
+                    lines[first.lineno - 2]]
+                yield statement.lineno, any("# deferred:" in line for line in comments)
+
+
+def _statement_lists(function):
+    """The statement lists directly in `function` and in its if/try/with/for
+    blocks, not in nested functions (which ast.walk visits on their own)."""
+    pending = [function.body]
+    while pending:
+        body = pending.pop()
+        yield body
+        for statement in body:
+            if isinstance(statement, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                continue
+            for field in ("body", "orelse", "finalbody", "handlers"):
+                child = getattr(statement, field, None)
+                if isinstance(child, list) and child and isinstance(child[0], ast.AST):
+                    pending.extend([child] if field != "handlers" else
+                                   [handler.body for handler in child])
+
+
+def test_every_function_local_import_says_why_it_is_deferred():
+    imports = _function_local_imports()
+    unexplained = [where for where, says_why in imports if not says_why]
+    assert not unexplained, ("function-local imports without a '# deferred:' reason:\n"
+                             + "\n".join(unexplained))
+    assert len(imports) <= MAX_DEFERRED_IMPORTS, f"{len(imports)} function-local imports"
+
+
+def test_the_deferred_import_check_sees_an_unexplained_import():
+    source = ("import sys\n\n"
+              "def f():\n    import os\n\n"
+              "def g():\n    # deferred: numba\n    import numba\n    import numpy\n"
+              "    x = 1\n    import json\n\n"
+              "def h():\n    if True:\n        import csv  # deferred: a reason\n"
+              "    def inner():\n        import re\n")
+    assert sorted(_local_imports_in(source)) == [
+        (4, False), (8, True), (9, True), (11, False), (15, True), (17, False)]

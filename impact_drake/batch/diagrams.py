@@ -22,7 +22,8 @@ import typing
 import numpy as np
 
 from impact_drake.batch.scenarios import LoadJobScenario
-from impact_drake.scenario import ELASTIC
+from impact_drake.robot import describe_limit_violations, joint_limit_violations
+from impact_drake.scenario import ELASTIC, ScenarioError
 
 if typing.TYPE_CHECKING:  # Drake imports are deferred: workers import this module first
     from impact_drake.single_arm.diagram import SimulationDiagram
@@ -32,6 +33,7 @@ if typing.TYPE_CHECKING:  # Drake imports are deferred: workers import this modu
 
 @functools.lru_cache(maxsize=4)
 def _built(path: str, overrides: tuple[str, ...], initial_q: tuple | None):
+    # deferred: the Diagram's systems (0.2 s) for processes that only load job scenarios
     from impact_drake.single_arm.diagram import MakeSimulationDiagram
     scenario = LoadJobScenario(path, overrides)
     if initial_q is not None:
@@ -46,8 +48,6 @@ def MakeJobDiagram(path: str, overrides: tuple[str, ...],
     """The SimulationDiagram of LoadJobScenario(path, overrides), built once
     per process; for a run from `initial_q` (ScenarioError when it is outside
     the joint limits, as MakeSimulationDiagram raises)."""
-    from impact_drake.robot import describe_limit_violations, joint_limit_violations
-    from impact_drake.scenario import ScenarioError
     elastic = LoadJobScenario(path, overrides).plant_drive_model == ELASTIC
     built = _built(path, tuple(overrides), tuple(initial_q) if elastic else None)
     outside = joint_limit_violations(built.plant, built.robot, initial_q)
@@ -66,7 +66,7 @@ def RunOnJobDiagram(built: SimulationDiagram, scenario: Scenario, duration: floa
     `configure(built, context)`, when given, sets what this run changes in
     the Diagram's parameters or state (the controller's approach) before the
     plant gets scenario.initial_q and `initial_v`."""
-    from impact_drake.single_arm.simulation import RunSimulationDiagram
+    from impact_drake.single_arm.simulation import RunSimulationDiagram  # deferred: as _built
     context = built.diagram.CreateDefaultContext()
     if configure is not None:
         configure(built, context)

@@ -36,7 +36,7 @@ def LoadJobScenario(path: str, overrides: tuple[str, ...] = ()) -> Scenario:
 @functools.lru_cache(maxsize=4)
 def MakeJobScene(path: str, overrides: tuple[str, ...] = ()) -> Scene:
     """The finalized Scene of LoadJobScenario(path, overrides), built once."""
-    from impact_drake.scene import MakeScene
+    from impact_drake.scene import MakeScene  # deferred: 0.1 s a scenario loader skips
     return MakeScene(LoadJobScenario(path, overrides))
 
 

@@ -8,12 +8,18 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams
 
+from impact_drake.dual_arm.scenario import ValidateDualArmScenario
 from impact_drake.errors import ImpactDrakeError
+from impact_drake.impact.errors import ImpactValueError
+from impact_drake.impact.linalg import unit_vector
 from impact_drake.output import OutputSet
 from impact_drake.scenario import (
-    ApplyOverrides, LoadScenario, Scenario, ScenarioError, ScenarioFiles, resolve_model_path)
-from impact_drake.scene import CONTROLLER_MODELS
+    ApplyOverrides, LoadScenario, Scenario, ScenarioError, ScenarioFiles, ValidateScenario,
+    resolve_model_path)
+from impact_drake.robot import joint_limit_violations
+from impact_drake.scene import CONTROLLER_MODELS, MakeControllerModel, MakeScene
 
 
 
@@ -86,7 +92,6 @@ def MakeMeshcat(host: str = MESHCAT_HOST, port: int = 0):
     """A Meshcat server on `port` of `host` (0: a free port; offline: no CDN,
     no network). Warns on stderr when `host` is not localhost: Meshcat has no
     authentication. UsageError naming the host and port when it cannot listen."""
-    from pydrake.geometry import Meshcat, MeshcatParams
     if not host.strip():
         raise UsageError("--meshcat-host is empty; give a host name, e.g. localhost")
     if host not in ("localhost", "127.0.0.1", "::1"):
@@ -145,7 +150,7 @@ def LoadCommandScenario(args: argparse.Namespace, kind=None,
     KEY=VALUE: why" for a bad override. Without `kind` the command serves
     single-arm scenarios only, and a dual-arm one is refused with what the
     dual-arm kind `lacks`."""
-    from impact_drake.registry import RequireSingleArm
+    from impact_drake.registry import RequireSingleArm  # deferred: its kinds, 0.12 s
     if kind is None:
         RequireSingleArm(args.scenario, f"impact-drake {args.command}", lacks)
     load, override = ((LoadScenario, ApplyOverrides) if kind is None
@@ -166,15 +171,14 @@ def check_duration_flag(args: argparse.Namespace, scenario) -> None:
     duration = getattr(args, "duration", None)
     if duration is None:
         return
-    from impact_drake.scenario import ValidateScenario
     if not (isinstance(duration, float) and math.isfinite(duration) and duration > 0):
         raise UsageError(f"--duration must be finite and > 0, got {duration}")
     try:
         if hasattr(scenario, "humanoid"):
+            # deferred: the humanoid's scenario module, 0.1 s, for a humanoid only
             from impact_drake.humanoid.scenario import ValidateHumanoidScenario
             ValidateHumanoidScenario(dataclasses.replace(scenario, duration=duration), "")
         elif hasattr(scenario, "dual_arm"):
-            from impact_drake.dual_arm.scenario import ValidateDualArmScenario
             ValidateDualArmScenario(dataclasses.replace(scenario, duration=duration), "")
         else:
             ValidateScenario(dataclasses.replace(scenario, duration=duration))
@@ -220,11 +224,6 @@ def ParseImpactState(args):
     """An ImpactState from the flags of add_impact_state_arguments; UsageError
     or ScenarioError naming a bad flag or file. Warns on stderr when q is
     outside the joint limits (the command still evaluates it)."""
-    from impact_drake.scene import MakeControllerModel, MakeScene
-    from impact_drake.impact.errors import ImpactValueError
-    from impact_drake.impact.linalg import unit_vector
-    from impact_drake.robot import joint_limit_violations
-
     velocity = parse_vector(args.velocity, 3, "--velocity")
     normal = None
     if args.normal is not None:

@@ -9,6 +9,8 @@ import numpy as np
 from impact_drake.batch import Vector, vector
 from impact_drake.faults.jobs import FaultJob, FaultRun, JobScenario
 from impact_drake.faults.records import FaultImpactRecord
+from impact_drake.single_arm.simulation import RunSimulation
+from impact_drake.single_arm.summary import Summarize
 from impact_drake.verdict import SafetyVerdict
 
 #: The normal-velocity slack (m/s) above which the aware constraints were not met.
@@ -46,8 +48,6 @@ def violations(summary, verdict, finite: bool) -> tuple[str, ...]:
 
 def RunFaultJob(job: FaultJob) -> FaultImpactRecord:
     """Simulates one job and measures its impact."""
-    from impact_drake.single_arm.simulation import RunSimulation
-    from impact_drake.single_arm.summary import Summarize
 
     scenario = JobScenario(job)
     result = RunSimulation(scenario, duration=job.duration, progress=False)
