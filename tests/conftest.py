@@ -18,7 +18,8 @@ def pytest_sessionstart(session):
     """Fills numba's cache before any test runs, so that no test's own output
     (in process or in a CLI subprocess) holds the first compile's note."""
     if COMPILED_KERNELS_AVAILABLE:
-        import impact_drake.impact.compiled_dual_arm  # noqa: F401  (imports compiled)
+        import impact_drake.impact.compiled_commands  # noqa: F401  (imports compiled)
+        import impact_drake.impact.compiled_dual_arm  # noqa: F401
         import impact_drake.impact.compiled_multibody  # noqa: F401
 
 REFERENCE_SCENARIO = DIAGRAMS_DIR / "reference_impact.yaml"

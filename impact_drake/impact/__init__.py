@@ -28,9 +28,9 @@ def note_first_compile(module_file: str, seconds: int) -> None:
 
 def _numba_can_cache_here() -> bool:
     """Whether numba is installed and finds a writable cache for the kernels
-    of this directory (compiled.py, compiled_multibody.py, compiled_dual_arm.py:
-    their njit(cache=True) fails at import, "no locator available", without
-    one). numba's own search decides: NUMBA_CACHE_DIR, this directory's
+    of this directory (compiled.py, compiled_commands.py, compiled_multibody.py,
+    compiled_dual_arm.py: their njit(cache=True) fails at import, "no locator
+    available", without one). numba's own search decides: NUMBA_CACHE_DIR, this directory's
     __pycache__, then the user's cache directory (XDG_CACHE_HOME or
     ~/.cache). Without either, says once on stderr that the controllers run
     their numpy kernels, which compute the same ticks more slowly."""
