@@ -70,7 +70,8 @@ def _per_joint(results, out, filename, values, ylabel, suptitle, empty_note=None
     for ax, (title, xlabel, x, group) in pairs:
         ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
         if empty_note:
-            ax.set_xlim(min(x), max(x))
+            if min(x) < max(x):  # one cell (one velocity) has no span to show
+                ax.set_xlim(min(x), max(x))
             ax.set_yticks([])
             ax.text(0.5, 0.5, empty_note, ha="center", va="center", transform=ax.transAxes,
                     fontsize=9, bbox=dict(facecolor="white", edgecolor="0.6"))
