@@ -16,7 +16,7 @@ Ctrl-C (SIGINT) prints `interrupted` and exits with 130, SIGTERM prints
 it); the commands' OutputSet leaves no partial output either way. Standard
 output closed by its reader (`| head`, `| true`) ends quietly with 141, as
 SIGPIPE ends a Unix tool; a full or closed standard output gives one `error:`
-line and 2 (output.GuardedStandardOutput).
+line and 2 (output_stream.GuardedStandardOutput).
 """
 
 import argparse
@@ -29,7 +29,7 @@ import sys
 from importlib.metadata import PackageNotFoundError, version
 
 from impact_drake.errors import ImpactDrakeError
-from impact_drake.output import CONTROL_ESCAPES, GuardedStandardOutput, StandardOutputError
+from impact_drake.output_stream import CONTROL_ESCAPES, GuardedStandardOutput, StandardOutputError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT

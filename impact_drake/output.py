@@ -25,8 +25,8 @@ The guarantees:
     every other output has been committed; the command's own report lines
     then go to stderr. A directory output given `-`, or a file under `-`
     (`--out -` joined to a file name), is refused; so is `-` when standard
-    output is closed. GuardedStandardOutput (cli.main) turns a failed write
-    to standard output into StandardOutputError;
+    output is closed. GuardedStandardOutput (output_stream.py, cli.main)
+    turns a failed write to standard output into StandardOutputError;
   - an output that is or resolves (through any symlink on its way) to a
     device, a procfs or sysfs entry (/dev, /proc, /sys; /dev/shm is a plain
     file system), a FIFO or a socket is refused, and so is a symlink loop,
@@ -37,17 +37,17 @@ The guarantees:
     input, not a device). A symlink found at commit among the files of an
     output directory (the plots) is refused and nothing is written;
   - each target directory holds the lock file `.impact-drake.lock`, locked
-    with flock(2) for the whole run (_RunLock): a second run into the same
-    directory exits 2 naming it, whatever pid namespace or host it runs in; a
-    lock left by a killed run is taken over, whatever it holds;
+    with flock(2) for the whole run (output_directory.RunLock): a second run
+    into the same directory exits 2 naming it, whatever pid namespace or host
+    it runs in; a lock left by a killed run is taken over, whatever it holds;
   - files are written to a staging directory inside their target directory
     and renamed over the old ones (same file system: each rename is atomic)
     only when the `Writing()` block ends without an exception, through a
-    journal (_Journal) that keeps each previous version until the whole
-    directory is committed: a failure, or a kill -9 followed by the next run
-    into the directory, restores the previous set, so that a directory holds
-    the previous set or the whole new set, never a mix and never a loss;
-    SIGINT and SIGTERM are blocked during the renames;
+    journal (output_directory.Journal) that keeps each previous version until
+    the whole directory is committed: a failure, or a kill -9 followed by the
+    next run into the directory, restores the previous set, so that a
+    directory holds the previous set or the whole new set, never a mix and
+    never a loss; SIGINT and SIGTERM are blocked during the renames;
   - a run replaces the whole earlier set it overwrites part of: every output
     is tagged with its run (the extended attribute RUN_TAG), and an output of
     an earlier run one of whose files this run replaces is removed when this
@@ -59,12 +59,8 @@ The guarantees:
     this run created are removed.
 """
 
-import codecs
 import contextlib
 import dataclasses
-import errno
-import fcntl
-import io
 import json
 import os
 import shutil
@@ -75,13 +71,12 @@ import uuid
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
+from impact_drake.output_directory import RUN_TAG, Journal, RunLock, make_directory, read_tag
 from impact_drake.output_paths import (
     STDOUT, InputClosure, OutputError, OutputPath, ResolveOutput, StdoutIsNoDirectory,
     check_directory, same_file)
+from impact_drake.output_stream import ESCAPE, standard_output_writable
 from impact_drake.paths import MODELS_DIR
-
-LOCK_NAME = ".impact-drake.lock"
-STAGING_NAME = ".impact-drake.staging"
 
 
 class OutputSet:
@@ -128,7 +123,7 @@ class OutputSet:
             if self._stdout:
                 raise OutputError(f"{flag} '-' is also the {self._stdout[0][0]} output "
                                   "(standard output); give a file path")
-            if not _standard_output_writable():
+            if not standard_output_writable():
                 raise OutputError(f"{flag} '-': standard output is closed (or open for "
                                   "reading only); give a file path")
             self._stdout.append((flag, path))
@@ -181,9 +176,9 @@ class OutputSet:
         created, locks, staged = [], [], None
         try:
             for directory, flag in sorted(self._target_directories().items()):
-                created += _make_directory(directory, flag)
-                locks.append(_RunLock(directory, flag))
-                _Journal(directory).Recover(flag)
+                created += make_directory(directory, flag)
+                locks.append(RunLock(directory, flag))
+                Journal(directory).Recover(flag)
             staged = StagedOutputs(self)
             yield staged
             staged._commit()
@@ -197,365 +192,6 @@ class OutputSet:
                     directory.rmdir()  # only when empty: the commit may have filled it
 
 
-def _standard_output_writable() -> bool:
-    """False when sys.stdout is missing, or is a descriptor closed or open for
-    reading only (as GuardedStandardOutput leaves a closed one)."""
-    if sys.stdout is None:
-        return False
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # fileno()'s own: an in-memory or closed stream
-        return True
-    try:
-        mode = fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE
-    except OSError:
-        return False
-    return mode != os.O_RDONLY
-
-
-def _escape(error: UnicodeError) -> tuple[str, int]:
-    """The codec error handler ESCAPE: a character the encoding cannot hold
-    as its backslash escape, and a lone surrogate that stands for a file
-    name's undecodable byte (os.fsdecode) as that byte, `\\xff` (as `ls -b`)."""
-    if not isinstance(error, UnicodeEncodeError):
-        raise error
-    return "".join(
-        f"\\x{ord(char) - 0xDC00:02x}" if 0xDC80 <= ord(char) <= 0xDCFF
-        else char.encode("ascii", "backslashreplace").decode("ascii")
-        for char in error.object[error.start:error.end]), error.end
-
-
-#: The error handler of every text the outputs and the standard streams encode.
-ESCAPE = "impact-drake-escape"
-codecs.register_error(ESCAPE, _escape)
-
-#: The control characters a standard stream writes as their escapes (`\x1b`):
-#: C0 but tab, newline and carriage return (the progress bars' own), DEL and
-#: C1, so that a path's ESC cannot drive the terminal that prints it.
-CONTROL_ESCAPES = {code: f"\\x{code:02x}" for code in (*range(0x20), *range(0x7F, 0xA0))
-                   if chr(code) not in "\t\n\r"}
-
-
-class _EscapingText(io.TextIOWrapper):
-    """A standard stream that writes control characters as CONTROL_ESCAPES."""
-
-    def write(self, text: str) -> int:
-        return super().write(text.translate(CONTROL_ESCAPES))
-
-
-class StandardOutputError(Exception):
-    """A write to standard output failed: `errno` EPIPE (a closed pipe),
-    ENOSPC (a full device), EBADF (a closed descriptor). Not an OSError, so
-    that no handler of a file's OSError takes it for its own."""
-
-    def __init__(self, error: OSError):
-        super().__init__(error.strerror)
-        self.errno, self.strerror = error.errno, error.strerror
-
-
-class _StandardOutputFile(io.RawIOBase):
-    """Descriptor 1, raising StandardOutputError; after a failure every write
-    is dropped, so that the interpreter's last flush stays quiet."""
-
-    def __init__(self):
-        super().__init__()
-        self.failed = False
-
-    def writable(self) -> bool:
-        return True
-
-    def fileno(self) -> int:
-        return 1
-
-    def isatty(self) -> bool:
-        return os.isatty(1)
-
-    def write(self, data) -> int:
-        if self.failed:
-            return len(data)
-        try:
-            return os.write(1, data)
-        except OSError as error:
-            self.failed = True
-            raise StandardOutputError(error) from None
-
-
-@contextlib.contextmanager
-def GuardedStandardOutput() -> Iterator:
-    """Replaces the process's standard output (sys.__stdout__, or None when
-    descriptor 1 was closed) inside the block by a stream whose failed writes
-    raise StandardOutputError, and which writes a character its encoding
-    cannot hold (PYTHONIOENCODING=ascii, a file name's undecodable byte) as
-    its backslash escape (ESCAPE), and a control character as its escape
-    (CONTROL_ESCAPES); yields it. Standard error escapes the same way. A
-    descriptor 0, 1 or 2 found closed is opened on /dev/null first (1
-    for reading only, so that a write still fails), so that no file the run
-    opens takes its number, and a missing sys.stderr writes there (print's
-    file=None would write to standard output). A stream someone else
-    installed (a test's capture) is left as it is and yielded."""
-    original, stderr = sys.stdout, sys.stderr
-    if original is not None and original is not sys.__stdout__:
-        yield original
-        return
-    for fd, mode in ((0, os.O_RDONLY), (1, os.O_RDONLY), (2, os.O_WRONLY)):
-        try:
-            os.fstat(fd)
-        except OSError:
-            opened = os.open(os.devnull, mode)
-            if opened != fd:
-                os.dup2(opened, fd)
-                os.close(opened)
-    if stderr is None or stderr is sys.__stderr__:
-        sys.stderr = _EscapingText(open(2, "wb", buffering=0, closefd=False),
-                                   encoding=getattr(stderr, "encoding", None) or "utf-8",
-                                   errors=ESCAPE, line_buffering=True, write_through=True)
-    sys.stdout = _EscapingText(
-        io.BufferedWriter(_StandardOutputFile()),
-        encoding=getattr(original, "encoding", None) or "utf-8", errors=ESCAPE,
-        line_buffering=os.isatty(1))
-    try:
-        yield sys.stdout
-    finally:
-        if sys.stderr is not stderr:
-            with contextlib.suppress(OSError):  # standard error gone: nothing to flush to
-                sys.stderr.flush()
-        sys.stdout, sys.stderr = original, stderr
-
-
-def _make_directory(directory: Path, flag: str) -> list[Path]:
-    """Creates `directory` and its missing parents; returns those created."""
-    missing = [p for p in (directory, *directory.parents) if not p.exists()]
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        for made in missing:  # the innermost first; only those this call made
-            with contextlib.suppress(OSError):
-                made.rmdir()
-        raise OutputError(f"{flag} '{directory}': cannot create the directory "
-                          f"({error.strerror})") from None
-    return list(reversed(missing))
-
-
-def _identity(path) -> str:
-    """"st_dev:st_ino" of `path` (itself, not a link's target), "" when it is
-    missing; a file keeps it through a rename."""
-    try:
-        info = os.lstat(path)
-    except OSError:
-        return ""
-    return f"{info.st_dev}:{info.st_ino}"
-
-
-def _tag(path, name: str) -> str | None:
-    """The extended attribute `name` of `path` (not followed through a link),
-    None when it has none or the file system keeps none."""
-    try:
-        return os.getxattr(path, name, follow_symlinks=False).decode("ascii", "replace")
-    except OSError:
-        return None
-
-
-#: The extended attribute that marks a lock file as held by flock (a lock
-#: without it is from an impact-drake that wrote its pid only).
-LOCK_TAG = "user.impact-drake.lock"
-#: The extended attribute of every committed output: the run that wrote it.
-RUN_TAG = "user.impact-drake.run"
-#: The largest pid Linux gives (PID_MAX_LIMIT); a lock naming more is corrupt.
-MAX_PID = 1 << 22
-
-
-class _RunLock:
-    """directory/LOCK_NAME, held with flock(2) for the whole run: the kernel
-    releases it when the process ends, however it ends, and a second process
-    cannot take it whatever pid namespace or host (NFS) it runs in. The file
-    holds this pid, for the message of a refused run only. A lock whose flock
-    is free is stale (its run was killed) and is taken over, whatever it
-    holds; except a lock without LOCK_TAG (written by an impact-drake that
-    kept its pid only) naming a live process other than this one. A lock that
-    is a directory, a link or not a regular file is refused, never removed."""
-
-    def __init__(self, directory: Path, flag: str):
-        self.path = directory / LOCK_NAME
-        for _ in range(3):
-            self.fd = _open_lock(self.path, directory, flag)
-            try:
-                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                pid = _lock_pid(self.fd)
-                os.close(self.fd)
-                raise _in_use(flag, directory, self.path, pid) from None
-            except OSError as error:
-                os.close(self.fd)
-                raise OutputError(f"{flag} '{directory}': cannot lock {self.path} "
-                                  f"({error.strerror})") from None
-            if self._is_the_file():
-                break
-            os.close(self.fd)  # its run released and removed it meanwhile: open it anew
-        else:
-            raise OutputError(f"{flag} '{directory}': cannot take the lock file {self.path}")
-        pid = _lock_pid(self.fd)
-        if _tag(self.path, LOCK_TAG) is None and pid is not None and pid != os.getpid() \
-                and _alive(pid):
-            os.close(self.fd)
-            raise _in_use(flag, directory, self.path, pid)
-        try:
-            os.ftruncate(self.fd, 0)
-            with os.fdopen(os.dup(self.fd), "w") as file:  # closing the copy keeps the lock
-                file.write(f"{os.getpid()}\n")
-        except OSError as error:  # a full disk (ENOSPC) or quota: no lock left behind
-            self.Release()
-            raise OutputError(f"{flag} '{directory}': cannot write the lock file "
-                              f"{self.path} ({error.strerror})") from None
-        with contextlib.suppress(OSError):  # a file system without extended attributes
-            os.setxattr(self.fd, LOCK_TAG, b"flock")
-
-    def _is_the_file(self) -> bool:
-        """Whether the lock's descriptor is (still) the file at its path."""
-        try:
-            return os.path.samestat(os.fstat(self.fd), os.lstat(self.path))
-        except OSError:
-            return False
-
-    def Release(self) -> None:
-        """Removes the lock file (when it is still this lock's) and releases it."""
-        if self._is_the_file():
-            self.path.unlink(missing_ok=True)
-        os.close(self.fd)
-
-
-def _open_lock(lock: Path, directory: Path, flag: str) -> int:
-    """A descriptor of the lock file, created when missing; OutputError when
-    it is a directory, a symlink or not a regular file."""
-    try:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
-    except OSError as error:
-        if error.errno not in (errno.EISDIR, errno.ELOOP):
-            raise OutputError(f"{flag} '{directory}': cannot create the lock file "
-                              f"({error.strerror})") from None
-        fd = None
-    if fd is None or not stat.S_ISREG(os.fstat(fd).st_mode):
-        if fd is not None:
-            os.close(fd)
-        raise OutputError(f"{flag} '{directory}': its lock file {lock} is not a regular "
-                          "file (a directory or a link?), so not impact-drake's; remove it "
-                          "or choose another directory")
-    return fd
-
-
-def _lock_pid(fd: int) -> int | None:
-    """The pid a lock file holds, None when it holds none (empty, corrupt: not
-    a number, 0, negative, beyond MAX_PID)."""
-    try:
-        text = os.pread(fd, 32, 0).decode("ascii").strip()
-    except (OSError, UnicodeDecodeError):
-        return None
-    if not (text.isascii() and text.isdigit()) or not 0 < int(text) <= MAX_PID:
-        return None
-    return int(text)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    return True
-
-
-def _in_use(flag: str, directory: Path, lock: Path, pid: int | None) -> OutputError:
-    held = "" if pid is None else f"pid {pid}, "
-    return OutputError(f"{flag} '{directory}' is in use by another impact-drake run "
-                       f"({held}lock file {lock}); wait for it or choose another directory")
-
-
-class _Journal:
-    """The staging directory of one target directory, and the journal a commit
-    keeps there so that no kill inside it loses a file.
-
-    Staged files wait in files/ and directory/. A commit first creates the
-    marker `journal`, then, file by file: keeps the previous version as a hard
-    link (or a copy) in previous/ or records in created/ that there was none,
-    and renames the new file over the old one (atomic: the name always holds
-    one complete version); a superseded output of the run before is kept in
-    previous/ and removed. Removing the marker is the commit point; the rest
-    is then left-overs. Restore undoes a commit whose marker is still there:
-    every previous version renamed back first, then the files it created
-    removed. A killed run's next run into the directory restores before it
-    deletes anything (Recover). A set spread over several directories ends
-    their journals one after another, one unlink each: only a kill between
-    two of those unlinks leaves one directory with the new set and another
-    with the previous one, each directory still one run's whole set."""
-
-    def __init__(self, directory: Path):
-        self.directory = directory
-        self.staging = directory / STAGING_NAME
-        self.marker = self.staging / "journal"
-
-    def Recover(self, flag: str) -> None:
-        """Restores an interrupted commit, then removes the staging directory;
-        OutputError naming it when a previous version cannot be put back
-        (the staging directory is then kept: it holds the only copy), or
-        when the staging directory is a symlink or not a directory (not one
-        this run may fill or delete)."""
-        if self.staging.is_symlink() or (os.path.lexists(self.staging)
-                                         and not self.staging.is_dir()):
-            raise OutputError(f"{flag} '{self.directory}': {self.staging} is not a "
-                              "directory impact-drake made (a symlink or a file); remove it "
-                              "or choose another directory")
-        try:
-            self.Restore()
-        except OSError as error:
-            raise OutputError(f"{flag} '{self.directory}': cannot restore the files an "
-                              f"interrupted run left in {self.staging} ({error.strerror}); "
-                              "move them back by hand (previous/ holds the earlier "
-                              "versions), then remove it") from None
-        shutil.rmtree(self.staging, ignore_errors=True)
-
-    def Begin(self) -> None:
-        for part in ("previous", "created", "copying"):
-            (self.staging / part).mkdir(parents=True, exist_ok=True)
-        self.marker.write_bytes(b"")
-
-    def Replace(self, staged: Path, final: Path) -> None:
-        if os.path.lexists(final):
-            self._keep(final)
-        else:
-            (self.staging / "created" / final.name).write_text(_identity(staged))
-        os.replace(staged, final)
-
-    def Remove(self, final: Path) -> None:
-        self._keep(final)
-        final.unlink()
-
-    def _keep(self, final: Path) -> None:
-        backup = self.staging / "previous" / final.name
-        try:
-            os.link(final, backup, follow_symlinks=False)
-        except OSError:  # a file system without hard links: a copy, renamed when whole
-            copy = self.staging / "copying" / final.name
-            shutil.copy2(final, copy)
-            os.replace(copy, backup)
-
-    def Restore(self) -> None:
-        if not self.marker.exists():
-            return
-        for backup in sorted((self.staging / "previous").iterdir()):
-            os.replace(backup, self.directory / backup.name)
-        for record in sorted((self.staging / "created").iterdir()):
-            final = self.directory / record.name
-            if _identity(final) and _identity(final) == record.read_text():
-                final.unlink()
-        self.marker.unlink()
-
-    def End(self) -> None:
-        """The commit point of the directory: the new versions stay (the
-        staging directory is left-overs from here on: StagedOutputs._discard)."""
-        with contextlib.suppress(OSError):
-            self.marker.unlink()
-
-
 class StagedOutputs:
     """The writers of OutputSet.Writing(): each writes a registered output to
     its staging directory; OutputError naming the path on an OSError."""
@@ -566,12 +202,12 @@ class StagedOutputs:
         self._directories = {Path(os.path.abspath(p)): flag
                              for flag, p in outputs._directories}
         self._staged: list[tuple[Path, Path, str]] = []  # (staged, final, flag)
-        self._journals: dict[Path, _Journal] = {}        # target directory -> its journal
+        self._journals: dict[Path, Journal] = {}         # target directory -> its journal
         self._stdout: list[tuple[str, bytes]] = []       # (flag, data) for "-"
 
     def _staging_dir(self, directory: Path, part: str, flag: str, path) -> Path:
         """directory's staging directory / `part`, created when missing."""
-        journal = self._journals.get(directory) or _Journal(directory)
+        journal = self._journals.get(directory) or Journal(directory)
         staging = journal.staging / part
         try:
             staging.mkdir(parents=True, exist_ok=True)
@@ -657,7 +293,7 @@ class StagedOutputs:
         finals = {final for _, final, _ in self._staged}
         earlier: dict[Path, tuple[set, str]] = {}
         for _, final, flag in self._staged:
-            run = _tag(final, RUN_TAG)
+            run = read_tag(final, RUN_TAG)
             if run is not None:
                 earlier.setdefault(final.parent, (set(), flag))[0].add(run)
         found = []
@@ -665,14 +301,15 @@ class StagedOutputs:
             for entry in sorted(os.scandir(directory), key=lambda e: e.name):
                 path = directory / entry.name
                 if entry.is_file(follow_symlinks=False) and path not in finals \
-                        and _tag(path, RUN_TAG) in runs and self._outputs._input_of(path) is None:
+                        and read_tag(path, RUN_TAG) in runs \
+                        and self._outputs._input_of(path) is None:
                     found.append((path, flag))
         return found
 
     def _commit(self) -> None:
         """Renames every staged file over its final path and removes the
         outputs it supersedes, with SIGINT and SIGTERM blocked, through each
-        directory's _Journal; on a failure, restores what was replaced."""
+        directory's Journal; on a failure, restores what was replaced."""
         self._check()
         run = uuid.uuid4().hex.encode()
         for staged, _, _ in self._staged:

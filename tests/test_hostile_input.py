@@ -15,7 +15,7 @@ import pytest
 
 from impact_drake.cli import main
 from impact_drake.commands import common
-from impact_drake.output import LOCK_NAME
+from impact_drake.output_directory import LOCK_NAME
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
 from conftest import assert_bad_input, run, scenario_file
 

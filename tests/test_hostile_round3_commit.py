@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from impact_drake import output
-from impact_drake.output import LOCK_NAME, STAGING_NAME, OutputError, OutputSet
+from impact_drake import output_directory
+from impact_drake.output import OutputError, OutputSet
+from impact_drake.output_directory import LOCK_NAME, STAGING_NAME
 from impact_drake.paths import DIAGRAMS_DIR
 from conftest import NEAR_WALL_Q, assert_bad_input, run, scenario_file
 
@@ -170,7 +171,7 @@ def _rename_of_c_fails(monkeypatch) -> None:
             raise OSError(5, "Input/output error")
         return real_replace(source, target)
 
-    monkeypatch.setattr(output.os, "replace", fail_on_c)
+    monkeypatch.setattr(output_directory.os, "replace", fail_on_c)
 
 
 def test_kill_inside_the_commit_a_failed_rename_puts_everything_back(tmp_path, monkeypatch):
@@ -191,7 +192,7 @@ def test_kill_inside_the_commit_without_hard_links_keeps_copies(tmp_path, monkey
     def no_links(*args, **kwargs):
         raise OSError(1, "Operation not permitted")
 
-    monkeypatch.setattr(output.os, "link", no_links)
+    monkeypatch.setattr(output_directory.os, "link", no_links)
     with monkeypatch.context() as failing:
         _rename_of_c_fails(failing)
         with pytest.raises(OutputError, match="Input/output error"):
@@ -236,7 +237,7 @@ time.sleep(60)
 def _holder(lock: Path, content: str) -> subprocess.Popen:
     """Another run: a process holding `lock` with flock, which holds `content`."""
     process = subprocess.Popen([sys.executable, "-c", HOLD, str(lock), content,
-                                output.LOCK_TAG],
+                                output_directory.LOCK_TAG],
                                stdout=subprocess.PIPE, text=True)
     assert process.stdout.readline() == "held\n"
     return process
@@ -272,7 +273,7 @@ def test_lock_without_its_flock_naming_a_live_pid(tmp_path):
     with pytest.raises(OutputError, match=f"in use by another impact-drake run \\(pid "
                                           f"{os.getppid()}"):
         _write_set(tmp_path, NEW)
-    os.setxattr(lock, output.LOCK_TAG, b"flock")
+    os.setxattr(lock, output_directory.LOCK_TAG, b"flock")
     _write_set(tmp_path, NEW)
     assert _contents(tmp_path) == NEW
 

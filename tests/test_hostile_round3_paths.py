@@ -11,7 +11,7 @@ import pytest
 
 from impact_drake import output_paths
 from impact_drake.cli import main
-from impact_drake.output import LOCK_NAME, STAGING_NAME
+from impact_drake.output_directory import LOCK_NAME, STAGING_NAME
 from impact_drake.paths import DIAGRAMS_DIR, REPO_ROOT
 
 SCENARIO = str(DIAGRAMS_DIR / "reference_impact.yaml")

@@ -8,7 +8,8 @@ import sys
 
 import pytest
 
-from impact_drake.output import LOCK_NAME, STAGING_NAME, OutputError, OutputSet
+from impact_drake.output import OutputError, OutputSet
+from impact_drake.output_directory import LOCK_NAME, STAGING_NAME
 
 
 def test_commit_writes_every_file_and_leaves_no_lock_or_staging(tmp_path):

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from impact_drake.output import LOCK_NAME, STAGING_NAME, OutputError, OutputSet
+from impact_drake.output import OutputError, OutputSet
+from impact_drake.output_directory import LOCK_NAME, STAGING_NAME
 from impact_drake.paths import DIAGRAMS_DIR, MODELS_DIR, REPO_ROOT
 from conftest import assert_bad_input, run, scenario_file
 
@@ -239,7 +240,7 @@ def _no_space(*args, **kwargs):
 
 
 def test_disk_full_while_the_lock_is_written(tmp_path, monkeypatch):
-    import impact_drake.output as output
+    import impact_drake.output_directory as output_directory
     out = tmp_path / "o"
     outputs = OutputSet()
     outputs.File("--out", out / "s.json")
@@ -256,7 +257,7 @@ def test_disk_full_while_the_lock_is_written(tmp_path, monkeypatch):
 
         write = staticmethod(_no_space)
 
-    monkeypatch.setattr(output.os, "fdopen", FullFile)
+    monkeypatch.setattr(output_directory.os, "fdopen", FullFile)
     with pytest.raises(OutputError, match="lock file.*No space left on device"):
         with outputs.Writing():
             pass
