@@ -46,7 +46,8 @@ from impact_drake.humanoid.kinematics import ArmChain
 from impact_drake.humanoid.model import ARM_JOINTS, FLOATING_BODY, SOLE_FRICTION, SoleSpheres
 from impact_drake.humanoid.scene import ActuatedIndices
 from impact_drake.impact.aware_constraints import (
-    normal_velocity_prediction, restitution_plane_rows, vertex_form_rows)
+    JointAccelerationBounds, normal_velocity_prediction, restitution_plane_rows,
+    vertex_form_rows)
 from impact_drake.impact.inverse_inertia import inverse_inertia_crb
 from impact_drake.impact.linalg import skew
 from impact_drake.impact.polyhedron import (
@@ -143,6 +144,53 @@ SLACK_PRICE = 1e5
 #: shrinks to the apex), which OSQP measured here as 4000 iterations without
 #: convergence at 10-40 um/s. 1 cm/s is 4 % of the 0.25 m/s reference.
 MIN_APPROACH_SPEED = 0.01
+#: The joint position limits' rows (aware_constraints.JointAccelerationBounds)
+#: brake each joint at this acceleration (rad/s^2; the G1 publishes none: the
+#: Panda's largest, franka_limits.py) so that it stops at its URDF limit, and
+#: cap |q_ddot| at ACCELERATION_CAP, far above any tick's (never binding).
+BRAKING_ACCELERATION = 20.0
+ACCELERATION_CAP = 1.0e3
+
+
+class _Program:
+    """One tick's program as it is assembled: linear rows and weighted
+    least-squares costs over x, placed by the variable blocks' slices."""
+
+    def __init__(self, nx: int, slices: dict):
+        self._nx, self._slice = nx, slices
+        self._A, self._lower, self._upper, self._costs = [], [], [], []
+
+    def _placed(self, parts: dict, num_rows: int) -> np.ndarray:
+        A = np.zeros((num_rows, self._nx))
+        for key, block in parts.items():
+            A[:, self._slice[key]] = block
+        return A
+
+    def rows(self, parts: dict, lower, upper) -> None:
+        """lower <= sum_key parts[key] x[key] <= upper."""
+        self._A.append(self._placed(parts, len(lower)))
+        self._lower.append(np.asarray(lower, float))
+        self._upper.append(np.asarray(upper, float))
+
+    def task(self, J, b, weight, key="qdd") -> None:
+        """weight |J x[key] - b|^2."""
+        self._costs.append((self._placed({key: J}, len(b)), np.asarray(b, float), weight))
+
+    def Solve(self, solver: QpSolver):
+        """x, with the slacks' linear price SLACK_PRICE; None on a NaN in the
+        data (Drake aborts on a NaN bound) or the solver's failure."""
+        P = sum(2.0 * w * A.T @ A for A, _, w in self._costs)
+        c = sum(-2.0 * w * A.T @ b for A, b, w in self._costs)
+        c[self._slice["sigma"]] += SLACK_PRICE
+        A = np.vstack(self._A)
+        lower, upper = np.concatenate(self._lower), np.concatenate(self._upper)
+        if any(np.isnan(m).any() for m in (P, c, A, lower, upper)):
+            return None
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(self._nx, "x")
+        prog.AddQuadraticCost(P, c, x, is_convex=True)
+        prog.AddLinearConstraint(A, lower, upper, x)
+        return solver.Solve(prog, np.zeros(self._nx))
 
 
 class WholeBodyQp:
@@ -157,7 +205,15 @@ class WholeBodyQp:
         self._chains = {side: ArmChain(plant, side) for side in SIDES}
         self._effort = np.array([plant.get_joint_actuator(i).effort_limit()
                                  for i in plant.GetJointActuatorIndices()])
-        _, self._actuated_v = ActuatedIndices(plant)
+        self._actuated_q, self._actuated_v = ActuatedIndices(plant)
+        self._actuated_selector = np.eye(plant.num_velocities())[self._actuated_v]
+        joints = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
+        self._joint_bounds = JointAccelerationBounds(
+            [np.array([getattr(j, f"position_{end}_limits")()[0] for j in joints])
+             for end in ("lower", "upper")],
+            [np.array([getattr(j, f"velocity_{end}_limits")()[0] for j in joints])
+             for end in ("lower", "upper")],
+            ACCELERATION_CAP, dt, BRAKING_ACCELERATION / ACCELERATION_CAP)
         self._arm_v = {side: np.array([plant.GetJointByName(n).velocity_start()
                                        for n in ARM_JOINTS[side]]) for side in SIDES}
         self._arm_actuator = {side: np.array([list(self._actuated_v).index(v)
@@ -185,9 +241,45 @@ class WholeBodyQp:
         """Builds and solves this tick's program at the state in `context`
         (the nominal plant's, set by the caller), aware (eq. 34/39) or not
         (eq. 5)."""
-        plant, dt, S = self._plant, self._dt, self._slice
-        nv, nx = plant.num_velocities(), self._nx
+        plant, S = self._plant, self._slice
         q, v = plant.GetPositions(context), plant.GetVelocities(context)
+        program = _Program(self._nx, S)
+        palms = {side: CalcFrameKinematics(plant, context, self._chains[side].palm_frame)
+                 for side in SIDES}
+        dynamics = self._dynamics_rows(context, q, v, targets, palms, program)
+        palm_J = self._task_costs(context, q, v, targets, palms, program)
+        generators, approach = {}, {}
+        if aware:
+            com = plant.CalcCenterOfMassPositionInWorld(context)
+            self._aware_rows(context, v, palm_J, com, program.rows, generators, approach)
+        else:
+            for side in SIDES:
+                program.rows({side: np.eye(PALM_GENERATORS)}, np.zeros(PALM_GENERATORS),
+                             np.zeros(PALM_GENERATORS))
+        program.rows({"sigma": np.eye(2)}, np.zeros(2),
+                     np.full(2, np.inf) if aware else np.zeros(2))
+        solution = program.Solve(self._solver)
+        if solution is None:  # a failed tick: zeros, never a NaN
+            return WholeBodySolution(np.zeros(len(v)), np.zeros(len(self._actuated_v)),
+                                     np.zeros((8, 3)), {s: np.zeros(3) for s in SIDES},
+                                     {s: 0.0 for s in SIDES}, {}, False)
+        M, h, JcK = dynamics
+        q_ddot, beta = solution[S["qdd"]], solution[S["beta"]]
+        return WholeBodySolution(
+            q_ddot=q_ddot, tau=(M @ q_ddot + h - JcK @ beta)[self._actuated_v],
+            sole_forces=(self._K_foot @ beta).reshape(8, 3),
+            iota={side: generators[side] @ solution[S[side]] if side in generators
+                  else np.zeros(3) for side in SIDES},
+            sigma={side: self._dt * solution[S["sigma"]][i] for i, side in enumerate(SIDES)},
+            approach_speed={side: -(c0 + g @ q_ddot) for side, (c0, g) in approach.items()},
+            success=True)
+
+    def _dynamics_rows(self, context, q, v, targets, palms, program) -> tuple:
+        """The rows that hold at every tick: eq. 1's floating-base rows, eq. 2's
+        torque limits (with the sole forces and the box's known palm forces),
+        the soles' zero acceleration, the sole forces' pyramids and the joint
+        position limits; returns (M, h, J_c^T K_f) for the torques."""
+        plant = self._plant
         M = plant.CalcMassMatrix(context)
         h = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context)
         world = plant.world_frame()
@@ -195,45 +287,36 @@ class WholeBodyQp:
             context, JacobianWrtVariable.kV, frame, points, world, world)
             for frame, points in self._soles])
         JcK = J_c.T @ self._K_foot  # generalized force per beta
-        palm_kinematics = {side: CalcFrameKinematics(plant, context, self._chains[side].palm_frame)
-                           for side in SIDES}
         if targets.palm_force is not None:  # eq. 1's palm contact forces, known: into h
-            h = h - sum(palm_kinematics[side].J[3:].T @ targets.palm_force[side]
-                        for side in SIDES)
-        A_rows, lower, upper = [], [], []
-
-        def rows(A_parts, lo, up):
-            A = np.zeros((len(lo), nx))
-            for key, block in A_parts.items():
-                A[:, S[key]] = block
-            A_rows.append(A)
-            lower.append(np.asarray(lo, float))
-            upper.append(np.asarray(up, float))
-
+            h = h - sum(palms[side].J[3:].T @ targets.palm_force[side] for side in SIDES)
         # Eq. 1, floating-base rows (no actuation): M q_ddot + h = J_c^T f.
         fb = slice(0, 6)
-        rows({"qdd": M[fb], "beta": -JcK[fb]}, -h[fb], -h[fb])
+        program.rows({"qdd": M[fb], "beta": -JcK[fb]}, -h[fb], -h[fb])
         # Eq. 2: tau = B^T (M q_ddot + h - J_c^T f) within the URDF efforts.
         a = self._actuated_v
-        rows({"qdd": M[a], "beta": -JcK[a]}, -self._effort - h[a], self._effort - h[a])
+        program.rows({"qdd": M[a], "beta": -JcK[a]}, -self._effort - h[a], self._effort - h[a])
         # The soles stay put: spatial acceleration -kd V (drift damping).
         for frame in self._sole_frames:
             k = CalcFrameKinematics(plant, context, frame)
             target = -2.0 * np.sqrt(GAINS["feet"]) * (k.J @ v) - k.Jdot_v
-            rows({"qdd": k.J}, target, target)
-        rows({"beta": np.eye(S["beta"].stop - S["beta"].start)},
-             np.zeros(32), np.full(32, np.inf))
+            program.rows({"qdd": k.J}, target, target)
+        size = self._slice["beta"].stop - self._slice["beta"].start
+        program.rows({"beta": np.eye(size)}, np.zeros(size), np.full(size, np.inf))
+        # The joints' URDF position and velocity limits, braking in time (QP
+        # paper eqs. 3-4 as aware_constraints.joint_acceleration_bounds).
+        lower, upper = self._joint_bounds(q[self._actuated_q], v[a])
+        program.rows({"qdd": self._actuated_selector}, lower, upper)
+        return M, h, JcK
 
-        costs = []  # (A (m x nx), b (m), weight)
-
-        def task(J, b, weight, key="qdd"):
-            A = np.zeros((len(b), nx))
-            A[:, S[key]] = J
-            costs.append((A, np.asarray(b, float), weight))
-
-        palm_J, approach = {}, {}
+    def _task_costs(self, context, q, v, targets, palms, program) -> dict:
+        """The tasks of the module docstring as weighted least squares on
+        q_ddot (`palms`: each palm's FrameKinematics), and the small costs on
+        the forces, the impulses and the slacks; returns per side the palm's
+        (FrameKinematics, position)."""
+        plant, world, task = self._plant, self._plant.world_frame(), program.task
+        palm_J = {}
         for side in SIDES:
-            k = palm_kinematics[side]
+            k = palms[side]
             p, V = k.X_WF.translation(), k.J @ v
             kp = GAINS["palm"]
             task(k.J[3:], targets.palm_acceleration[side]
@@ -259,45 +342,12 @@ class WholeBodyQp:
              - 2 * np.sqrt(kp) * (k.J[:3] @ v) - k.Jdot_v[:3], WEIGHTS["pelvis"])
         kp = GAINS["posture"]
         posture_q = targets.posture[7:] - q[7:]  # joints after the quaternion and position
-        task(np.eye(nv)[6:], kp * posture_q - 2 * np.sqrt(kp) * v[6:], WEIGHTS["posture"])
+        task(np.eye(len(v))[6:], kp * posture_q - 2 * np.sqrt(kp) * v[6:], WEIGHTS["posture"])
         for key, weight in (("beta", WEIGHTS["force"]), ("left", WEIGHTS["impulse"]),
                             ("right", WEIGHTS["impulse"]), ("sigma", WEIGHTS["slack"])):
-            size = S[key].stop - S[key].start
+            size = self._slice[key].stop - self._slice[key].start
             task(np.eye(size), np.zeros(size), weight, key)
-
-        generators = {}
-        if aware:
-            self._aware_rows(context, v, palm_J, com, rows, generators, approach)
-        else:
-            for side in SIDES:
-                rows({side: np.eye(PALM_GENERATORS)}, np.zeros(PALM_GENERATORS),
-                     np.zeros(PALM_GENERATORS))
-        rows({"sigma": np.eye(2)}, np.zeros(2), np.full(2, np.inf) if aware else np.zeros(2))
-
-        P = sum(2.0 * w * A.T @ A for A, _, w in costs)
-        c = sum(-2.0 * w * A.T @ b for A, b, w in costs)
-        c[S["sigma"]] += SLACK_PRICE
-        A, lower, upper = np.vstack(A_rows), np.concatenate(lower), np.concatenate(upper)
-        solution = None
-        if not any(np.isnan(m).any() for m in (P, c, A, lower, upper)):  # else no program
-            prog = MathematicalProgram()  # (Drake aborts on a NaN bound)
-            x = prog.NewContinuousVariables(nx, "x")
-            prog.AddQuadraticCost(P, c, x, is_convex=True)
-            prog.AddLinearConstraint(A, lower, upper, x)
-            solution = self._solver.Solve(prog, np.zeros(nx))
-        if solution is None:  # a failed tick: zeros, never a NaN
-            return WholeBodySolution(np.zeros(nv), np.zeros(len(a)), np.zeros((8, 3)),
-                                     {s: np.zeros(3) for s in SIDES}, {s: 0.0 for s in SIDES},
-                                     {}, False)
-        q_ddot, beta = solution[S["qdd"]], solution[S["beta"]]
-        tau = (M @ q_ddot + h - JcK @ beta)[a]
-        return WholeBodySolution(
-            q_ddot=q_ddot, tau=tau, sole_forces=(self._K_foot @ beta).reshape(8, 3),
-            iota={side: generators[side] @ solution[S[side]] if side in generators
-                  else np.zeros(3) for side in SIDES},
-            sigma={side: dt * solution[S["sigma"]][i] for i, side in enumerate(SIDES)},
-            approach_speed={side: -(c0 + g @ q_ddot) for side, (c0, g) in approach.items()},
-            success=True)
+        return palm_J
 
     def _aware_rows(self, context, v, palm_J, com, rows, generators, approach):
         """Eqs. 29, 30, 33 per arm and eqs. 31-32 for both (see the module
