@@ -3,6 +3,8 @@ hand-built states of the nominal G1: its equations of motion and contact
 forces, and the aware rows in both forms with palms approaching at
 0.25 m/s."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -101,3 +103,26 @@ def test_a_nan_in_the_program_is_a_failed_tick_not_a_nan_command(nominal):
     solution = WholeBodyQp(nominal, G1Bounds(nominal), DT).Solve(context, targets, True)
     assert not solution.success
     assert np.all(np.isfinite(solution.q_ddot)) and np.all(np.isfinite(solution.tau))
+
+
+def test_the_position_limit_rows_brake_a_joint_before_its_urdf_limit(nominal):
+    """At rest with the waist pitch 1 mrad under its URDF upper limit and
+    moving toward it at 0.5 rad/s, the commanded acceleration keeps the next
+    tick's position q + dt (v + dt q_ddot) within the limit (aware_constraints
+    .JointAccelerationBounds); 0.3 rad from the limit the same motion is not
+    braked so hard (the rows are what binds)."""
+    joint = nominal.GetJointByName("waist_pitch_joint")
+    upper = joint.position_upper_limits()[0]
+    found = {}
+    for gap in (1e-3, 0.3):
+        context, targets = _approaching(nominal, 0.0)
+        joint.set_angle(context, upper - gap)
+        joint.set_angular_rate(context, 0.5)
+        targets = dataclasses.replace(targets, posture=nominal.GetPositions(context))
+        solution = WholeBodyQp(nominal, G1Bounds(nominal), DT).Solve(context, targets, False)
+        assert solution.success
+        q_ddot = solution.q_ddot[joint.velocity_start()]
+        found[gap] = (upper - gap) + DT * (0.5 + DT * q_ddot)
+        if gap == 1e-3:
+            assert found[gap] <= upper + 1e-9
+    assert found[0.3] > upper - 0.3 + 0.5 * DT * 0.5  # far from the limit: still moving on

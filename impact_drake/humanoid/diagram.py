@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
@@ -20,7 +21,7 @@ from impact_drake.humanoid.scene import PD_DAMPING, PD_STIFFNESS, AddHumanoidPla
 from impact_drake.humanoid.standing_controller import StandingController
 from impact_drake.humanoid.whole_body_qp import SIDES, AwareBounds, G1Bounds
 from impact_drake.humanoid.whole_body_qp_controller import WholeBodyQpController
-from impact_drake.paths import PACKAGE_NAME
+from impact_drake.paths import PACKAGE_NAME, PACKAGE_XML
 from impact_drake.systems.contact_force_sensor import ContactForceSensor
 
 
@@ -72,60 +73,93 @@ def _ConnectStandingController(builder, scene, nominal, q0, feedforward: bool) -
 #: The box's placement: centred between the palms of the standing posture,
 #: level with them, on the table.
 BOX_HALF_HEIGHT = 0.075
+#: The second box (the paper gives no layout) this far ahead (+x, m) of the
+#: first, so that the palms pass it by: the first box and the pads (6 cm)
+#: clear it by 2 cm; on a second table (table.sdf, 0.30 m long) that abuts
+#: the first one's front edge, the two one table top.
+SECOND_BOX_OFFSET = 0.17
+TABLE_LENGTH = 0.30
+#: The boxes' model instance names: the first box's, then the second's
+#: (models/humanoid/grab_box.sdf parsed with this prefix).
+BOX_MODELS = ("grab_box", "second::grab_box")
 
 
 @dataclasses.dataclass(frozen=True)
 class GrabDiagram(HumanoidDiagram):
-    """The grab Diagram: also the box's pose and mass, the loggers by name,
-    the controller's bounds and its approach reference, the Meshcat
-    visualizer (or None), the controller (WholeBodyQpController) and the
-    ramp's pose (None without a swing)."""
-    box_pose: RigidTransform = None
+    """The grab Diagram: also the boxes' poses and masses (the first box's,
+    then the second's if any), the loggers by name, the controller's bounds
+    and its approach references (one per box), the Meshcat visualizer (or
+    None), the controller (WholeBodyQpController) and the ramp's pose (None
+    without a swing)."""
+    box_poses: tuple = None
     loggers: dict = None
     bounds: AwareBounds = None
-    reference: ApproachReference = None
-    box_mass: float = None
+    references: tuple = None
+    box_masses: tuple = None
     visualizer: object = None
     controller: object = None
     ramp_pose: RigidTransform = None
 
+    @property
+    def reference(self) -> ApproachReference:
+        """The first box's approach."""
+        return self.references[0]
+
+    def box_body(self, box: int = 0):
+        """The simulated plant's body of box `box` (0: the first)."""
+        plant = self.plant
+        return plant.GetBodyByName("grab_box", plant.GetModelInstanceByName(BOX_MODELS[box]))
+
     def SetInitialState(self, root_context) -> None:
-        """The standing posture, the box on its table with its mass (its
+        """The standing posture, each box on its table with its mass (its
         inertia scaled with it: the same uniform solid)."""
         super().SetInitialState(root_context)
         plant = self.plant
         context = plant.GetMyMutableContextFromRoot(root_context)
-        box = plant.GetBodyByName("grab_box")
-        plant.SetFreeBodyPose(context, box, self.box_pose)
-        box.SetMass(context, self.box_mass)
+        for box, (pose, mass) in enumerate(zip(self.box_poses, self.box_masses)):
+            plant.SetFreeBodyPose(context, self.box_body(box), pose)
+            self.box_body(box).SetMass(context, mass)
 
 
 def _AddGrabScene(builder: DiagramBuilder, nominal: MultibodyPlant, q0: np.ndarray,
-                  plan: GraspConfig):
+                  scenario: HumanoidScenario):
     """Adds the simulated plant with the box centred between the palms of
-    the standing posture `q0` (nominal model) on its table, and, when `plan`
-    swings the box, the ramp where it releases it (RampPose); returns the
-    HumanoidPlant, the box's pose, and the palms' poses with the nominal
-    context at q0."""
+    the standing posture `q0` (nominal model) on its table, the second box
+    (if any) SECOND_BOX_OFFSET ahead on its own, and, when the plan swings
+    the boxes, the ramp where it releases them (RampPose, under their mean);
+    returns the HumanoidPlant, the boxes' poses, the palms' poses with the
+    nominal context at q0, that context and the ramp's pose."""
+    plan = scenario.grasp
     context = nominal.CreateDefaultContext()
     nominal.SetPositions(context, q0)
     palms = {side: nominal.GetFrameByName(PALM_FRAMES[side]).CalcPoseInWorld(context)
              for side in SIDES}
     centre = 0.5 * (palms["left"].translation() + palms["right"].translation())
-    table_top = RigidTransform(centre - [0.0, 0.0, BOX_HALF_HEIGHT])
+    centres = [centre] + ([centre + [SECOND_BOX_OFFSET, 0.0, 0.0]]
+                          if scenario.second_box_mass is not None else [])
+    ramp_pose = (RampPose(plan, np.mean(centres, axis=0), SwingAxisXy(nominal, context))
+                 if plan.swing_yaw != 0.0 else None)
 
     def add_models(parser):
-        parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/grab_box.sdf")
         plant = parser.plant()
-        (table,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/table.sdf")
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table), table_top)
-        if plan.swing_yaw != 0.0:
+        for box, model in enumerate(BOX_MODELS[:len(centres)]):
+            prefixed = Parser(plant, model.rpartition("::")[0])
+            prefixed.package_map().AddPackageXml(str(PACKAGE_XML))
+            prefixed.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/grab_box.sdf")
+            (table,) = prefixed.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/table.sdf")
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table),
+                             RigidTransform(centre + [box * TABLE_LENGTH, 0.0,
+                                                      -BOX_HALF_HEIGHT]))
+        if ramp_pose is not None:
             (ramp,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/humanoid/ramp.sdf")
-            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("ramp", ramp),
-                             RampPose(plan, centre, SwingAxisXy(nominal, context)))
-    return (AddHumanoidPlant(builder, add_models=add_models), RigidTransform(centre),
-            palms, context, RampPose(plan, centre, SwingAxisXy(nominal, context))
-            if plan.swing_yaw != 0.0 else None)
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("ramp", ramp), ramp_pose)
+    return (AddHumanoidPlant(builder, add_models=add_models),
+            tuple(RigidTransform(c) for c in centres), palms, context, ramp_pose)
+
+
+def _box_masses(scenario: HumanoidScenario) -> tuple:
+    return (scenario.box_mass,) + ((scenario.second_box_mass,)
+                                   if scenario.second_box_mass is not None else ())
 
 
 #: The ramp (models/humanoid/ramp.sdf; the paper gives neither its place nor
@@ -153,10 +187,10 @@ def MakeHeldGrabSceneDiagram(scenario: HumanoidScenario) -> GrabDiagram:
     builder = DiagramBuilder()
     nominal = MakeG1NominalPlant()
     q0 = StandingPosition(nominal)
-    scene, box_pose, _, _, _ = _AddGrabScene(builder, nominal, q0, scenario.grasp)
+    scene, box_poses, _, _, _ = _AddGrabScene(builder, nominal, q0, scenario)
     _ConnectStandingController(builder, scene, nominal, q0, True)
-    return GrabDiagram(builder.Build(), scene.plant, scene.g1, q0, box_pose,
-                       box_mass=scenario.box_mass)
+    return GrabDiagram(builder.Build(), scene.plant, scene.g1, q0, box_poses,
+                       box_masses=_box_masses(scenario))
 
 
 def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = None,
@@ -173,16 +207,17 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
     nominal = MakeG1NominalPlant()
     q0 = StandingPosition(nominal)
     builder = DiagramBuilder()
-    scene, box_pose, palms, context, ramp_pose = _AddGrabScene(builder, nominal, q0,
-                                                               scenario.grasp)
+    scene, box_poses, palms, context, ramp_pose = _AddGrabScene(builder, nominal, q0, scenario)
     plant, g1 = scene.plant, scene.g1
     bounds = G1Bounds(nominal) if bounds is None else bounds
-    reference = ApproachReference(
-        start={side: palms[side].translation() for side in SIDES},
+    first = box_poses[0].translation()
+    references = tuple(ApproachReference(  # the later boxes' start times: the controller's
+        start={side: palms[side].translation() + pose.translation() - first for side in SIDES},
         direction={side: -ArmChain(nominal, side).PalmNormalWorld(context) for side in SIDES},
         start_time=config.approach_start_time, speed=config.reference_velocity)
+        for pose in box_poses)
     controller = builder.AddSystem(WholeBodyQpController(
-        nominal, bounds, reference, q0, config.form, config.detection_force, scenario.grasp,
+        nominal, bounds, references, q0, config.form, config.detection_force, scenario.grasp,
         config.solver))
     builder.Connect(plant.get_state_output_port(g1), controller.GetInputPort("estimated_state"))
     builder.Connect(controller.GetOutputPort("desired_state"),
@@ -201,5 +236,5 @@ def MakeGrabDiagram(scenario: HumanoidScenario = None, bounds: AwareBounds = Non
         loggers[f"{side}_force"] = LogVectorOutput(sensor.get_output_port(), builder, log_period)
     visualizer = (None if meshcat is None else
                   AddMeshcatVisualization(builder, scene, meshcat, scenario.visualization))
-    return GrabDiagram(builder.Build(), plant, g1, q0, box_pose, loggers, bounds, reference,
-                       scenario.box_mass, visualizer, controller, ramp_pose)
+    return GrabDiagram(builder.Build(), plant, g1, q0, box_poses, loggers, bounds, references,
+                       _box_masses(scenario), visualizer, controller, ramp_pose)

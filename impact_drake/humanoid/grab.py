@@ -47,6 +47,17 @@ def ramp_profile(tau: float, speed: float, distance: float = np.inf) -> tuple:
     return (distance, 0.0, 0.0) if s >= distance else (s, s_dot, s_ddot)
 
 
+def cosine_profile(tau: float, duration: float, distance: float) -> tuple:
+    """(s, s_dot, s_ddot) of a move of `distance` over `duration` started
+    `tau` ago on a cosine profile (at rest at both ends)."""
+    x = np.clip(tau / duration, 0.0, 1.0)
+    if not 0.0 < tau < duration:
+        return distance * x, 0.0, 0.0
+    w = np.pi / duration
+    return (0.5 * distance * (1 - np.cos(np.pi * x)), 0.5 * distance * w * np.sin(np.pi * x),
+            0.5 * distance * w * w * np.cos(np.pi * x))
+
+
 def Detected(forces: list, threshold: float = DETECTION_FORCE) -> bool:
     """The 20 N rule: some wrist force's magnitude reaches `threshold`."""
     return any(np.linalg.norm(f) >= threshold for f in forces)

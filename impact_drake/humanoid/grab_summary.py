@@ -47,8 +47,10 @@ SAMPLING_RATES = (1000, 500, 200)
 def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
                   detection_force: float = DETECTION_FORCE) -> dict:
     """The grab's figures as plain numbers (see the module docstring): one
-    `contacts` entry per palm (its impact against verdict.JudgeBounds and
-    JudgePolyhedron, over the force transient and over IMPULSE_WINDOW);
+    `contacts` entry per palm and box (its impact against verdict.JudgeBounds
+    and JudgePolyhedron, over the force transient and over IMPULSE_WINDOW,
+    in the box's BoxWindows window), and per box (`boxes`) the palms' impact
+    time difference and the box's height change over its window;
     `tracks`: the run's CalcGrabTracks, computed here if not given."""
     logs = {name: logger.FindLog(root_context) for name, logger in built.loggers.items()}
     times = logs["state"].sample_times()
@@ -57,16 +59,30 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
     tracks = CalcGrabTracks(built, root_context) if tracks is None else tracks
     nominal = MakeG1NominalPlant()
     context = nominal.CreateDefaultContext()
-    summary = {"contacts": []}
-    q_index, v_index = ActuatedIndices(nominal)
-    for side in SIDES:
-        force_log = logs[f"{side}_force"]
-        summary["contacts"].append({"name": f"{side} palm", "contact": False, **_PalmImpact(
-            nominal, context, side, force_log.sample_times(), force_log.data(), g1_state,
-            times, tracks, bounds, detection_force)})
-    touched = [c for c in summary["contacts"] if c["contact"]]
-    summary["impact_time_difference"] = (abs(touched[0]["impact_time"] - touched[1][
-        "impact_time"]) if len(touched) == 2 else None)
+    summary = {"contacts": [], "boxes": []}
+    windows = BoxWindows(built, root_context)
+    for box, (start, end) in enumerate(windows):
+        contacts = []
+        for side in SIDES:
+            t_force, force = logs[f"{side}_force"].sample_times(), logs[f"{side}_force"].data()
+            inside = (t_force >= start) & (t_force < end)
+            name = f"{side} palm" if len(windows) == 1 else f"{side} palm, box {box + 1}"
+            contacts.append({"name": name, "side": side, "box": box + 1, "contact": False,
+                             **_PalmImpact(nominal, context, side, t_force[inside],
+                                           force[:, inside], g1_state, times, tracks, bounds,
+                                           detection_force)})
+        touched = [c for c in contacts if c["contact"]]
+        states = logs["state"].data()[:, [int(np.searchsorted(times, start)),
+                                          min(int(np.searchsorted(times, end)), len(times) - 1)]]
+        heights = [plant.EvalBodyPoseInWorld(_context(plant, x), built.box_body(box))
+                   .translation()[2] for x in states.T]
+        summary["boxes"].append({
+            "mass": built.box_masses[box], "window": [float(start), float(min(end, times[-1]))],
+            "impact_time_difference": abs(touched[0]["impact_time"] - touched[1][
+                "impact_time"]) if len(touched) == 2 else None,
+            "box_height_change": float(heights[1] - heights[0])})
+        summary["contacts"] += contacts
+    summary["impact_time_difference"] = summary["boxes"][0]["impact_time_difference"]
     summary["pelvis_tilt_max_deg"] = float(tracks.pelvis_tilt_deg.max())
     summary["pelvis_height_range"] = [float(tracks.pelvis_height.min()),
                                       float(tracks.pelvis_height.max())]
@@ -75,14 +91,23 @@ def SummarizeGrab(built, root_context, bounds, tracks: "GrabTracks" = None,
     summary["qp_failures"] = int(np.sum(qp[LOG_FIELDS.index("success")][1:] == 0.0))
     summary["qp_torque_ratio"] = float(qp[LOG_FIELDS.index("torque_ratio")].max())
     velocity_limits = bounds.joint_velocity
+    _, v_index = ActuatedIndices(nominal)
     summary["joint_velocity_ratio"] = float(np.max(np.abs(
         g1_state[nominal.num_positions() + v_index]) / velocity_limits[:, None]))
     summary["joint_position_margin_min"] = _position_margin(nominal, g1_state)
-    box = plant.GetBodyByName("grab_box")
-    heights = [plant.EvalBodyPoseInWorld(_context(plant, x), box).translation()[2]
-               for x in logs["state"].data().T[[0, -1]]]
-    summary["box_height_change"] = float(heights[1] - heights[0])
+    summary["box_height_change"] = summary["boxes"][0]["box_height_change"]
     return summary
+
+
+def BoxWindows(built, root_context) -> list:
+    """Per box, [start, end) of its approach and grasp (s): from the start of
+    the run or of the box's approach (the controller's `box` log) to the next
+    box's (inf for the last)."""
+    qp = built.loggers["qp"].FindLog(root_context)
+    box = qp.data()[LOG_FIELDS.index("box")]
+    starts = [0.0] + [float(qp.sample_times()[np.argmax(box >= k)])
+                      for k in range(1, len(built.box_masses)) if np.any(box >= k)]
+    return list(zip(starts, starts[1:] + [np.inf]))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,9 +212,10 @@ def _PalmImpact(nominal, context, side, t_force, force, g1_state, times, tracks,
     }
 
 
-def contact_of(summary: dict, side: str) -> dict:
-    """`side`'s palm entry of a SummarizeGrab summary's `contacts`."""
-    (contact,) = [c for c in summary["contacts"] if c["name"] == f"{side} palm"]
+def contact_of(summary: dict, side: str, box: int = 1) -> dict:
+    """`side`'s palm entry for box `box` (1: the first) of a SummarizeGrab
+    summary's `contacts`."""
+    (contact,) = [c for c in summary["contacts"] if c["side"] == side and c["box"] == box]
     return contact
 
 

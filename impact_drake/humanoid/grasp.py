@@ -28,7 +28,7 @@ import dataclasses
 import numpy as np
 from pydrake.math import RotationMatrix
 
-from impact_drake.humanoid.grab import RAMP_TIME, ramp_profile
+from impact_drake.humanoid.grab import RAMP_TIME, cosine_profile, ramp_profile
 
 UP = np.array([0.0, 0.0, 1.0])
 #: After the lift and after the swing, the palms hold still this long (s).
@@ -61,15 +61,10 @@ def stage_times(plan: GraspConfig) -> dict:
     return {"lift": plan.hold_time, "swing": swing, "release": release, "return": back}
 
 
-def _swing_profile(tau: float, plan: GraspConfig) -> tuple:
-    """(psi, psi_dot, psi_ddot) of the cosine swing started `tau` ago."""
-    T, yaw = plan.swing_time, plan.swing_yaw
-    x = np.clip(tau / T, 0.0, 1.0)
-    if not 0.0 < tau < T:
-        return yaw * x, 0.0, 0.0
-    w = np.pi / T
-    return (0.5 * yaw * (1 - np.cos(np.pi * x)), 0.5 * yaw * w * np.sin(np.pi * x),
-            0.5 * yaw * w * w * np.cos(np.pi * x))
+def cycle_time(plan: GraspConfig) -> float:
+    """From one detection to the palms' return to their start, settled (s):
+    the grasp's stages, the return and SETTLE_TIME (with a swing)."""
+    return stage_times(plan)["return"] + plan.return_time + SETTLE_TIME
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,7 +110,8 @@ def GraspTarget(plan: GraspConfig, since_detection: float, hold_position: np.nda
     s, s_dot, s_ddot = ramp_profile(since_detection - times["lift"], plan.lift_speed,
                                     plan.lift_height)
     psi, psi_dot, psi_ddot = ((0.0, 0.0, 0.0) if plan.swing_yaw == 0.0 else
-                              _swing_profile(since_detection - times["swing"], plan))
+                              cosine_profile(since_detection - times["swing"], plan.swing_time,
+                                             plan.swing_yaw))
     released = plan.swing_yaw != 0.0 and since_detection >= times["release"]
     o, o_dot, o_ddot = ((0.0, 0.0, 0.0) if not released else ramp_profile(
         since_detection - times["release"], plan.release_speed, plan.release_opening))

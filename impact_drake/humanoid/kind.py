@@ -46,9 +46,10 @@ def _simulate(scenario, meshcat, duration, record, warnings):
 def ConsoleLines(summary: dict) -> list:
     """The run's figures, then a `verdict:` line per palm (its contact speed,
     safe or not with the tightest bound, the impulse against its polyhedron)."""
-    difference = summary["impact_time_difference"]
+    difference = summary["hypothesis_h2_2"]["impact_time_difference"]
+    boxes = len(summary["boxes"])
     lines = [f"real-time factor {summary['real_time_factor']:.2f}; {summary['form']} form; "
-             "impact time difference "
+             + ("" if boxes == 1 else f"{boxes} boxes, the largest ") + "impact time difference "
              + ("none" if difference is None else f"{difference * 1e3:.1f} ms")
              + f" (H-2.2 holds: {summary['hypothesis_h2_2']['holds']}); H-2.1 holds: "
              f"{summary['hypothesis_h2_1']['holds']}; pelvis tilt max "

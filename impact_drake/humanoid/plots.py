@@ -7,6 +7,7 @@ balance: the COM velocity against the capture region before and after the
 impacts, the capture point's track in the support polygon, and the pelvis
 tilt."""
 
+import dataclasses
 from pathlib import Path
 
 import matplotlib
@@ -18,7 +19,7 @@ from scipy.spatial import ConvexHull  # noqa: E402
 
 from impact_drake.figures import (  # noqa: E402
     draw_impulse_projection, inside_outside_text, legend_beside, save_figure, tangent_axes)
-from impact_drake.humanoid.grab_summary import contact_of  # noqa: E402
+from impact_drake.humanoid.grab_summary import BoxWindows, contact_of  # noqa: E402
 from impact_drake.humanoid.snapshots import DrawSnapshots  # noqa: E402
 from impact_drake.humanoid.whole_body_qp import SIDES  # noqa: E402
 from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS  # noqa: E402
@@ -50,11 +51,12 @@ def _Fig10(built, root_context, summary, tracks):
 
 
 def _Fig13(built, root_context, summary, tracks):
-    """Fig. 13: each palm's approach speed against the reference, the aware
-    phase shaded."""
+    """Fig. 13: each palm's approach speed against each box's reference, the
+    aware phases shaded."""
     qp = built.loggers["qp"].FindLog(root_context)
     times = tracks.times
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    windows = BoxWindows(built, root_context)
     for ax, side in zip(axes, SIDES):
         approach = qp.data()[LOG_FIELDS.index(f"approach_{side}")]
         aware_on = (qp.data()[LOG_FIELDS.index("aware")] == 1.0) & np.isfinite(approach)
@@ -62,33 +64,40 @@ def _Fig13(built, root_context, summary, tracks):
                         alpha=0.15, transform=ax.get_xaxis_transform(),
                         label="aware rows on (eqs. 29-33)")
         ax.plot(times, tracks.approach_speed[side], label="palm, measured")
-        reference = built.reference
-        ax.plot(times, [reference.direction[side] @ reference.At(t, side)[1] for t in times],
-                "k--", label="reference")
-        palm = contact_of(summary, side)
-        if palm["contact"]:
-            ax.axvline(palm["impact_time"], color="tab:red", lw=0.8,
-                       label="first contact")
+        for box, (start, end) in enumerate(windows):
+            reference = built.references[box]
+            if box:  # a later box's approach starts with its window
+                reference = dataclasses.replace(reference, start_time=start)
+            inside = times[(times >= start) & (times < end)]
+            ax.plot(inside, [reference.direction[side] @ reference.At(t, side)[1]
+                             for t in inside], "k--", label=None if box else "reference")
+            palm = contact_of(summary, side, box + 1)
+            if palm["contact"]:
+                ax.axvline(palm["impact_time"], color="tab:red", lw=0.8,
+                           label=None if box else "first contact")
         ax.set(title=f"Fig. 13: {side} palm", xlabel="time [s]",
                ylabel="approach speed $-n^\\top v$ [m/s]")
     legend_beside(axes[1])
     return fig
 
 
+def _judged(summary) -> list:
+    """The contacts with an impact to judge (contact while approaching)."""
+    return [c for c in summary["contacts"] if c.get("verdict") is not None]
+
+
 def _Fig11(built, root_context, summary, tracks):
     """Fig. 11: the 18 ms normal impulse as 1000, 500 and 200 Hz sampling
-    would sum it (range over the sampling phases)."""
+    would sum it (range over the sampling phases), per palm and box."""
     fig, ax = plt.subplots(figsize=(6, 3.6))
-    for offset, side in ((-0.1, "left"), (0.1, "right")):
-        palm = contact_of(summary, side)
-        if palm.get("verdict") is None:  # no contact, or not an approach
-            continue
+    judged = _judged(summary)
+    for i, palm in enumerate(judged):
         by_rate = palm["window_normal_impulse_by_rate"]
         rates = list(by_rate)
         lo, hi = np.array([by_rate[r] for r in rates]).T
-        x = np.arange(len(rates)) + offset
+        x = np.arange(len(rates)) + 0.2 * (i - 0.5 * (len(judged) - 1))
         ax.errorbar(x, 0.5 * (lo + hi), yerr=0.5 * (hi - lo), fmt="o", capsize=4,
-                    label=f"{side} palm")
+                    label=palm["name"])
         ax.set_xticks(np.arange(len(rates)), [f"{r} Hz" for r in rates])
     ax.set(ylabel="normal impulse over 18 ms [N s]",
            title="Fig. 11: the impulse as sampled (range over sampling phases)")
@@ -98,11 +107,11 @@ def _Fig11(built, root_context, summary, tracks):
 
 
 def _Fig12(built, root_context, summary, tracks):
-    """Fig. 12: each palm's chain-CRB polyhedron, projected, with the
-    measured impulses."""
-    fig, axes = plt.subplots(2, 2, figsize=(9, 7))
-    for column, side in enumerate(SIDES):
-        palm = contact_of(summary, side)
+    """Fig. 12: each palm's chain-CRB polyhedron at each box, projected,
+    with the measured impulses."""
+    boxes = len(summary["boxes"])
+    fig, axes = plt.subplots(2, 2 * boxes, figsize=(9 * boxes, 7), squeeze=False)
+    for column, palm in enumerate(summary["contacts"]):
         if palm.get("verdict") is None:  # no contact, or not an approach
             continue
         poly = palm["polyhedron"]
@@ -114,12 +123,12 @@ def _Fig12(built, root_context, summary, tracks):
             window = np.array(palm["impact_window_impulse_W"])
             ax.plot([window @ tangent], [window @ normal], "m+", ms=10, mew=2,
                     label="impulse over 18 ms")
-            ax.set_title(f"Fig. 12: {side} palm", fontsize=9)
+            ax.set_title(f"Fig. 12: {palm['name']}", fontsize=9)
         axes[1, column].text(0.02, -0.35, inside_outside_text(
             vertices, impulse, normal, palm["polyhedron_verdict"]["inside"]),
             transform=axes[1, column].transAxes, fontsize=7, va="top")
-    if axes[0, 1].get_legend_handles_labels()[0]:
-        legend_beside(axes[0, 1])
+    if axes[0, -1].get_legend_handles_labels()[0]:
+        legend_beside(axes[0, -1])
     return fig
 
 
@@ -127,7 +136,7 @@ def _Balance(built, root_context, summary, tracks):
     """The COM velocity against the capture region before and after the
     impacts, the capture point in the feet, the pelvis tilt."""
     times = tracks.times
-    touched = [p["impact_time"] for p in summary["contacts"] if p.get("verdict") is not None]
+    touched = [p["impact_time"] for p in _judged(summary)]
     # Without an impact, both points are the last sample.
     first = min(touched) if touched else times[-1]
     before = max(int(np.searchsorted(times, first)) - 1, 0)

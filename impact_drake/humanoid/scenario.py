@@ -57,6 +57,11 @@ class HumanoidScenario:
     humanoid: HumanoidConfig = dataclasses.field(default_factory=HumanoidConfig)
     grasp: GraspConfig = dataclasses.field(default_factory=GraspConfig)
     box_mass: float = 1.08  # the QP paper's first box (Sec. 6.2)
+    # The second box (kg; the paper's is 0.38), on its own table
+    # diagram.SECOND_BOX_OFFSET ahead of the first: after the first box's toss
+    # the palms return beside it, grab and toss it, then return to the
+    # initial posture (four impacts). None: one box. Needs a swing.
+    second_box_mass: typing.Optional[float] = None
     duration: float = 1.0
     visualization: MeshcatConfig = dataclasses.field(default_factory=lambda: MeshcatConfig(
         camera_position=[1.6, -1.2, 1.3], camera_target=[0.2, 0.0, 0.8]))
@@ -130,6 +135,11 @@ def ValidateHumanoidScenario(scenario: HumanoidScenario, where: str = "scenario"
         ("box_mass", scenario.box_mass,
          _finite(scenario.box_mass) and 0 < scenario.box_mass <= MAX_BOX_MASS,
          f"within (0, {MAX_BOX_MASS:g}] kg"),
+        ("second_box_mass", scenario.second_box_mass, scenario.second_box_mass is None
+         or (_finite(scenario.second_box_mass) and 0 < scenario.second_box_mass <= MAX_BOX_MASS),
+         f"null or within (0, {MAX_BOX_MASS:g}] kg"),
+        ("grasp.swing_yaw", g.swing_yaw, scenario.second_box_mass is None or g.swing_yaw != 0.0,
+         "non-zero with a second_box_mass (the palms toss the first box before the second)"),
         ("visualization.camera_position", view.camera_position,
          len(view.camera_position) == 3 and all(map(_finite, view.camera_position)),
          "3 finite numbers"),

@@ -8,7 +8,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from impact_drake.humanoid.diagram import GrabDiagram, MakeGrabDiagram, MakeHeldGrabSceneDiagram
-from impact_drake.humanoid.grab_summary import CalcGrabTracks, GrabTracks, SummarizeGrab
+from impact_drake.humanoid.grab_summary import (
+    BoxWindows, CalcGrabTracks, GrabTracks, SummarizeGrab)
 from impact_drake.humanoid.grasp import stage_times
 from impact_drake.humanoid.model import PALM_FRAMES
 from impact_drake.humanoid.whole_body_qp import SIDES
@@ -88,12 +89,14 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                          result.tracks, config.detection_force)
     ratios = [c["approach_speed_mean"] / config.reference_velocity
               if c.get("verdict") is not None else None for c in grab["contacts"]]
-    difference = grab["impact_time_difference"]
+    differences = [box["impact_time_difference"] for box in grab["boxes"]]
+    difference = None if None in differences else max(differences)
     summary = {"scenario_kind": "humanoid", "sim_duration": result.sim_duration,
                "wall_time": result.wall_time,
                "real_time_factor": result.sim_duration / result.wall_time,
                "form": config.form, "reference_velocity": config.reference_velocity,
-               "box_mass": scenario.box_mass, **grab,
+               "box_mass": scenario.box_mass, "second_box_mass": scenario.second_box_mass,
+               **grab,
                "hypothesis_h2_1": {"holds": all(r is not None and r >= H21_SPEED_FRACTION
                                                 for r in ratios),
                                    "approach_speed_mean_ratio": ratios,
@@ -102,8 +105,11 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                                    and difference <= H22_TIME_DIFFERENCE + 1e-9,  # 1 ms grid
                                    "impact_time_difference": difference,
                                    "required_at_most": H22_TIME_DIFFERENCE}}
-    summary["grasp"] = _grasp_figures(result, grab["contacts"])
-    summary["toss"] = _toss_figures(result, grab["contacts"])
+    for box, figures in enumerate(grab["boxes"]):
+        contacts = [c for c in grab["contacts"] if c["box"] == box + 1]
+        figures["grasp"] = _grasp_figures(result, contacts, box)
+        figures["toss"] = _toss_figures(result, contacts, box)
+    summary["grasp"], summary["toss"] = grab["boxes"][0]["grasp"], grab["boxes"][0]["toss"]
     summary["warnings"] = [*scenario_warnings, *_run_warnings(summary)]
     return summary
 
@@ -122,53 +128,59 @@ RAMP_HALF_SIZE = np.array([0.20, 0.15])
 RAMP_MARGIN = 0.05
 
 
-def _toss_figures(result: HumanoidResult, contacts: list) -> dict | None:
-    """The toss (grasp.py stages 3-5), None without a swing: when the
-    release began, whether the box landed on the ramp, where it ended, and
-    how far each palm ended from where it started (the return)."""
+def _toss_figures(result: HumanoidResult, contacts: list, box: int) -> dict | None:
+    """The toss of box `box` (grasp.py stages 3-5), None without a swing: when
+    the release began, whether the box landed on the ramp, where it ended,
+    and how far each palm ended from where its return went (the next box's
+    approach start, or the first's), at the end of the box's window."""
     built, plan = result.built, result.scenario.grasp
     if built.ramp_pose is None:
         return None
     detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
     log = built.loggers["state"].FindLog(result.root_context)
+    end = BoxWindows(built, result.root_context)[box][1]
     plant = built.plant
     context = plant.CreateDefaultContext()
-    box, ramp_inverse = plant.GetBodyByName("grab_box"), built.ramp_pose.inverse()
+    body, ramp_inverse = built.box_body(box), built.ramp_pose.inverse()
     frames = {side: plant.GetFrameByName(PALM_FRAMES[side]) for side in SIDES}
     release = (min(detections) + stage_times(plan)["release"]) if detections else None
     landed, box_W = False, None
     for t, x in zip(log.sample_times(), log.data().T):
+        if t >= end:
+            break
         plant.SetPositionsAndVelocities(context, x)
-        box_W = plant.EvalBodyPoseInWorld(context, box).translation()
+        box_W = plant.EvalBodyPoseInWorld(context, body).translation()
         local = ramp_inverse @ box_W
         landed |= bool(release is not None and t >= release and 0.0 < local[2] < LANDED_DISTANCE
                        and np.all(np.abs(local[:2]) <= RAMP_HALF_SIZE + RAMP_MARGIN))
+    returns_to = built.reference.start
     return {"release_time": release, "box_landed_on_ramp": landed,
             "box_final_position": box_W.tolist(),
             "palm_return_error": [float(np.linalg.norm(
-                frames[side].CalcPoseInWorld(context).translation() - built.reference.start[side]))
+                frames[side].CalcPoseInWorld(context).translation() - returns_to[side]))
                 for side in SIDES]}
 
 
-def _grasp_figures(result: HumanoidResult, contacts: list) -> dict:
-    """The grasp after the impacts, at the end of the run or, with a swing,
-    as the swing begins: the box's rise, each palm's normal force (n . f,
-    n out of the box) then and its range over the 100 ms before, and
-    whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
+def _grasp_figures(result: HumanoidResult, contacts: list, box: int) -> dict:
+    """The grasp of box `box` after its impacts, at the end of its window or,
+    with a swing, as the swing begins: the box's rise, each palm's normal
+    force (n . f, n out of the box) then and its range over the 100 ms
+    before, and whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
     plan, built = result.scenario.grasp, result.built
     detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
     state = built.loggers["state"].FindLog(result.root_context)
     times = state.sample_times()
-    end = times[-1]
+    start, end = BoxWindows(built, result.root_context)[box]
+    end = min(end, times[-1])
     if detections and plan.swing_yaw != 0.0:
         end = min(end, min(detections) + stage_times(plan)["swing"])
     k = int(np.searchsorted(times, end - 1e-9))
-    plant, box = built.plant, built.plant.GetBodyByName("grab_box")
+    plant, body = built.plant, built.box_body(box)
     context = plant.CreateDefaultContext()
     heights = []
-    for x in state.data()[:, [0, k]].T:
+    for x in state.data()[:, [int(np.searchsorted(times, start)), k]].T:
         plant.SetPositionsAndVelocities(context, x)
-        heights.append(plant.EvalBodyPoseInWorld(context, box).translation()[2])
+        heights.append(plant.EvalBodyPoseInWorld(context, body).translation()[2])
     lift = float(heights[1] - heights[0])
     final, spread = [], []
     for side in SIDES:
@@ -207,8 +219,8 @@ def _run_warnings(summary: dict) -> list:
     position = summary["joint_position_margin_min"]
     if position["margin"] < POSITION_LIMIT_REACHED:
         warnings.append(f"{position['joint']} reached its URDF position limit (margin "
-                        f"{position['margin']:+.1e} rad): the plant stops it there, and the QP "
-                        "has no position-limit rows")
+                        f"{position['margin']:+.1e} rad): the plant stops it there; the QP's "
+                        "rows brake it at whole_body_qp.BRAKING_ACCELERATION")
     if summary["qp_failures"]:
         warnings.append(f"the whole-body QP failed on {summary['qp_failures']} ticks")
     return warnings
