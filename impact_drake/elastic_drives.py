@@ -1,7 +1,8 @@
 """Elastic joints for the simulated plant (`plant_drive_model: elastic`):
 each rotor its own coordinate, behind a torsional spring-damper to its link
-(Spong's reduced model), the PD on the rotor. Only MakeScene uses it; the
-controller's model is never elastic."""
+(Spong's reduced model), the PD on the rotor, for the scenario's
+ElasticDrive (scenario/variants.py). Only MakeScene uses it; the controller's
+model is never elastic."""
 
 import dataclasses
 import math
@@ -17,7 +18,7 @@ from pydrake.multibody.tree import (
 from impact_drake.paths import PACKAGE_XML
 from impact_drake.robot import reflected_inertia
 from impact_drake.scenario import (
-    ELASTIC, MIN_TIME_STEP, ScenarioError, describe_value, resolve_model_path)
+    ELASTIC, MIN_TIME_STEP, ElasticDrive, ScenarioError, describe_value, resolve_model_path)
 
 #: Joint stiffness has no published Panda value, nor are the Panda's gear sizes
 #: published. The scenario gives the stiffness; nothing here defaults it.
@@ -247,28 +248,14 @@ def RestElasticDrives(plant, robot, rotors, springs, stiffness, damping, scenari
     return elastic
 
 
-def joint_springs(scenario):
-    """(K, D) per joint (N m/rad, N m s/rad) of the elastic drive model, a
-    single entry applying to every joint, D default_joint_damping when the
-    scenario gives none; (None, None) for the other drive models. ScenarioError
-    when the keys do not match the drive model."""
-    stiffness, damping = scenario.plant_joint_stiffness, scenario.plant_joint_damping
-    if scenario.plant_drive_model != ELASTIC:
-        for key, value in (("plant_joint_stiffness", stiffness),
-                           ("plant_joint_damping", damping)):
-            if value:
-                raise ScenarioError(f"'{key}' is set, but 'plant_drive_model' is "
-                                    f"'{scenario.plant_drive_model}': only the "
-                                    f"'{ELASTIC}' drive model has joint springs")
-        return None, None
-    if not stiffness:
-        raise ScenarioError(f"'plant_drive_model' '{ELASTIC}' needs 'plant_joint_stiffness' "
-                            "(N m/rad, one entry for every joint or one per joint; no "
-                            "Panda value is published, see docs/elastic_joints.md)")
+def joint_springs(drive: ElasticDrive, scenario):
+    """(K, D) per joint (N m/rad, N m s/rad) of `drive`, a single entry
+    applying to every joint, D default_joint_damping (at the scenario's
+    directives and initial_q) when the drive gives none."""
     n = len(scenario.initial_q)
-    stiffness = np.broadcast_to(np.asarray(stiffness, float), n).copy()
-    if damping:
-        return stiffness, np.broadcast_to(np.asarray(damping, float), n).copy()
+    stiffness = np.broadcast_to(np.asarray(drive.stiffness, float), n).copy()
+    if drive.damping:
+        return stiffness, np.broadcast_to(np.asarray(drive.damping, float), n).copy()
     return stiffness, default_joint_damping(stiffness, *_drive_inertias(scenario))
 
 

@@ -35,7 +35,8 @@ from impact_drake.elastic_drives import (
     AddElasticDrives, ElasticDrives, joint_springs, RestElasticDrives)
 from impact_drake.paths import PACKAGE_NAME
 from impact_drake.robot import RobotImpactModel, reflected_inertia
-from impact_drake.scenario import Scenario, ScenarioError
+from impact_drake.scenario import (
+    ElasticDrive, PlantDrive, ResolvePlantDrive, RigidDrive, Scenario, ScenarioError)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,13 +247,18 @@ class Scene:
     tool_frame: Frame                # the tool-tip frame (contact point)
     wall_normal_W: np.ndarray        # out of the wall, toward the robot
     wall_point_W: np.ndarray         # a point on the simulated wall's contact face
-    drive_model: str
+    drive: PlantDrive                # the simulated plant's (scenario/variants.py)
     reflected_inertia: np.ndarray    # of the simulated plant, kg m^2 per joint
     controller_model: ControllerModel
     # The instance whose actuators the joint PD and the feed-forward drive: the
     # robot, or with elastic joints its rotors (then `elastic` describes them).
     drives: ModelInstanceIndex
     elastic: ElasticDrives | None = None
+
+    @property
+    def drive_model(self) -> str:
+        """The drive's `plant_drive_model` name (the summaries' value)."""
+        return self.drive.name
 
 
 def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
@@ -270,21 +276,20 @@ def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
     robot = plant.GetModelInstanceByName(scenario.robot_model)
     wall = plant.GetModelInstanceByName(scenario.wall_model)
     tool_body = plant.GetBodyByName(scenario.contact_body)
-    if scenario.plant_drive_model == "rigid":
+    drive = ResolvePlantDrive(scenario)
+    if isinstance(drive, RigidDrive):
         RemoveDriveInertia(plant, robot)
-    stiffness, damping = joint_springs(scenario)
-    if stiffness is not None:
-        drives, pairs = AddElasticDrives(plant, robot, stiffness, damping)
+    springs = joint_springs(drive, scenario) if isinstance(drive, ElasticDrive) else None
+    drives, elastic = robot, None
+    if springs is not None:
+        drives, pairs = AddElasticDrives(plant, robot, *springs)
     _apply_wall_contact(plant, scene_graph, wall, tool_body, scenario.wall)
     plant.Finalize()
     if plant.num_positions(robot) != len(scenario.initial_q):
         raise ScenarioError(f"'initial_q' has {len(scenario.initial_q)} entries; model "
                             f"'{scenario.robot_model}' has {plant.num_positions(robot)} joints")
-    elastic = None
-    if stiffness is None:
-        drives = robot
-    else:
-        elastic = RestElasticDrives(plant, robot, drives, pairs, stiffness, damping, scenario)
+    if springs is not None:
+        elastic = RestElasticDrives(plant, robot, drives, pairs, *springs, scenario)
     tool_frame = plant.GetFrameByName(scenario.tool_tip_frame)
     if tool_frame.body().index() != tool_body.index():
         raise ScenarioError(f"frame '{scenario.tool_tip_frame}' is not on body "
@@ -299,6 +304,6 @@ def MakeScene(scenario: Scenario, builder: DiagramBuilder = None) -> Scene:
     return Scene(
         plant=plant, scene_graph=scene_graph, robot=robot, tool_body=tool_body,
         tool_frame=tool_frame, wall_normal_W=X_WWall.rotation().matrix()[:, 2].copy(),
-        wall_point_W=X_WWall.translation().copy(), drive_model=scenario.plant_drive_model,
+        wall_point_W=X_WWall.translation().copy(), drive=drive,
         reflected_inertia=reflected_inertia(plant, drives), controller_model=controller_model,
         drives=drives, elastic=elastic)

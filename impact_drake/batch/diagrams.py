@@ -23,7 +23,7 @@ import numpy as np
 
 from impact_drake.batch.scenarios import LoadJobScenario
 from impact_drake.robot import describe_limit_violations, joint_limit_violations
-from impact_drake.scenario import ELASTIC, ScenarioError
+from impact_drake.scenario import ElasticDrive, ResolvePlantDrive, ScenarioError
 
 if typing.TYPE_CHECKING:  # Drake imports are deferred: workers import this module first
     from impact_drake.single_arm.diagram import SimulationDiagram
@@ -38,7 +38,7 @@ def _built(path: str, overrides: tuple[str, ...], initial_q: tuple | None):
     scenario = LoadJobScenario(path, overrides)
     if initial_q is not None:
         scenario = dataclasses.replace(scenario, initial_q=list(initial_q))
-    elif scenario.plant_drive_model == ELASTIC:
+    elif isinstance(ResolvePlantDrive(scenario), ElasticDrive):
         raise ValueError("an elastic-drive Diagram depends on initial_q")
     return MakeSimulationDiagram(scenario)
 
@@ -48,7 +48,7 @@ def MakeJobDiagram(path: str, overrides: tuple[str, ...],
     """The SimulationDiagram of LoadJobScenario(path, overrides), built once
     per process; for a run from `initial_q` (ScenarioError when it is outside
     the joint limits, as MakeSimulationDiagram raises)."""
-    elastic = LoadJobScenario(path, overrides).plant_drive_model == ELASTIC
+    elastic = isinstance(ResolvePlantDrive(LoadJobScenario(path, overrides)), ElasticDrive)
     built = _built(path, tuple(overrides), tuple(initial_q) if elastic else None)
     outside = joint_limit_violations(built.plant, built.robot, initial_q)
     if outside:

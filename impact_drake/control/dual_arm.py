@@ -32,6 +32,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from impact_drake.control import dual_arm_rows
+from impact_drake.control.aware_forms import ResolveAwareForm
 from impact_drake.control.solver import SLACK_COST, SLACK_SCALE, QpSolver
 from impact_drake.control.ticks import ArmPlan, ArmTickState, DualArmTick, GraspInputs
 from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
@@ -61,6 +62,8 @@ class DualArmImpactAwareQp:
         self._plant, self._arms = plant, controller_model.arms
         self._context = plant.CreateDefaultContext()
         self._config, self._grasp, self._parameters = config, grasp, parameters
+        #: The aware form (control/aware_forms.py): robust or predicted.
+        self.form = ResolveAwareForm(config.form)
         self.n = plant.num_velocities()
         self.dt = float(config.control_period)
         q0_arm = np.asarray(initial_q, float).reshape(7)
@@ -171,7 +174,7 @@ class DualArmImpactAwareQp:
         self._Q, self._b = np.zeros((self.num_x, self.num_x)), np.zeros(self.num_x)
         self._J_n = [np.zeros(n) for _ in self._arms]
         self._g = [np.zeros(len(arm.velocity_indices)) for arm in self._arms]
-        self._compiled_block = (self._config.form != "predicted"
+        self._compiled_block = (self.form.robust_kernel
                                 and self._parameters.inverse_inertia == "crb")
         self._restitution_scales = 1.0 + np.asarray(self._parameters.restitution, float)
         self._blocks = [rows.LinearRows(np.zeros((self._rows_per_arm, 7)),
@@ -225,8 +228,8 @@ class DualArmImpactAwareQp:
                     self._kernels.vertex_extremes_pair(plan.E, v_next[idx], speed, velocity,
                                                        torque)
                 else:
-                    torque = rows.vertex_extremes(np.zeros(7), plan.E[7:], speed)
-                    velocity = rows.vertex_extremes(v_next[idx], plan.E[:7], speed)
+                    velocity, torque = self.form.extremes(plan.E[:7], plan.E[7:], None,
+                                                          v_next[idx], speed)
             states.append(ArmTickState(plan.aware, bool(grasp.detected[i]), v_n,
                                        plan.distance, float(dt * x[n + i]),
                                        torque, velocity))
@@ -371,7 +374,7 @@ class DualArmImpactAwareQp:
                 return block
         block, plan.E = dual_arm_rows.aware_rows(
             point, self._normals[i], self._K[i], idx, v, plan.c0, plan.g, self._parameters,
-            self._config.form, self._maps_lower[i], self._maps_upper[i], self.dt)
+            self.form, self._maps_lower[i], self._maps_upper[i], self.dt)
         return block
 
     def _solve(self, warm_start):

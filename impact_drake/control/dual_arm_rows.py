@@ -14,9 +14,8 @@ from pydrake.math import RotationMatrix
 from impact_drake.control.solver import SLACK_SCALE
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
-from impact_drake.impact.polyhedron import vertex_coefficients
 from impact_drake.impact.predictions import task_space_jump_map
-from impact_drake.impact_point import CalcInverseInertia, CalcPredictedImpulseSet
+from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import orientation_error_W
 
 
@@ -95,17 +94,15 @@ def arm_cost(point, palm, R_WP0, normal, face_point, idx, target, v, gains, weig
 
 def aware_rows(point, normal, K, idx, v, c0, g, parameters, form, maps_lower, maps_upper,
                dt):
-    """Eqs. 29-30 at every vertex of one arm's polyhedron (robust form) or of
-    its predicted set (predicted form), in that arm's 7 joint accelerations
-    `idx`; returns (the LinearRows, E = [J_dq; J^T a / dt] C)."""
+    """Eqs. 29-30 at every impulse of `form`'s set (aware_forms.py: one arm's
+    polyhedron's vertices, robust, or its predicted set, predicted), in that
+    arm's 7 joint accelerations `idx`; returns (the LinearRows,
+    E = [J_dq; J^T a / dt] C)."""
     J = point.J[:, idx]
     W = (rigid_body_inverse_inertia_unchecked(point.mass, point.inertia_com_W,
                                               point.com_to_contact_W)
          if parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-    if form == "predicted":
-        C = CalcPredictedImpulseSet(point, normal, parameters, W).T
-    else:
-        C = vertex_coefficients(W, normal, K, parameters.restitution).T
+    C = form.columns(point, W, normal, parameters, K)
     J_Delta = np.vstack([task_space_jump_map(J, W), J.T * parameters.peak_force_per_impulse])
     E = J_Delta @ C
     d = np.concatenate([v[idx], np.zeros(7)])

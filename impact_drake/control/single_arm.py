@@ -5,6 +5,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from impact_drake.control import single_arm_rows
+from impact_drake.control.aware_forms import ResolveAwareForm
 from impact_drake.control.solver import SLACK_COST, SLACK_SCALE, QpSolver
 from impact_drake.control.ticks import AwarePredictions, QpTick, TickPlan
 from impact_drake.impact import COMPILED_KERNELS_AVAILABLE
@@ -12,10 +13,9 @@ from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.impulses import ImpactSetError
 from impact_drake.impact.linalg import unit_vector
 from impact_drake.impact.polyhedron import friction_cone_generators
-from impact_drake.impact_point import CalcPredictedImpulseSet
 from impact_drake.robot import (
     joint_effort_limits, joint_position_limits, joint_velocity_limits, orientation_error_W)
-from impact_drake.scenario import ResolveCalibratedSet, ValidateQpConfig, controller_form
+from impact_drake.scenario import ValidateQpConfig, controller_form
 
 
 class ImpactAwareQp:
@@ -47,22 +47,10 @@ class ImpactAwareQp:
         self.q0 = np.asarray(initial_q, float).reshape(n)
         self.dt = float(config.control_period)
         ValidateQpConfig(config)
-        #: robust, lambda, predicted or calibrated (scenario.controller_form).
-        self.form = controller_form(config)
-        # The vertex forms hold eqs. 29-32 at every impulse of a set: the
-        # polyhedron's vertices (robust), the predicted set (predicted) or the
-        # calibrated set's vertices (calibrated), with the approach speed held
-        # to max_approach_speed and the calibrated set's max_speed (its
-        # extrapolation rule).
-        self._vertex_form = self.form != "lambda"
-        self._calibrated = None
-        self._max_speed = (np.inf if config.max_approach_speed is None
-                           else float(config.max_approach_speed))
-        if self.form == "calibrated":
-            self._calibrated = ResolveCalibratedSet(config.calibrated_set)
-            self._calibrated_C = self._calibrated.per_speed_vertices().T
-            self._calibrated_offsets = self._calibrated.offset_vertices().T
-            self._max_speed = min(self._max_speed, self._calibrated.max_speed)
+        #: The aware form (control/aware_forms.py): its set's columns C, its
+        #: bounds' offsets, its approach-speed cap, its predictions' extremes.
+        self.form = ResolveAwareForm(controller_form(config), config.calibrated_set,
+                                     config.max_approach_speed)
         self._restitution = parameters.restitution
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
         self._peak_force_per_impulse = parameters.peak_force_per_impulse
@@ -108,7 +96,7 @@ class ImpactAwareQp:
                                            p.approximation)
         self._K_norms = np.linalg.norm(self._K, axis=0)
         # lambda only where the lambda form needs it; the robust rows are in q_ddot only.
-        N = self._K.shape[1] if c.impact_aware and not self._vertex_form else 0
+        N = self._K.shape[1] if c.impact_aware and not self.form.vertex else 0
         self._num_lambda = N
         self._num_slack = 1 if c.impact_aware else 0
         self._num_x = n + N + self._num_slack
@@ -127,7 +115,7 @@ class ImpactAwareQp:
         centroidal = 5 if c.centroidal_constraints else 0
         # The vertex forms: eq. 29's vertex rows (2 n) and eqs. 30-32's merged
         # into one (aware_constraints.robust_form_rows).
-        aware_rows = 2 * n + 1 if self._vertex_form else 2 + 2 * n + centroidal
+        aware_rows = 2 * n + 1 if self.form.vertex else 2 + 2 * n + centroidal
         num_rows = n + aware_rows
         self._rows = prog.AddLinearConstraint(
             np.zeros((num_rows, self._num_x)), np.full(num_rows, -np.inf),
@@ -178,7 +166,7 @@ class ImpactAwareQp:
         self._tree = CompiledTreeKinematics(
             self._plant, self._plant_context,
             [(self._tool_frame, self._impact_model.moving_body_indices)])
-        self._compiled_block = (c.impact_aware and self.form == "robust"
+        self._compiled_block = (c.impact_aware and self.form.robust_kernel
                                 and not c.centroidal_constraints
                                 and self._parameters.inverse_inertia == "crb"
                                 and c.max_approach_speed is None)  # the kernel has no cap
@@ -311,8 +299,7 @@ class ImpactAwareQp:
         """_aware_rows' block (without the slack column) in numpy; returns its
         normal_velocity_coefficient."""
         c, n, point = self._config, self.n, plan.point
-        W, C, J_dq, J_tau = single_arm_rows.impact_maps(
-            point, self._parameters, self._normal, self._K, self._restitution, self._K_norms)
+        W, J_dq, J_tau = single_arm_rows.impact_maps(point, self._parameters)
         plan.W, plan.J_dq = W, J_dq
         # The stacked maps: eq. 29 (d = q_dot, J_Delta = J_dq), eq. 30 (d = 0,
         # J_Delta = J^T a / dt) and, if on, eqs. 31-32 (centroidal).
@@ -323,20 +310,15 @@ class ImpactAwareQp:
             if self._kernels is not None:  # compiled kinematics: the context is not at (q, v)
                 self._plant.SetPositionsAndVelocities(ctx, np.concatenate([point.q, v]))
             single_arm_rows.CalcCentroidalMaps(self._plant, ctx, instances, point, self._maps, n)
-        if self.form == "predicted":
-            C = CalcPredictedImpulseSet(point, self._normal, self._parameters, W).T
-        lower, upper = self._maps.lower, self._maps.upper
-        if self.form == "calibrated":
-            # B_P + s B_m (impact/calibrated_impulses.py): the vertex rows on the
-            # slope box B_m, the bounds moved by the offset box's extremes.
-            C, offsets = self._calibrated_C, J_Delta @ self._calibrated_offsets
-            lower, upper = lower - offsets.min(axis=1), upper - offsets.max(axis=1)
-            plan.J_Delta = J_Delta
-        if self._vertex_form:
+        form = self.form
+        C = form.columns(point, W, self._normal, self._parameters, self._K, self._K_norms)
+        plan.J_Delta = J_Delta
+        if form.vertex:
+            lower, upper = form.bounds(J_Delta, self._maps.lower, self._maps.upper)
             E = J_Delta @ C
             plan.E_dq, plan.E_tau = E[:n], E[n:2 * n]
             block = rows.robust_form_rows(d, E, plan.c0, plan.g, lower, upper, self.dt,
-                                          out=self._aware_block, max_speed=self._max_speed)
+                                          out=self._aware_block, max_speed=form.max_speed)
         else:
             plan.E_dq, plan.E_tau = J_dq @ C, J_tau @ C
             block = single_arm_rows.lambda_block(self._normal, W, self._K, self._restitution,
@@ -390,13 +372,9 @@ class ImpactAwareQp:
             velocity_bound, torque_bound = np.empty(self.n), np.empty(self.n)
             self._kernels.vertex_extremes_pair(self._compiled_E, v_next, speed,
                                                velocity_bound, torque_bound)
-        elif self._calibrated is not None:  # the set's vertices at this speed
-            E = plan.J_Delta[:2 * self.n] @ self._calibrated.vertices_at(speed).T
-            torque_bound = rows.vertex_extremes(np.zeros(self.n), E[self.n:], 1.0)
-            velocity_bound = rows.vertex_extremes(v_next, E[:self.n], 1.0)
         else:
-            torque_bound = rows.vertex_extremes(np.zeros(self.n), plan.E_tau, speed)
-            velocity_bound = rows.vertex_extremes(v_next, plan.E_dq, speed)
+            velocity_bound, torque_bound = self.form.extremes(
+                plan.E_dq, plan.E_tau, plan.J_Delta, v_next, speed)
         return AwarePredictions(
             approach_speed=speed, impulsive_torque_bound=torque_bound,
             post_impact_velocity_bound=velocity_bound,

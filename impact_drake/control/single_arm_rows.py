@@ -12,7 +12,6 @@ import numpy as np
 from impact_drake.impact import aware_constraints as rows
 from impact_drake.impact.inverse_inertia import rigid_body_inverse_inertia_unchecked
 from impact_drake.impact.linalg import skew
-from impact_drake.impact.polyhedron import vertex_coefficients
 from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_point import CalcInverseInertia
 
@@ -95,16 +94,15 @@ def lambda_block(normal, W, K, restitution, c0, g, maps) -> rows.LinearRows:
         np.concatenate([planes.normal_velocity_coefficient, np.zeros(len(template.lower))]))
 
 
-def impact_maps(point, parameters, normal, K, restitution, K_norms):
+def impact_maps(point, parameters):
     """The impact's maps at `point` (an ImpactPointKinematics): (W, its inverse
-    inertia, W_crb or W_gm by parameters.inverse_inertia; C, the polyhedron's
-    vertex coefficients (eqs. 11-13); J_dq = M^-1 J^T, eq. 21's joint velocity
-    jump map; J^T a / dt, the impulsive torque map of eqs. 14, 16)."""
+    inertia, W_crb or W_gm by parameters.inverse_inertia; J_dq = M^-1 J^T,
+    eq. 21's joint velocity jump map; J^T a / dt, the impulsive torque map of
+    eqs. 14, 16). The form (aware_forms.py) gives the impulse set's columns."""
     W = (rigid_body_inverse_inertia_unchecked(
         point.mass, point.inertia_com_W, point.com_to_contact_W)
          if parameters.inverse_inertia == "crb" else CalcInverseInertia(point, "gm"))
-    C = vertex_coefficients(W, normal, K, restitution, K_norms).T
-    return W, C, task_space_jump_map(point.J, W), point.J.T * parameters.peak_force_per_impulse
+    return W, task_space_jump_map(point.J, W), point.J.T * parameters.peak_force_per_impulse
 
 
 def CalcCentroidalMaps(plant, context, instances, point, maps, n):

@@ -17,7 +17,8 @@ from pydrake.systems.framework import DiagramBuilder
 from impact_drake.directives import ProcessDirectives
 from impact_drake.dual_arm.scenario import ARMS, DualArmScenario
 from impact_drake.robot import RobotImpactModel, reflected_inertia
-from impact_drake.scenario import DRIVE_MODELS, ScenarioError
+from impact_drake.scenario import (
+    DRIVE_MODELS, PlantDrive, ResolvePlantDrive, RigidDrive, ScenarioError)
 from impact_drake.scene import RemoveDriveInertia
 
 BOX_MODEL = "box"
@@ -91,9 +92,14 @@ class DualArmScene:
     scene_graph: object
     arms: tuple                 # (left, right) SimulatedArm
     box_body: RigidBody
-    drive_model: str
+    drive: PlantDrive
     reflected_inertia: np.ndarray
     controller_model: DualArmControllerModel
+
+    @property
+    def drive_model(self) -> str:
+        """The drive's `plant_drive_model` name (the summary's value)."""
+        return self.drive.name
 
     @property
     def box_mass(self) -> float:
@@ -104,15 +110,13 @@ def MakeDualArmScene(scenario: DualArmScenario, builder: DiagramBuilder = None) 
     """Adds the simulated plant to `builder` (a new one if None) and builds the
     controller model beside it."""
     builder = DiagramBuilder() if builder is None else builder
-    if scenario.plant_drive_model not in DRIVE_MODELS:
-        raise ScenarioError(f"'plant_drive_model' must be one of {list(DRIVE_MODELS)}, "
-                            f"got '{scenario.plant_drive_model}'")
+    drive = ResolvePlantDrive(scenario, DRIVE_MODELS)
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     ProcessDirectives(plant, scenario.directives)
     for name in [n for arm in ARMS for n in _arm_names(arm)] + [BOX_MODEL]:
         if not plant.HasModelInstanceNamed(name):
             raise ScenarioError(f"directives '{scenario.directives}' have no model '{name}'")
-    if scenario.plant_drive_model == "rigid":
+    if isinstance(drive, RigidDrive):
         for arm in ARMS:
             RemoveDriveInertia(plant, plant.GetModelInstanceByName(_arm_names(arm)[0]))
     plant.Finalize()
@@ -128,6 +132,6 @@ def MakeDualArmScene(scenario: DualArmScenario, builder: DiagramBuilder = None) 
         raise ScenarioError("the box must be a free body (no weld in the directives)")
     return DualArmScene(
         plant=plant, scene_graph=scene_graph, arms=tuple(arms), box_body=box_body,
-        drive_model=scenario.plant_drive_model,
+        drive=drive,
         reflected_inertia=reflected_inertia(plant, arms[0].robot),
         controller_model=MakeDualArmControllerModel(scenario))

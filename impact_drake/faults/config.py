@@ -10,7 +10,8 @@ from pathlib import Path
 from impact_drake.errors import ImpactDrakeError
 from impact_drake.registry import RequireSingleArm
 from impact_drake.scenario import (
-    MAX_DURATION, controller_form, ImpactAwareQpConfig, LoadTypedYamlFile, ScenarioError)
+    MAX_DURATION, controller_form, ImpactAwareQpConfig, LoadTypedYamlFile, ResolvePlantDrive,
+    ScenarioError)
 
 #: The controller forms a campaign compares: the robust vertex form, the QP
 #: paper's lambda form (one chosen impulse), the predicted-set form, the
@@ -146,8 +147,9 @@ def CheckCalibratedOnNominal(scenario) -> None:
     if taken != nominal:
         raise CampaignError(f"form 'calibrated': its set was taken on the wall {taken}, not "
                             f"the campaign's nominal wall {nominal}: calibrate on it")
-    if calibrated_set.plant_drive_model != scenario.plant_drive_model:
+    drive = ResolvePlantDrive(scenario)
+    if calibrated_set.plant_drive_model != drive.name:
         raise CampaignError(f"form 'calibrated': its set was taken on the "
                             f"{calibrated_set.plant_drive_model} drives, not the campaign's "
-                            f"{scenario.plant_drive_model}: calibrate on them")
+                            f"{drive.name}: calibrate on them")
 

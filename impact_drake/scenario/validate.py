@@ -1,7 +1,8 @@
 """The checks a scenario's values get beyond the schema (lengths, finiteness,
 ranges, choices, the periods against the duration): one set of helpers that
 every config uses (single- and dual-arm scenarios, benchmarks, campaigns, the
-QP's), each raising ScenarioError naming the key."""
+QP's), each raising ScenarioError naming the key. They are made of checks.py's
+primitives; the drive and the form are variants.py's resolvers."""
 
 import math
 from pathlib import Path
@@ -12,10 +13,13 @@ from impact_drake.impact.polyhedron_parameters import (
     PolyhedronParameterError, PolyhedronParameters)
 from impact_drake.paths import MODELS_DIR, PACKAGE_NAME, REPO_ROOT
 from impact_drake.scenario.calibrated_set import ResolveCalibratedSet
+from impact_drake.scenario.checks import (
+    describe_value, require_choice, require_number, require_numbers, require_range,
+    require_vector)
 from impact_drake.scenario.schema import (
-    CALIBRATION_MODES, CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, MAX_YAML_BYTES, NUM_JOINTS,
-    SINGLE_ARM_DRIVE_MODELS, SOLVERS, ImpactAwareQpConfig, ReferenceControllerConfig, Scenario,
-    ScenarioError)
+    CALIBRATION_MODES, CONTROLLER_MODEL_NAMES, MAX_YAML_BYTES, NUM_JOINTS, SOLVERS,
+    ImpactAwareQpConfig, ReferenceControllerConfig, Scenario, ScenarioError)
+from impact_drake.scenario.variants import check_drive_keys, controller_form
 
 
 def resolve_model_path(path):
@@ -33,68 +37,6 @@ def resolve_model_path(path):
     if not resolved.is_file():
         raise ScenarioError(f"directives file '{path}' not found (looked at {resolved})")
     return resolved
-
-
-def shorten(text, limit=60):
-    """`text`, cut to `limit` characters with "..." when longer."""
-    return text if len(text) <= limit else text[:limit - 3] + "..."
-
-
-def describe_value(value, limit: int = 8) -> str:
-    """`value` for an error message: plain numbers (never `np.float64(...)`,
-    a huge integer in short scientific form), a list longer than `limit` as
-    its first entries and "... (N entries)", any text cut to 80 characters."""
-    if hasattr(value, "tolist"):  # a numpy array or scalar
-        value = value.tolist()
-    if isinstance(value, (list, tuple)):
-        entries = list(value)
-        shown = ", ".join(describe_value(x) for x in entries[:limit])
-        more = f", ... ({len(entries)} entries)" if len(entries) > limit else ""
-        return f"[{shown}{more}]"
-    if isinstance(value, float):
-        return f"{value + 0.0:g}"  # + 0.0: no "-0"
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**15:
-        # Short scientific form, as a float would print (no 150-digit numbers).
-        if abs(value) < 10**308:
-            return f"{float(value):g}"
-        return f"an integer of {len(str(abs(value)))} digits"
-    return shorten(str(value), 80)
-
-
-def _require_vector(name, value, length):
-    if len(value) != length:
-        raise ScenarioError(f"'{name}' must have {length} entries, got {len(value)}: "
-                            f"{describe_value(value)}")
-    if not all(math.isfinite(float(x)) for x in value):
-        raise ScenarioError(f"'{name}' must be finite, got {describe_value(value)}")
-
-
-def _require_number(name, value, minimum, inclusive=False):
-    """`value` finite and > minimum (>= with `inclusive`); ScenarioError naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"'{name}' must be a number, got {describe_value(value)}")
-    if not (math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
-        raise ScenarioError(f"'{name}' must be finite and {'>=' if inclusive else '>'} "
-                            f"{minimum:g}, got {describe_value(value)}")
-
-
-def _require_joint_values(name, values, minimum, inclusive):
-    """`values` empty, one entry (for every joint) or one per joint, each finite
-    and > minimum (>= with `inclusive`); ScenarioError naming the key."""
-    if len(values) not in (0, 1, NUM_JOINTS):
-        raise ScenarioError(f"'{name}' must have 1 entry (every joint) or {NUM_JOINTS}, "
-                            f"got {len(values)}: {describe_value(values)}")
-    for index, value in enumerate(values):
-        _require_number(f"{name}[{index}]", value, minimum, inclusive)
-
-
-def _require_numbers(prefix, config, positive=(), nonnegative=(), finite=()):
-    for name in positive:
-        _require_number(f"{prefix}.{name}", getattr(config, name), 0.0)
-    for name in nonnegative:
-        _require_number(f"{prefix}.{name}", getattr(config, name), 0.0, inclusive=True)
-    for name in finite:
-        _require_number(f"{prefix}.{name}", getattr(config, name), -math.inf)
 
 
 def check_impact_duration(name: str, impact_duration: float, control_period: float,
@@ -140,25 +82,12 @@ MAX_FRICTION = 10.0
 MAX_DISSIPATION = 1e3
 
 
-def _require_choice(name, value, choices):
-    if value not in choices:
-        raise ScenarioError(f"'{name}' must be one of {list(choices)}, got "
-                            f"'{describe_value(value)}'")
-
-
-def _require_range(name, value, low, high, unit="s"):
-    """`value` a finite number within [low, high]; ScenarioError naming it."""
-    _require_number(name, value, -math.inf)
-    if not low <= value <= high:
-        raise ScenarioError(f"'{name}' must be within [{low:g}, {high:g}]"
-                            f"{' ' + unit if unit else ''}, got {describe_value(value)}")
-
 
 def check_period(name: str, period: float, floor: float, duration: float,
                  ceiling: float = math.inf) -> None:
     """ScenarioError naming `name` when `period` is below its physical `floor`,
     above `ceiling`, or gives more than MAX_STEPS steps over `duration`."""
-    _require_number(name, period, 0.0)
+    require_number(name, period, 0.0)
     if not floor <= period <= ceiling:
         bound = f">= {floor:g} s" if ceiling == math.inf else \
             f"within [{floor:g}, {ceiling:g}] s"
@@ -174,20 +103,20 @@ def ValidatePlantConfig(config, duration: float, prefix: str = "plant_config") -
     or a bare RuntimeError, and the step's bounds; ScenarioError naming it."""
     check_period(f"{prefix}.time_step", config.time_step, MIN_TIME_STEP, duration,
                  MAX_TIME_STEP)
-    _require_number(f"{prefix}.stiction_tolerance", config.stiction_tolerance, 0.0)
-    _require_number(f"{prefix}.penetration_allowance", config.penetration_allowance, 0.0)
-    _require_number(f"{prefix}.sap_near_rigid_threshold", config.sap_near_rigid_threshold,
+    require_number(f"{prefix}.stiction_tolerance", config.stiction_tolerance, 0.0)
+    require_number(f"{prefix}.penetration_allowance", config.penetration_allowance, 0.0)
+    require_number(f"{prefix}.sap_near_rigid_threshold", config.sap_near_rigid_threshold,
                     0.0, inclusive=True)
-    _require_choice(f"{prefix}.contact_model", config.contact_model, CONTACT_MODELS)
-    _require_choice(f"{prefix}.contact_surface_representation",
+    require_choice(f"{prefix}.contact_model", config.contact_model, CONTACT_MODELS)
+    require_choice(f"{prefix}.contact_surface_representation",
                     config.contact_surface_representation, CONTACT_SURFACE_REPRESENTATIONS)
-    _require_choice(f"{prefix}.discrete_contact_approximation",
+    require_choice(f"{prefix}.discrete_contact_approximation",
                     config.discrete_contact_approximation, ("sap", "similar", "lagged"))
 
 
 def ValidateDuration(name: str, duration: float) -> None:
     """`duration` finite, > 0 and <= MAX_DURATION; ScenarioError naming `name`."""
-    _require_number(name, duration, 0.0)
+    require_number(name, duration, 0.0)
     if duration > MAX_DURATION:
         raise ScenarioError(f"'{name}' must be <= {MAX_DURATION:g} s (a run keeps its "
                             f"logs in memory), got {describe_value(duration)}")
@@ -202,7 +131,8 @@ def directive_model_names(path: Path) -> list[str]:
         return []
 
     def entries(node):  # a mapping node's {key: value node}, tags (!Rpy) left alone
-        return {k.value: v for k, v in node.value} if isinstance(node, yaml.MappingNode)             else {}
+        return ({k.value: v for k, v in node.value} if isinstance(node, yaml.MappingNode)
+                else {})
 
     directives = entries(root).get("directives")
     names = []
@@ -231,11 +161,11 @@ def _validate_bounds(scenario) -> None:
     if names and scenario.wall_model not in walls:
         raise ScenarioError(f"'wall_model' must be one of the directives' models other than "
                             f"the robot, {walls}, got '{describe_value(scenario.wall_model)}'")
-    _require_range("wall.friction", scenario.wall.friction, 0.0, MAX_FRICTION, "")
-    _require_range("wall.dissipation", scenario.wall.dissipation, 0.0, MAX_DISSIPATION, "s/m")
-    _require_range("faults.detection_delay", scenario.faults.detection_delay, 0.0,
+    require_range("wall.friction", scenario.wall.friction, 0.0, MAX_FRICTION, "")
+    require_range("wall.dissipation", scenario.wall.dissipation, 0.0, MAX_DISSIPATION, "s/m")
+    require_range("faults.detection_delay", scenario.faults.detection_delay, 0.0,
                    min(MAX_DETECTION_DELAY, scenario.duration))
-    _require_range("faults.controller_mass_scale", scenario.faults.controller_mass_scale,
+    require_range("faults.controller_mass_scale", scenario.faults.controller_mass_scale,
                    *MASS_SCALE_RANGE, "")
 
 
@@ -243,19 +173,14 @@ def ValidateScenario(scenario):
     """Checks values that the YAML schema cannot (lengths, finiteness, ranges,
     choices); raises ScenarioError naming the key."""
     resolve_model_path(scenario.directives)
-    for key, value, choices in (("plant_drive_model", scenario.plant_drive_model,
-                                 SINGLE_ARM_DRIVE_MODELS),
-                                ("controller_model", scenario.controller_model,
-                                 CONTROLLER_MODEL_NAMES)):
-        if value not in choices:
-            raise ScenarioError(f"'{key}' must be one of {list(choices)}, got '{value}'")
-    _require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
-    for key, minimum, inclusive in (("plant_joint_stiffness", 0.0, False),
-                                    ("plant_joint_damping", 0.0, True)):
-        _require_joint_values(key, getattr(scenario, key), minimum, inclusive)
-    _require_numbers("wall", scenario.wall, positive=("friction", "stiffness"),
+    check_drive_keys(scenario)
+    if scenario.controller_model not in CONTROLLER_MODEL_NAMES:
+        raise ScenarioError(f"'controller_model' must be one of {list(CONTROLLER_MODEL_NAMES)}, "
+                            f"got '{scenario.controller_model}'")
+    require_vector("initial_q", scenario.initial_q, NUM_JOINTS)
+    require_numbers("wall", scenario.wall, positive=("friction", "stiffness"),
                      nonnegative=("dissipation",))
-    _require_number("duration", scenario.duration, 0.0)
+    require_number("duration", scenario.duration, 0.0)
     if not (math.isfinite(scenario.plant_config.time_step)
             and scenario.plant_config.time_step > 0):
         raise ScenarioError("'plant_config.time_step' must be finite and > 0: PD-controlled "
@@ -271,7 +196,7 @@ def ValidateScenario(scenario):
     if unknown_rules or not detector.rules:
         raise ScenarioError(f"'impact_detector.rules' must be a non-empty subset of "
                             f"[force, torque], got {detector.rules}")
-    _require_numbers("impact_detector", detector,
+    require_numbers("impact_detector", detector,
                      positive=("force_threshold", "torque_threshold"))
     if not all(1 <= joint <= NUM_JOINTS for joint in detector.torque_joints):
         raise ScenarioError(f"'impact_detector.torque_joints' must be joint numbers "
@@ -281,18 +206,18 @@ def ValidateScenario(scenario):
                             "'impact_detector.rules' has torque: the torque rule would "
                             "sum no joint and never fire")
     visualization = scenario.visualization
-    _require_numbers("visualization", visualization,
+    require_numbers("visualization", visualization,
                      positive=("publish_period", "polyhedron_scale"))
-    _require_vector("visualization.camera_position", visualization.camera_position, 3)
-    _require_vector("visualization.camera_target", visualization.camera_target, 3)
+    require_vector("visualization.camera_position", visualization.camera_position, 3)
+    require_vector("visualization.camera_target", visualization.camera_target, 3)
     controller = scenario.controller
     if isinstance(controller, ReferenceControllerConfig):
-        _require_numbers("controller", controller,
+        require_numbers("controller", controller,
                          positive=("approach_speed", "control_period"),
                          nonnegative=("ramp_time", "retract_speed", "retract_duration",
                                       "orientation_gain", "posture_gain"))
         if controller.approach_direction_W is not None:
-            _require_vector("controller.approach_direction_W",
+            require_vector("controller.approach_direction_W",
                             controller.approach_direction_W, 3)
             if not any(controller.approach_direction_W):
                 raise ScenarioError("'controller.approach_direction_W' is zero; "
@@ -322,29 +247,29 @@ def require_exact_keys(name, mapping, keys):
         raise ScenarioError(f"'{name}' must have exactly the keys {list(keys)}; "
                             f"missing {missing}, unknown {unknown}")
     for key, value in mapping.items():
-        _require_number(f"{name}.{key}", value, 0.0, inclusive=True)
+        require_number(f"{name}.{key}", value, 0.0, inclusive=True)
 
 
 def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") -> None:
     """The impact-aware QP's config (what ImpactAwareQp needs of it);
     ScenarioError naming the key. ValidateScenario calls it, and so does the
     program itself for a config that did not come from a file."""
-    _require_choice(f"{prefix}.solver", config.solver, SOLVERS)
-    _require_choice(f"{prefix}.calibration", config.calibration, CALIBRATION_MODES)
+    require_choice(f"{prefix}.solver", config.solver, SOLVERS)
+    require_choice(f"{prefix}.calibration", config.calibration, CALIBRATION_MODES)
     form = controller_form(config)
     if form == "calibrated":
         ResolveCalibratedSet(config.calibrated_set, f"{prefix}.calibrated_set")
     if config.max_approach_speed is not None:
-        _require_number(f"{prefix}.max_approach_speed", config.max_approach_speed, 0.0)
+        require_number(f"{prefix}.max_approach_speed", config.max_approach_speed, 0.0)
         if form == "lambda":
             raise ScenarioError(f"'{prefix}.max_approach_speed' needs a vertex form (robust, "
                                 "predicted or calibrated); the lambda form has no speed row")
     require_exact_keys(f"{prefix}.weights", config.weights, QP_TASKS)
     require_exact_keys(f"{prefix}.task_gains", config.task_gains, QP_GAINS)
-    _require_numbers(prefix, config, positive=(
+    require_numbers(prefix, config, positive=(
         "reference_velocity", "acceleration_limit", "control_period", "retract_duration",
         "aware_distance"), nonnegative=("retract_speed",), finite=("expected_wall_offset",))
-    _require_vector(f"{prefix}.impulsive_torque_bounds", config.impulsive_torque_bounds,
+    require_vector(f"{prefix}.impulsive_torque_bounds", config.impulsive_torque_bounds,
                     NUM_JOINTS)
     if min(config.impulsive_torque_bounds) <= 0:
         raise ScenarioError(f"'{prefix}.impulsive_torque_bounds' must be > 0, got "
@@ -352,7 +277,7 @@ def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") ->
     if config.centroidal_constraints:
         for name, size in (("com_velocity_bounds", 2), ("angular_momentum_bounds", 3)):
             value = getattr(config, name)
-            _require_vector(f"{prefix}.{name}", value, size)
+            require_vector(f"{prefix}.{name}", value, size)
             if min(value) <= 0:
                 raise ScenarioError(f"'{prefix}.{name}' must be {size} values > 0, "
                                     f"got {describe_value(value)}")
@@ -361,7 +286,7 @@ def ValidateQpConfig(config: ImpactAwareQpConfig, prefix: str = "controller") ->
 def _validate_faults(scenario: Scenario) -> None:
     """Checks the fault knobs; ScenarioError naming the field."""
     faults = scenario.faults
-    _require_numbers("faults", faults, positive=("controller_mass_scale",),
+    require_numbers("faults", faults, positive=("controller_mass_scale",),
                      nonnegative=("detection_delay", "joint_velocity_noise_std",
                                   "force_noise_std"), finite=("wall_shift",))
     if faults.noise_seed < 0:
@@ -382,7 +307,7 @@ def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
         return PolyhedronParameters(friction=scenario.wall.friction)
     friction = scenario.wall.friction if config.friction is None else config.friction
     if config.friction is not None:
-        _require_range("controller.friction", config.friction, 0.0, MAX_FRICTION, "")
+        require_range("controller.friction", config.friction, 0.0, MAX_FRICTION, "")
     try:
         return PolyhedronParameters(
             friction=friction, restitution=tuple(config.restitution),
@@ -393,21 +318,3 @@ def ResolvePolyhedronParameters(scenario: Scenario) -> PolyhedronParameters:
         message = str(error)  # "field=value must ..." or a sentence about the field
         raise ScenarioError(f"controller.{message}" if message.startswith(error.field)
                             else f"controller.{error.field}: {message}") from None
-
-
-def controller_form(config: ImpactAwareQpConfig) -> str:
-    """The form of `config`: `form`, else the deprecated `robust` (true:
-    robust, false: lambda), else lambda. ScenarioError when the two disagree
-    or `form` is not one of CONTROLLER_FORMS."""
-    form, robust = config.form, config.robust
-    if form is not None and form not in CONTROLLER_FORMS:
-        raise ScenarioError(f"'controller.form' must be one of {list(CONTROLLER_FORMS)}, "
-                            f"got '{form}'")
-    if robust is None:
-        return "lambda" if form is None else form
-    from_robust = "robust" if robust else "lambda"
-    if form is not None and form != from_robust:
-        raise ScenarioError(f"'controller.robust' {str(robust).lower()} (the deprecated "
-                            f"spelling of controller.form: {from_robust}) contradicts "
-                            f"'controller.form' {form}; set controller.form only")
-    return from_robust

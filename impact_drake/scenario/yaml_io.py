@@ -15,7 +15,8 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from impact_drake.output_paths import shown_long_path
 from impact_drake.scenario.schema import MAX_YAML_BYTES, Scenario, ScenarioError
-from impact_drake.scenario.validate import ValidateScenario, shorten
+from impact_drake.scenario.checks import shorten
+from impact_drake.scenario.validate import ValidateScenario
 
 
 #: yaml_load_typed's messages for a scalar that is not a number; they quote the

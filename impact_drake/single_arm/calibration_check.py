@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 
-from impact_drake.scenario import ResolveCalibratedSet
+from impact_drake.scenario import ResolveCalibratedSet, ResolvePlantDrive
 
 #: How far (rad, any joint) the pre-impact posture may be from the
 #: calibration's before the run is not where the set was taken.
@@ -25,8 +25,9 @@ def provenance_differences(config, scenario, q_impact: np.ndarray) -> list:
     if dataclasses.asdict(config.wall) != dataclasses.asdict(scenario.wall):
         differences.append(f"the wall {dataclasses.asdict(scenario.wall)} is not the "
                            f"calibration's {dataclasses.asdict(config.wall)}")
-    if config.plant_drive_model != scenario.plant_drive_model:
-        differences.append(f"the plant's drives {scenario.plant_drive_model} are not the "
+    drive = ResolvePlantDrive(scenario)
+    if config.plant_drive_model != drive.name:
+        differences.append(f"the plant's drives {drive.name} are not the "
                            f"calibration's {config.plant_drive_model}")
     offset = float(np.abs(np.asarray(q_impact) - np.asarray(config.q_contact)).max())
     if offset > POSTURE_TOLERANCE:
