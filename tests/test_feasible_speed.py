@@ -508,3 +508,63 @@ def test_the_study_warns_of_each_form_unsafe_in_a_loop_and_of_pockets():
     assert warnings[3].startswith("lambda:") and "reference baseline" in warnings[3]
     assert not any(w.startswith("frictionless_normal") for w in warnings)
     assert StudyWarnings({"limits": limits, "simulated_safe_speed": None}) == []
+    braking = StudyWarnings({**study, "braking_safe_speed": {"contact_velocity": 0.042},
+                             "braking_efficiency": efficiency(0.042)})
+    assert braking[:4] == warnings and len(braking) == 6
+    assert braking[5].startswith("predicted: its model limit 0.0470 m/s is 1.12x the braking "
+                                 "approach's simulated safe contact speed 0.0420 m/s")
+
+
+def test_the_braking_oracle_runs_the_scenarios_own_approach_capped_at_the_speed(experiment):
+    """The braking oracle's impact: the scenario's own start, reference
+    velocity, gains, limiter and detector, its QP braking in the aware zone
+    to the commanded contact speed: the robust rows with no bound but the
+    approach-speed cap; its duration covers the crawl through the aware zone."""
+    from impact_drake.feasible_speed.safe_speed import (
+        BRACKETS, UNBOUNDED_TORQUE, BrakingScenario, braking_time)
+    scenario = dataclasses.replace(experiment, controller=dataclasses.replace(
+        experiment.controller, form="predicted", max_approach_speed=0.2))
+    braking = BrakingScenario(scenario, 0.04, 3.0)
+    c = braking.controller
+    assert c.impact_aware and c.form == "robust" and c.max_approach_speed == 0.04
+    assert c.impulsive_torque_bounds == [UNBOUNDED_TORQUE] * 7
+    assert c.reference_velocity == scenario.controller.reference_velocity
+    assert braking.initial_q == scenario.initial_q and braking.duration == 3.0
+    assert dataclasses.replace(c, form="predicted", max_approach_speed=0.2,
+                               impulsive_torque_bounds=scenario.controller
+                               .impulsive_torque_bounds) == scenario.controller
+    # 4 time constants of the velocity task, to the aware zone at the reference
+    # velocity, through it at 0.04 m/s.
+    v, aware, gain = (c.reference_velocity, c.aware_distance,
+                      c.task_gains["contact_velocity"])
+    assert braking_time(0.04, scenario, 0.20) == pytest.approx(
+        4 / gain + (0.20 - aware) / v + aware / 0.04)
+    assert BRACKETS["braking"][0] > BRACKETS["closed_loop"][0]
+
+
+@pytest.mark.slow
+def test_the_braking_oracle_judges_the_braking_approach():
+    """Two braking impacts at Experiment 1's posture: safe at 0.03 m/s, joint 6
+    over its bound at 0.06 m/s (docs/testbed.md: the braking approach breaks
+    it from about 0.042 m/s at contact, the constant-speed closed loop from
+    0.050), each meeting the wall near its commanded speed."""
+    from impact_drake.feasible_speed.safe_speed import RunSafeSpeedJob, SafeSpeedJob
+    from impact_drake.paths import DIAGRAMS_DIR
+    runs = [RunSafeSpeedJob(SafeSpeedJob(str(DIAGRAMS_DIR / "experiment1.yaml"), (), 0, (),
+                                         speed, "braking")) for speed in (0.03, 0.06)]
+    assert [run.impact for run in runs] == [True, True]
+    assert runs[0].safe and not runs[1].safe
+    assert runs[1].binding["joint"] == 6 and runs[1].binding["quantity"] == "impulsive_torque"
+    for run in runs:
+        assert 0.8 * run.speed < run.contact_velocity < 1.25 * run.speed
+
+
+@pytest.mark.parametrize("scenario, flags", [("diagrams/experiment1.yaml", ["--no-simulation"]),
+                                            ("diagrams/reference_impact.yaml", [])])
+def test_braking_needs_the_simulation_and_a_qp_scenario(tmp_path, scenario, flags):
+    result = _cli("feasible-speed", scenario, "--braking", "--out", str(tmp_path / "x"),
+                  *flags)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "--braking" in lines[0]
+    assert not (tmp_path / "x").exists()

@@ -10,6 +10,7 @@ from impact_drake.commands.common import (
     UsageError, add_set_argument, check_batch_arguments, LoadCommandScenario, scenario_outputs)
 from impact_drake.form_limits import FORMS
 from impact_drake.output import OutputPath
+from impact_drake.scenario import ImpactAwareQpConfig
 
 #: The forms --optimize-posture can maximise (form_limits.FORMS less the
 #: frictionless normal, a reference figure rather than a controller form).
@@ -58,6 +59,11 @@ def add_parser(sub):
     parser.add_argument("--form", choices=OPTIMIZED_FORMS, default="predicted",
                         help="the form whose limit --optimize-posture maximises "
                              "(default: predicted)")
+    parser.add_argument("--braking", action="store_true",
+                        help="also the braking oracle at the scenario's posture: its own start "
+                             "and reference velocity, braking in its aware zone to the "
+                             "commanded contact speed as its form brakes (a QP scenario; "
+                             "its slow approaches take a few minutes)")
     parser.add_argument("--jobs", type=int, default=None,
                         help="local worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -84,6 +90,10 @@ def run(args):
                     "(impact-drake simulate) carries its arm's feasible_speed block")
     if args.form != "predicted" and not args.optimize_posture:
         raise UsageError(f"--form {args.form} needs --optimize-posture")
+    if args.braking and (args.no_simulation or not isinstance(scenario.controller,
+                                                                ImpactAwareQpConfig)):
+        raise UsageError("--braking needs the simulation (no --no-simulation) and an "
+                         "impact-aware QP scenario (its aware zone and reference velocity)")
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
     json_path = outputs.File("--out", out / "feasible_speed.json")
@@ -97,7 +107,7 @@ def run(args):
                                       num_workers=jobs, scheduler=args.scheduler,
                                       simulate=not args.no_simulation,
                                       optimize_form=args.form if args.optimize_posture
-                                      else None)
+                                      else None, braking=args.braking)
         study["scenario"] = args.scenario
         if overlay_path is not None:
             study["optimized_posture"]["overlay"]["file"] = str(overlay_path)

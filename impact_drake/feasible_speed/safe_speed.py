@@ -14,7 +14,11 @@ loops (`ORACLES`):
     closed loop is the reference controller itself;
   reference: the baseline, the jump paper's kinematic robot (Sec. V): the
     reference controller at a fixed tool speed along -n, orientation held,
-    retract on detection, through the same rate limiter and detector.
+    retract on detection, through the same rate limiter and detector;
+  braking: the scenario's own approach, at its impact posture only: from
+    its own start at its reference velocity, braking in its aware zone to
+    the commanded contact speed, as its form brakes to its limit (the
+    robust rows with no bound, controller.max_approach_speed = the speed).
 
 Jobs are plain values for Dask workers; `FindSimulatedSafeSpeeds` scans and
 bisects each posture's speed (bisection.py) with every round's impacts run
@@ -36,6 +40,13 @@ from impact_drake.single_arm.simulation import RunSimulation
 
 #: The bisection's bracket (m/s) and its relative tolerance (the issue's 2 %).
 SPEED_FLOOR, SPEED_CEILING, SPEED_TOLERANCE = 0.005, 0.5, 0.02
+#: The braking oracle's bracket: its tool crosses the aware zone (8 cm in
+#: Experiment 1) at the commanded speed, 4 s at 0.02 m/s, 16 s at the others'
+#: floor; 0.2 m/s is 4 times the closed loop's safe speed in Experiment 1.
+BRAKING_FLOOR, BRAKING_CEILING = 0.02, 0.2
+#: The braking oracle's rows bound nothing but the approach speed: every
+#: impulsive torque bound this high (N m; its runs measure at most 20).
+UNBOUNDED_TORQUE = 1.0e4
 
 #: The reference controller's ramp to the approach speed (s), and how long the
 #: tool runs at full speed before it reaches the wall (at least, s and m).
@@ -55,8 +66,11 @@ QP_FULL_SPEED_TIME = 0.05
 #: The simulated approach lasts this many times its nominal time (approach_gap).
 APPROACH_TIME_FACTOR = 2.0
 
-#: The loops a safe speed is found in (see the module docstring).
-ORACLES = ("closed_loop", "reference")
+#: The loops a safe speed is found in (see the module docstring), and each
+#: one's bracket.
+ORACLES = ("closed_loop", "reference", "braking")
+BRACKETS = {"closed_loop": (SPEED_FLOOR, SPEED_CEILING), "reference": (SPEED_FLOOR, SPEED_CEILING),
+            "braking": (BRAKING_FLOOR, BRAKING_CEILING)}
 
 #: Speeds the first round scans per posture (bisection.py), so that a verdict
 #: that is not monotone in speed shows its unsafe pockets.
@@ -111,6 +125,28 @@ def ConstantSpeedScenario(base: Scenario, q_start: np.ndarray, normal_W: np.ndar
                                controller=controller, duration=float(duration))
 
 
+def BrakingScenario(base: Scenario, speed: float, duration: float) -> Scenario:
+    """`base` from its own start, its QP braking in its aware zone to the
+    contact `speed`: the robust rows with every impulsive torque bound at
+    UNBOUNDED_TORQUE and max_approach_speed = speed."""
+    config = base.controller
+    controller = dataclasses.replace(
+        config, impact_aware=True, form="robust", robust=None, calibrated_set=None,
+        calibration="offline", max_approach_speed=float(speed),
+        impulsive_torque_bounds=[UNBOUNDED_TORQUE] * len(config.impulsive_torque_bounds))
+    return dataclasses.replace(base, controller=controller, duration=float(duration))
+
+
+def braking_time(speed: float, base: Scenario, start_gap: float) -> float:
+    """The braking approach's nominal time (s): at the reference velocity
+    (after the velocity task's QP_SETTLING_TIME_CONSTANTS) to the aware zone,
+    then through it at `speed`."""
+    config = base.controller
+    aware = min(config.aware_distance, start_gap)
+    return (QP_SETTLING_TIME_CONSTANTS / config.task_gains["contact_velocity"]
+            + (start_gap - aware) / config.reference_velocity + aware / speed)
+
+
 def approach_gap(speed: float, base: Scenario, oracle: str) -> tuple[float, float]:
     """(the tip's distance from the wall at the start (m), the time to reach
     it (s)): the ramp (the reference controller's, or the QP velocity task's
@@ -143,23 +179,10 @@ def RunSafeSpeedJob(job: SafeSpeedJob) -> SafeSpeedRun:
 
     base = LoadJobScenario(job.scenario, job.overrides)
     scene = MakeJobScene(job.scenario, job.overrides)
-    model = scene.controller_model
-    solver = ImpactPostureSolver(model)
-    n = scene.wall_normal_W
-    q_contact = np.asarray(job.q_contact, float)
-    X_WT, _ = solver.ToolPose(q_contact)
-    gap, approach_time = approach_gap(job.speed, base, job.oracle)
-    axis_T = X_WT.rotation().inverse() @ (-n)
-    q_start = solver.Solve(q_contact, X_WT.translation() + gap * n, axis_T, -n,
-                           X_WT.rotation())
-    if q_start is None:  # this posture cannot start far enough back for this speed
+    scenario = _JobScenario(job, base, scene)
+    if scenario is None:  # this posture cannot start far enough back for this speed
         return SafeSpeedRun(job.speed, False, False, None, None, None, None,
                             start_reachable=False)
-    # Twice the nominal approach: a QP's posture task slows a slow approach (at
-    # 0.01 m/s commanded the tool meets the wall at 0.008).
-    scenario = ConstantSpeedScenario(base, q_start, n, job.speed,
-                                     APPROACH_TIME_FACTOR * approach_time + SETTLE_TIME,
-                                     job.oracle)
     result = RunSimulation(scenario, progress=False)
     report = AnalyzeImpact(result)
     if report is None:
@@ -176,6 +199,31 @@ def RunSafeSpeedJob(job: SafeSpeedJob) -> SafeSpeedRun:
                         tuple(link_torque_jump(result, report).tolist()),
                         binding={"joint": tightest.joint, "quantity": tightest.quantity,
                                  "ratio": tightest.ratio})
+
+
+def _JobScenario(job: SafeSpeedJob, base: Scenario, scene) -> Scenario | None:
+    """The scenario of one job's impact (see the module docstring), None when
+    the posture cannot start far enough back for the speed. Its duration is
+    twice the nominal approach (a QP's posture task slows a slow approach: at
+    0.01 m/s commanded the tool meets the wall at 0.008) and SETTLE_TIME."""
+    solver = ImpactPostureSolver(scene.controller_model)
+    n = scene.wall_normal_W
+    if job.oracle == "braking":
+        X_WT, _ = solver.ToolPose(np.asarray(base.initial_q, float))
+        approach_time = braking_time(job.speed, base,
+                                     float(n @ (X_WT.translation() - scene.wall_point_W)))
+        return BrakingScenario(base, job.speed,
+                               APPROACH_TIME_FACTOR * approach_time + SETTLE_TIME)
+    q_contact = np.asarray(job.q_contact, float)
+    X_WT, _ = solver.ToolPose(q_contact)
+    gap, approach_time = approach_gap(job.speed, base, job.oracle)
+    axis_T = X_WT.rotation().inverse() @ (-n)
+    q_start = solver.Solve(q_contact, X_WT.translation() + gap * n, axis_T, -n,
+                           X_WT.rotation())
+    if q_start is None:
+        return None
+    return ConstantSpeedScenario(base, q_start, n, job.speed,
+                                 APPROACH_TIME_FACTOR * approach_time + SETTLE_TIME, job.oracle)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -200,12 +248,12 @@ class SafeSpeedResult:
         return None if self.safe_run is None else self.safe_run.contact_velocity
 
     def to_json(self) -> dict:
-        """feasible_speed.json's `simulated_safe_speed` and
-        `reference_safe_speed` (docs/output.md)."""
+        """feasible_speed.json's `simulated_safe_speed`, `reference_safe_speed`
+        and `braking_safe_speed` (docs/output.md)."""
         # The bound the lowest unsafe run broke most, else the safe run's nearest.
         judged = self.unsafe_run or self.safe_run
         return {"speed": self.speed, "oracle": self.oracle, "at_ceiling": self.at_ceiling,
-                "tolerance": SPEED_TOLERANCE, "bracket": [SPEED_FLOOR, SPEED_CEILING],
+                "tolerance": SPEED_TOLERANCE, "bracket": list(BRACKETS[self.oracle]),
                 "impacts_simulated": self.evaluations,
                 "binding": judged.binding if judged else None,
                 "unsafe_pockets": list(self.unsafe_pockets),
@@ -231,7 +279,7 @@ def FindSimulatedSafeSpeeds(scenario_path: str, overrides: tuple, postures: list
                             ) -> list[SafeSpeedResult]:
     """The simulated safe speed at each contact posture in the `oracle`'s loop
     (ORACLES): a scan of SCAN_POINTS speeds, then bisection to SPEED_TOLERANCE
-    in [SPEED_FLOOR, SPEED_CEILING]; each round's impacts are a batch of Dask
+    in its BRACKETS; each round's impacts are a batch of Dask
     tasks (impact_drake.batch.RunBatch)."""
     if oracle not in ORACLES:
         raise ValueError(f"oracle must be one of {ORACLES}, got {oracle!r}")
@@ -250,7 +298,7 @@ def FindSimulatedSafeSpeeds(scenario_path: str, overrides: tuple, postures: list
             runs[job.posture][job.speed] = run
         return [run.safe for run in results]
 
-    searches = bisect_safe_speeds(evaluate, len(postures), SPEED_FLOOR, SPEED_CEILING,
+    searches = bisect_safe_speeds(evaluate, len(postures), *BRACKETS[oracle],
                                   SPEED_TOLERANCE, parallel=max(num_workers, len(postures)),
                                   scan_points=SCAN_POINTS)
     return [_result(search, runs[i], oracle) for i, search in enumerate(searches)]

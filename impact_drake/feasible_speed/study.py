@@ -48,14 +48,19 @@ def form_efficiencies(limits: dict, safe_speed: float | None) -> dict:
     return out
 
 
+#: Each oracle's keys in the study (safe speed, efficiencies) and its name.
+ORACLE_KEYS = (("simulated_safe_speed", "efficiency", "closed loop"),
+               ("reference_safe_speed", "reference_efficiency", "reference baseline"),
+               ("braking_safe_speed", "braking_efficiency", "braking approach"))
+
+
 def StudyWarnings(study: dict) -> list[str]:
     """The study's warnings, as every summary has them: each form whose model
-    limit the closed loop's (or the baseline's) simulated impact breaks, and
-    every unsafe speed found below a safe one."""
+    limit an oracle's simulated impact breaks (the closed loop's, the
+    baseline's or the braking approach's), and every unsafe speed found
+    below a safe one."""
     warnings = []
-    for key, efficiency_key, loop in (("simulated_safe_speed", "efficiency", "closed loop"),
-                                      ("reference_safe_speed", "reference_efficiency",
-                                       "reference baseline")):
+    for key, efficiency_key, loop in ORACLE_KEYS:
         oracle = study.get(key)
         if not oracle:
             continue
@@ -109,13 +114,14 @@ def OptimizedPostureBlock(scenario, scene, solver, q_impact, target, form: str) 
 def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: int = 1,
                           num_workers: int = 1, scheduler: str | None = None,
                           simulate: bool = True, progress: bool = True,
-                          optimize_form: str | None = None) -> dict:
+                          optimize_form: str | None = None, braking: bool = False) -> dict:
     """The study's JSON (docs/output.md, `feasible_speed.json`). The first
     posture is the scenario's impact posture; `num_postures` > 1 adds ones
     along the self-motion (postures.SampleImpactPostures); `optimize_form`
     (a name of form_limits.FORMS) adds `optimized_posture`, the posture with
     that form's highest limit (OptimizedPostureBlock), simulated with the
-    others."""
+    others; `braking` (a QP scenario) adds the braking oracle's
+    `braking_safe_speed` at the first posture."""
     start = time.perf_counter()
     scenario = LoadJobScenario(scenario_path, tuple(overrides))
     scene = MakeJobScene(scenario_path, tuple(overrides))
@@ -151,6 +157,16 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
             for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
                 entry[key] = result.to_json()
                 entry[efficiency_key] = form_efficiencies(entry, result.contact_speed)
+        if braking and isinstance(scenario.controller, ImpactAwareQpConfig):
+            if progress:
+                print("Scanning and bisecting the safe speed (braking) at the scenario's "
+                      "posture ...", file=sys.stderr)
+            (result,) = FindSimulatedSafeSpeeds(scenario_path, tuple(overrides), [q_impact],
+                                                num_workers=num_workers, scheduler=scheduler,
+                                                progress=progress, oracle="braking")
+            per_posture[0]["braking_safe_speed"] = result.to_json()
+            per_posture[0]["braking_efficiency"] = form_efficiencies(per_posture[0],
+                                                                     result.contact_speed)
     first = per_posture[0]
     study = {
         "scenario": scenario_path, "overrides": list(overrides),
@@ -163,6 +179,8 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
         "efficiency": first.get("efficiency"),
         "reference_safe_speed": first.get("reference_safe_speed"),
         "reference_efficiency": first.get("reference_efficiency"),
+        **{key: first[key] for key in ("braking_safe_speed", "braking_efficiency")
+           if key in first},
     }
     study["warnings"] = StudyWarnings(study)
     if optimized is not None:
@@ -201,8 +219,10 @@ def FormatFeasibleSpeedTable(study: dict) -> str:
         lines.append(f"| {form} | {limit['speed']:.4f} | {_binding(limit['binding'])}"
                      f" | {_fmt(eff.get('efficiency'), '.2f')} | {_fmt(eff.get('safe'))} | "
                      f"{_fmt(ref.get('efficiency'), '.2f')} | {_fmt(ref.get('safe'))} |")
+    braking = study.get("braking_safe_speed")
     for name, oracle in (("simulated safe speed (closed loop)", safe),
-                         ("reference safe speed (baseline)", reference)):
+                         ("reference safe speed (baseline)", reference),
+                         ("simulated safe speed (braking approach)", braking)):
         if oracle is None:
             continue
         binding = oracle.get("binding")
@@ -214,7 +234,14 @@ def FormatFeasibleSpeedTable(study: dict) -> str:
     lines += ["", "Efficiency: the form's model limit divided by the oracle's simulated "
               "safe speed (1 would use every m/s the simulation holds; above 1, the form "
               "is unsafe in that loop)."]
-    for name, oracle in (("closed loop", safe), ("reference", reference)):
+    if braking is not None:
+        lines.append("Against the braking approach (the scenario's own start and reference "
+                      "velocity, braking in its aware zone): " + ", ".join(
+                          f"{form} {_fmt(entry['efficiency'], '.2f')}"
+                          + ("" if entry["safe"] is not False else " (unsafe)")
+                          for form, entry in study["braking_efficiency"].items()) + ".")
+    for name, oracle in (("closed loop", safe), ("reference", reference),
+                         ("braking", braking)):
         if oracle and oracle.get("unsafe_pockets"):
             lines.append(f"Unsafe speeds below a safe one ({name}): "
                          + ", ".join(f"{x:.4f}" for x in oracle["unsafe_pockets"]) + " m/s.")
