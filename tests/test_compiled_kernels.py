@@ -59,10 +59,12 @@ def compiled_block(J, mass, inertia, r, K, v, c0, g, lower_maps, upper_maps):
                           np.full(m, np.nan), np.full(m, np.nan))
     E, W, J_dq = np.full((2 * N_JOINTS, 2 * K.shape[1]), np.nan), np.full((3, 3), np.nan), \
         np.full((N_JOINTS, 3), np.nan)
+    polyhedron = compiled.RobustPolyhedron(
+        normal=NORMAL, K=K, scales=1.0 + np.array(RESTITUTION), peak=PEAK, dt=DT,
+        lower_maps=lower_maps, upper_maps=upper_maps)
     status = compiled.robust_aware_block(
-        J, mass, inertia, r, NORMAL, K, 1.0 + np.array(RESTITUTION), PEAK, v, DT,
-        lower_maps, upper_maps, c0, g, out.A, out.lower, out.upper,
-        out.normal_velocity_coefficient, E, W, J_dq)
+        J, mass, inertia, r, v, c0, g, tuple(polyhedron),
+        (out.A, out.lower, out.upper, out.normal_velocity_coefficient, E, W, J_dq))
     return status, out, E, W, J_dq
 
 
@@ -235,8 +237,9 @@ def test_the_task_cost_kernel_is_eq_5_written_out():
         Q_expected = 2.0 * (J6.T @ np.diag(w6) @ J6) + diagonal * np.eye(N_JOINTS)
         b_expected = -2.0 * (J6.T @ (w6 * r6)) - 2.0 * weights["posture"] * r_p
         Q, b = np.full((N_JOINTS, N_JOINTS), np.nan), np.full(N_JOINTS, np.nan)
-        compiled.task_cost(J6, bias, e_R, v_target, q, v, q0, 2.0 * w6, gains, k_o, k_v, kp,
-                           kd, weights["posture"], diagonal, Q, b)
+        task_gains = compiled.TaskGains(2.0 * w6, gains, k_o, k_v, kp, kd, weights["posture"],
+                                        diagonal)
+        compiled.task_cost(J6, bias, e_R, v_target, q, v, q0, tuple(task_gains), Q, b)
         np.testing.assert_allclose(Q, Q_expected, rtol=1e-12, atol=1e-10)
         np.testing.assert_allclose(b, b_expected, rtol=1e-12, atol=1e-9)
 
@@ -307,15 +310,17 @@ def test_tick_coefficients_is_the_numpy_plan_at_random_states():
         A, lower, upper = np.full((n + 5, n + 2), np.nan), np.full(n + 5, np.nan), \
             np.full(n + 5, np.nan)
         box_lower, box_upper, g = (np.full(n + 1, np.nan) for _ in range(3))
+        task_gains = (weights, velocity_gains, *gains)
+        box = compiled.AccelerationBox(bounds.q_limit, bounds.v_limit,
+                                       bounds.acceleration_limit, bounds.two_a_b)
+        out = compiled.TickRows(Q[:n, :n], b[:n], A[:n, :n], lower[:n], upper[:n],
+                                box_lower[:n], box_upper[:n], g[:n])
         c0, distance = compiled.tick_coefficients(
-            J6, bias, R_WD, R_WT, v_target, q, v, q0, weights, velocity_gains, *gains,
-            M, bias_term - gravity, effort, normal, p, p_wall, DT, bounds.q_limit,
-            bounds.v_limit, bounds.acceleration_limit, bounds.two_a_b,
-            Q[:n, :n], b[:n], A[:n, :n], lower[:n], upper[:n], box_lower[:n],
-            box_upper[:n], g[:n])
+            J6, bias, R_WD, R_WT, v_target, q, v, q0, task_gains, M, bias_term - gravity,
+            effort, normal, p, p_wall, DT, tuple(box), tuple(out))
         Q_task, b_task = np.empty((n, n)), np.empty(n)
         compiled.task_cost(J6, bias, compiled.orientation_error(R_WD, R_WT), v_target, q, v,
-                           q0, weights, velocity_gains, *gains, Q_task, b_task)
+                           q0, task_gains, Q_task, b_task)
         np.testing.assert_array_equal(Q[:n, :n], Q_task)
         np.testing.assert_array_equal(b[:n], b_task)
         torque = rows.torque_limit_rows(M, bias_term - gravity, effort, 0)

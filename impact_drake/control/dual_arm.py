@@ -176,14 +176,20 @@ class DualArmImpactAwareQp:
         self._g = [np.zeros(len(arm.velocity_indices)) for arm in self._arms]
         self._compiled_block = (self.form.robust_kernel
                                 and self._parameters.inverse_inertia == "crb")
-        self._restitution_scales = 1.0 + np.asarray(self._parameters.restitution, float)
         self._blocks = [rows.LinearRows(np.zeros((self._rows_per_arm, 7)),
                                         np.zeros(self._rows_per_arm),
                                         np.zeros(self._rows_per_arm),
                                         np.zeros(self._rows_per_arm))
                         for _ in range(num_arms)]
         self._compiled_E = [np.zeros((14, 2 * K.shape[1])) for K in self._K]
-        self._compiled_W, self._compiled_J_dq = np.zeros((3, 3)), np.zeros((7, 3))
+        W, J_dq = np.zeros((3, 3)), np.zeros((7, 3))
+        # Per arm, robust_aware_block's records (compiled.py), as the tuples it takes.
+        self._robust_polyhedra = [kernels.robust_polyhedron(
+            self._normals[i], self._K[i], self._parameters, self.dt, self._maps_lower[i],
+            self._maps_upper[i]) for i in range(num_arms)]
+        self._robust_blocks = [tuple(kernels.RobustBlock(
+            block.A, block.lower, block.upper, block.normal_velocity_coefficient, E, W, J_dq))
+            for block, E in zip(self._blocks, self._compiled_E)]
         return kernels
 
     @property
@@ -361,17 +367,12 @@ class DualArmImpactAwareQp:
         pass, else dual_arm_rows.aware_rows (which raises or decides)."""
         idx = self._arms[i].velocity_indices
         if self._compiled_block:
-            block, E = self._blocks[i], self._compiled_E[i]
             status = self._kernels.robust_aware_block(
                 point.J[:, idx], point.mass, point.inertia_com_W, point.com_to_contact_W,
-                self._normals[i], self._K[i], self._restitution_scales,
-                self._parameters.peak_force_per_impulse, v[idx], self.dt,
-                self._maps_lower[i], self._maps_upper[i], plan.c0, plan.g,
-                block.A, block.lower, block.upper, block.normal_velocity_coefficient,
-                E, self._compiled_W, self._compiled_J_dq)
+                v[idx], plan.c0, plan.g, self._robust_polyhedra[i], self._robust_blocks[i])
             if status == self._kernels.OK:
-                plan.E, plan.compiled = E, True
-                return block
+                plan.E, plan.compiled = self._compiled_E[i], True
+                return self._blocks[i]
         block, plan.E = dual_arm_rows.aware_rows(
             point, self._normals[i], self._K[i], idx, v, plan.c0, plan.g, self._parameters,
             self.form, self._maps_lower[i], self._maps_upper[i], self.dt)

@@ -53,7 +53,6 @@ class ImpactAwareQp:
                                      config.max_approach_speed)
         self._restitution = parameters.restitution
         self._torque_bounds = np.asarray(config.impulsive_torque_bounds, float)
-        self._peak_force_per_impulse = parameters.peak_force_per_impulse
         self._position_limits = joint_position_limits(plant, model_instance)
         self._velocity_limits = joint_velocity_limits(plant, model_instance)
         self._effort = joint_effort_limits(plant, model_instance)
@@ -170,16 +169,32 @@ class ImpactAwareQp:
                                 and not c.centroidal_constraints
                                 and self._parameters.inverse_inertia == "crb"
                                 and c.max_approach_speed is None)  # the kernel has no cap
-        self._compiled_g = np.zeros(self.n)
-        n = self.n  # tick_coefficients' outputs: the q_ddot part of the program's arrays
-        self._plan_rows = (self._Q[:n, :n], self._b[:n], self._A[:n, :n], self._lower[:n],
-                           self._upper[:n], self._box_lower[:n], self._box_upper[:n])
+        n, k, bounds = self.n, c.task_gains, self._acceleration_bounds
+        self._compiled_g = np.zeros(n)
+        # The kernels' records (compiled.py), as the tuples they take.
+        self._task_gains = tuple(compiled.TaskGains(
+            row_weights=self._cost_rows.row_weights,
+            row_velocity_gains=self._cost_rows.row_velocity_gains,
+            orientation_gain=float(k["orientation"]), velocity_gain=float(k["contact_velocity"]),
+            posture_kp=float(k["posture_kp"]), posture_kd=float(k["posture_kd"]),
+            posture_weight=float(self._weights["posture"]),
+            q_ddot_diagonal=float(self._cost_rows.q_ddot_diagonal)))
+        self._acceleration_box = tuple(compiled.AccelerationBox(
+            bounds.q_limit, bounds.v_limit, bounds.acceleration_limit, bounds.two_a_b))
+        self._plan_rows = tuple(compiled.TickRows(  # the q_ddot part of the program's arrays
+            Q=self._Q[:n, :n], b=self._b[:n], A=self._A[:n, :n], lower=self._lower[:n],
+            upper=self._upper[:n], box_lower=self._box_lower[:n], box_upper=self._box_upper[:n],
+            g=self._compiled_g))
         if self._compiled_block:
-            n, num_vertices = self.n, 2 * self._K.shape[1]
-            self._compiled_E = np.zeros((2 * n, num_vertices))
-            self._compiled_W = np.zeros((3, 3))
-            self._compiled_J_dq = np.zeros((n, 3))
-            self._restitution_scales = 1.0 + np.asarray(self._restitution, float)
+            block = self._aware_block
+            self._compiled_E = np.zeros((2 * n, 2 * self._K.shape[1]))
+            self._compiled_W, self._compiled_J_dq = np.zeros((3, 3)), np.zeros((n, 3))
+            self._robust_polyhedron = compiled.robust_polyhedron(
+                self._normal, self._K, self._parameters, self.dt, self._maps.lower,
+                self._maps.upper)
+            self._robust_block = tuple(compiled.RobustBlock(
+                block.A, block.lower, block.upper, block.normal_velocity_coefficient,
+                self._compiled_E, self._compiled_W, self._compiled_J_dq))
         return compiled
 
     # ------------------------------------------------------------------
@@ -270,18 +285,13 @@ class ImpactAwareQp:
         compiled.tick_coefficients. The TickPlan's arrays are the kernels'
         buffers, overwritten at the next tick."""
         tree = self._tree.Calc(q, v)
-        k, bounds, out = self._config.task_gains, self._acceleration_bounds, self._plan_rows
         plan = TickPlan(tree.M, tree.h)
         plan.g = self._compiled_g
         plan.c0, plan.distance = self._kernels.tick_coefficients(
             tree.J_V[0], tree.bias_V[0], self._R_WT0_matrix, tree.R_WF[0], v_target,
-            q, v, self.q0, self._cost_rows.row_weights,
-            self._cost_rows.row_velocity_gains, k["orientation"], k["contact_velocity"],
-            k["posture_kp"], k["posture_kd"], self._weights["posture"],
-            self._cost_rows.q_ddot_diagonal,
-            tree.M, tree.h, self._effort, self._normal, tree.p_WF[0],
-            self._wall_point, self.dt, bounds.q_limit, bounds.v_limit,
-            bounds.acceleration_limit, bounds.two_a_b, *out, plan.g)
+            q, v, self.q0, self._task_gains, tree.M, tree.h, self._effort, self._normal,
+            tree.p_WF[0], self._wall_point, self.dt, self._acceleration_box,
+            self._plan_rows)
         return plan
 
     def _aware_rows(self, plan, v):
@@ -333,19 +343,16 @@ class ImpactAwareQp:
         compiled.robust_aware_block; returns its normal_velocity_coefficient,
         or None (nothing written that the numpy path does not rewrite) when one
         of the kernel's checks fails, for the numpy path to raise or to decide."""
-        point, block, kernels = plan.point, self._aware_block, self._kernels
+        point, kernels = plan.point, self._kernels
         status = kernels.robust_aware_block(
-            point.J, point.mass, point.inertia_com_W, point.com_to_contact_W, self._normal,
-            self._K, self._restitution_scales, self._peak_force_per_impulse, v, self.dt,
-            self._maps.lower, self._maps.upper, plan.c0, plan.g,
-            block.A, block.lower, block.upper, block.normal_velocity_coefficient,
-            self._compiled_E, self._compiled_W, self._compiled_J_dq)
+            point.J, point.mass, point.inertia_com_W, point.com_to_contact_W, v, plan.c0,
+            plan.g, self._robust_polyhedron, self._robust_block)
         if status != kernels.OK:
             return None
         plan.compiled = True
         plan.W, plan.J_dq = self._compiled_W, self._compiled_J_dq
         plan.E_dq, plan.E_tau = self._compiled_E[:self.n], self._compiled_E[self.n:]
-        return block.normal_velocity_coefficient
+        return self._aware_block.normal_velocity_coefficient
 
     def _solve(self, plan, warm_start):
         """x from the solver (QpSolver), or None on its failure."""

@@ -14,10 +14,15 @@ box bit for bit). The aware block takes about 6 us here instead of about
 
 The kernels have explicit signatures, with any-layout arrays, so they are
 compiled (or loaded from numba's cache) once, when this module is first
-imported, and never inside the control loop. Importing this module without
+imported, and never inside the control loop. What a caller fixes once (the
+task gains, the acceleration box, the polyhedron's parameters, the output
+buffers) they take as small records (TaskGains, AccelerationBox, TickRows,
+RobustPolyhedron, RobustBlock) instead of long positional lists. Importing this module without
 numba raises ImportError, and without a writable numba cache RuntimeError;
 impact_drake.impact.COMPILED_KERNELS_AVAILABLE says whether it imports.
 """
+
+import typing
 
 import numba
 import numpy as np
@@ -42,6 +47,83 @@ F2 = numba.float64[:, :]
 R1 = numba.types.Array(numba.float64, 1, "A", readonly=True)
 R2 = numba.types.Array(numba.float64, 2, "A", readonly=True)
 I1 = numba.types.Array(numba.int64, 1, "A", readonly=True)
+_F = numba.float64
+
+
+# The records the kernels take instead of long positional lists: each a
+# NamedTuple here, built once by its caller, and passed as tuple(record), a
+# plain tuple, which numba converts element by element to the declared types
+# (any layout, read-only or not); a namedtuple's arrays it would not convert.
+class TaskGains(typing.NamedTuple):
+    """The task cost's gains (control/single_arm_rows.TaskCostRows and the
+    config's task_gains and posture weight)."""
+    row_weights: np.ndarray         # 2 w per row of [J_w; J] (6)
+    row_velocity_gains: np.ndarray  # gains on J_6 v (6)
+    orientation_gain: float
+    velocity_gain: float
+    posture_kp: float
+    posture_kd: float
+    posture_weight: float
+    q_ddot_diagonal: float          # 2 (w_r + w_p)
+
+
+class AccelerationBox(typing.NamedTuple):
+    """aware_constraints.JointAccelerationBounds' arrays."""
+    q_limit: np.ndarray             # [q_hi; -q_lo] (2 x n)
+    v_limit: np.ndarray             # [v_hi; -v_lo] (2 x n)
+    acceleration_limit: np.ndarray  # a_max per joint
+    two_a_b: np.ndarray             # 2 braking_fraction a_max per joint
+
+
+class TickRows(typing.NamedTuple):
+    """tick_coefficients' outputs: the q_ddot part of the program's arrays."""
+    Q: np.ndarray
+    b: np.ndarray
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    box_lower: np.ndarray
+    box_upper: np.ndarray
+    g: np.ndarray                   # dt J_n
+
+
+class RobustPolyhedron(typing.NamedTuple):
+    """What robust_aware_block takes of the polyhedron and the bounds, fixed
+    for a controller (per arm for the dual arm)."""
+    normal: np.ndarray
+    K: np.ndarray                   # the friction cone's generators (3 x N)
+    scales: np.ndarray              # 1 + c_lo, 1 + c_hi
+    peak: float                     # a / dt, eq. 14
+    dt: float
+    lower_maps: np.ndarray          # the bounds of eqs. 37, 30 (2 n)
+    upper_maps: np.ndarray
+
+
+class RobustBlock(typing.NamedTuple):
+    """robust_aware_block's outputs: the rows and the maps it computed."""
+    A: np.ndarray                   # 2 n + 1 x n
+    lower: np.ndarray
+    upper: np.ndarray
+    coefficient: np.ndarray         # of the normal-velocity slack (2 n + 1)
+    E: np.ndarray                   # [J_dq; J^T a / dt] C^T (2 n x 2N)
+    W: np.ndarray                   # 3 x 3
+    J_dq: np.ndarray                # n x 3
+
+
+def robust_polyhedron(normal, K, parameters, dt, lower_maps, upper_maps) -> tuple:
+    """The RobustPolyhedron of PolyhedronParameters `parameters`, as the
+    tuple robust_aware_block takes."""
+    return tuple(RobustPolyhedron(
+        normal=normal, K=K, scales=1.0 + np.asarray(parameters.restitution, float),
+        peak=float(parameters.peak_force_per_impulse), dt=float(dt), lower_maps=lower_maps,
+        upper_maps=upper_maps))
+
+
+TASK_GAINS = numba.types.Tuple((R1, R1) + (_F,) * 6)
+ACCELERATION_BOX = numba.types.Tuple((R2, R2, R1, R1))
+TICK_ROWS = numba.types.Tuple((F2, F1, F2, F1, F1, F1, F1, F1))
+ROBUST_POLYHEDRON = numba.types.Tuple((R1, R2, R1, _F, _F, R1, R1))
+ROBUST_BLOCK = numba.types.Tuple((F2, F1, F1, F1, F2, F2, F2))
 
 
 @numba.njit(numba.types.Tuple((numba.float64[:, ::1], numba.float64))(R2), cache=True)
@@ -69,13 +151,9 @@ def _row_extremes(E, i):
     return e_max, e_min
 
 
-@numba.njit(numba.int64(
-    R2, numba.float64, R2, R1, R1, R2, R1, numba.float64, R1, numba.float64,
-    R1, R1, numba.float64, R1,
-    F2, F1, F1, F1, F2, F2, F2), cache=True)
-def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, peak, v, dt,
-                       lower_maps, upper_maps, c0, g,
-                       A, lower, upper, coefficient, E, W, J_dq):
+@numba.njit(numba.int64(R2, _F, R2, R1, R1, _F, R1, ROBUST_POLYHEDRON, ROBUST_BLOCK),
+            cache=True)
+def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedron, out):
     """The robust form's aware rows of eqs. 29-30 at the polyhedron's vertices,
     as ImpactAwareQp._aware_rows writes them with numpy (no centroidal rows):
 
@@ -85,12 +163,15 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, normal, K, scales, 
       rows = aware_constraints.robust_form_rows(d = [v; 0]): eq. 29's vertex
         rows and eq. 30's merged into one approach-speed row.
 
-    Writes A (2 n + 1 x n), lower, upper, coefficient (2 n + 1), E (2 n x 2N),
-    W, J_dq (n x 3); `lower_maps`, `upper_maps` (2 n) the bounds of eqs. 37, 30.
-    Returns OK, or the code of the first check that fails (nothing complete).
-    One kernel of about 100 lines on purpose: one compiled call a tick writes
-    the whole block, and a failed check returns before the caller reads it.
+    At the impact point (J, mass, inertia_com, com_to_contact) and the tick's
+    v, c0 and g; `polyhedron` a RobustPolyhedron, `out` a RobustBlock, both
+    as tuples. Returns OK, or the code of the first check that fails (nothing
+    complete). One kernel of about 100 lines on purpose: one compiled call a
+    tick writes the whole block, and a failed check returns before the
+    caller reads it.
     """
+    normal, K, scales, peak, dt, lower_maps, upper_maps = polyhedron
+    A, lower, upper, coefficient, E, W, J_dq = out
     n, num_generators = J.shape[1], K.shape[1]
     P, det = _symmetric_3x3_inverse(inertia_com)
     if not (inertia_com[0, 0] > 0.0 and inertia_com[0, 0] * inertia_com[1, 1]
@@ -217,16 +298,14 @@ def joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_
         lower[i], upper[i] = lb, ub
 
 
-@numba.njit(numba.void(R2, R1, R1, R1, R1, R1, R1, R1, R1, numba.float64,
-                       numba.float64, numba.float64, numba.float64, numba.float64,
-                       numba.float64, F2, F1), cache=True)
-def task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
-              orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
-              q_ddot_diagonal, Q, b):
+@numba.njit(numba.void(R2, R1, R1, R1, R1, R1, R1, TASK_GAINS, F2, F1), cache=True)
+def task_cost(J6, bias, e_R, v_target, q, v, q0, gains, Q, b):
     """control/single_arm_rows.task_cost's Q_qq and b_q (eq. 5 in the tool frame's 6
     rows J_6 = [J_w; J]): Q_qq = J_6^T D J_6 + diagonal I, b_q = -J_6^T D r_6
     - 2 w_p r_p, r_6 = [k_o^2 e_R; K_v v_target] - gains J_6 v - Jdot_6 v,
-    r_p = kp (q0 - q) - kd v."""
+    r_p = kp (q0 - q) - kd v; `gains` a TaskGains, as a tuple."""
+    (row_weights, row_velocity_gains, orientation_gain, velocity_gain, posture_kp, posture_kd,
+     posture_weight, q_ddot_diagonal) = gains
     n = J6.shape[1]
     weighted = np.empty(6)  # D r_6
     for r in range(6):
@@ -283,19 +362,11 @@ def orientation_error(R_WD, R_WT):
     return error
 
 
-@numba.njit(numba.types.UniTuple(numba.float64, 2)(
-    R2, R1, R2, R2, R1, R1, R1, R1, R1, R1, numba.float64, numba.float64,
-    numba.float64,
-    numba.float64, numba.float64, numba.float64,
-    R2, R1, R1, R1, R1, R1, numba.float64, R2, R2, R1,
-    R1, F2, F1, F2, F1, F1, F1, F1, F1), cache=True)
-def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, row_weights,
-                      row_velocity_gains,
-                      orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
-                      q_ddot_diagonal,
-                      M, h, effort, normal, contact_point, wall_point, dt,
-                      q_limit, v_limit, acceleration_limit, two_a_b,
-                      Q, b, A, lower, upper, box_lower, box_upper, g):
+@numba.njit(numba.types.UniTuple(_F, 2)(
+    R2, R1, R2, R2, R1, R1, R1, R1, TASK_GAINS, R2, R1, R1, R1, R1, R1, _F, ACCELERATION_BOX,
+    TICK_ROWS), cache=True)
+def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, gains, M, h, effort, normal,
+                      contact_point, wall_point, dt, box, out):
     """ImpactAwareQp._numpy_plan's coefficients of every tick in one call:
     task_cost (eq. 5), with e_R = orientation_error(R_WD, R_WT), into Q, b;
     from h = C v - tau_g the torque rows (eq. 2),
@@ -303,12 +374,14 @@ def tick_coefficients(J6, bias, R_WD, R_WT, v_target, q, v, q0, row_weights,
     joint_acceleration_bounds into the box; and g = dt J_n of
     aware_constraints.normal_velocity_prediction (J_n = n^T J, J and Jdot v
     the translational rows of J6 and `bias`). Returns (c0, distance): c0 =
-    J_n v + dt n.Jdot v, and the contact point's distance n.(p - p_wall)."""
+    J_n v + dt n.Jdot v, and the contact point's distance n.(p - p_wall).
+    `gains` a TaskGains, `box` an AccelerationBox, `out` the TickRows, as
+    tuples."""
     n = len(q)
+    Q, b, A, lower, upper, box_lower, box_upper, g = out
+    q_limit, v_limit, acceleration_limit, two_a_b = box
     e_R = orientation_error(R_WD, R_WT)
-    task_cost(J6, bias, e_R, v_target, q, v, q0, row_weights, row_velocity_gains,
-              orientation_gain, velocity_gain, posture_kp, posture_kd, posture_weight,
-              q_ddot_diagonal, Q, b)
+    task_cost(J6, bias, e_R, v_target, q, v, q0, gains, Q, b)
     joint_acceleration_bounds(q, v, q_limit, v_limit, acceleration_limit, two_a_b, dt,
                               box_lower, box_upper)
     J_n_v = 0.0
