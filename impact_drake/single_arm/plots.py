@@ -26,6 +26,10 @@ from impact_drake.verdict import PolyhedronVerdict  # noqa: E402
 #: contact velocity, Fig. 5b).
 APPROACH_LABEL = "velocity toward the wall $-n^\\top v$ [m/s]"
 APPROACH_SIGN = "$-n^\\top v$, > 0: approaching"
+#: Which set a form's predicted impulsive-torque bound is the maximum over
+#: (control/aware_forms.py: the form's extremes); the robust and lambda
+#: forms', the polyhedron.
+_SET_OF_FORM = {"predicted": "the predicted set", "calibrated": "the calibrated set"}
 
 
 def _mark_impact(ax, result):
@@ -249,8 +253,7 @@ def plot_impulsive_torques(report: ImpactReport, summary, path: str | Path) -> P
                  f"force transient\n({report.impact_impulse_duration * 1e3:.1f} ms)")
     if summary.predicted_impulsive_torque_bound is not None:
         ax.bar(joints + 0.2, np.asarray(summary.predicted_impulsive_torque_bound) / scale,
-               0.4, label="QP: max over\n" + ("the predicted set" if summary.form ==
-                                              "predicted" else "the polyhedron"))
+               0.4, label="QP: max over\n" + _SET_OF_FORM.get(summary.form, "the polyhedron"))
     ax.set(xlabel="joint", xticks=joints,
            ylabel="torque / bound" if bounds is not None else "impulsive torque [N m]",
            title=f"Impulsive joint torques (a = {report.peak_factor:g}, "
