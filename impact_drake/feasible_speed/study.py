@@ -111,6 +111,40 @@ def OptimizedPostureBlock(scenario, scene, solver, q_impact, target, form: str) 
     }
 
 
+def _SimulateOracles(scenario_path, overrides, scenario, postures, per_posture, optimized,
+                     num_workers, scheduler, progress, braking) -> None:
+    """Each oracle's safe speed and the forms' efficiencies into each
+    posture's entry (`per_posture`, then `optimized`'s): the closed loop of
+    the form under test, the reference baseline (a reference-controller
+    scenario's closed loop is that baseline) and, with `braking`, the
+    braking oracle at the first posture."""
+    simulated = postures + ([np.asarray(optimized["q"])] if optimized else [])
+    oracles = [("simulated_safe_speed", "efficiency", "closed_loop")]
+    aware_qp = isinstance(scenario.controller, ImpactAwareQpConfig)
+    if aware_qp:
+        oracles.append(("reference_safe_speed", "reference_efficiency", "reference"))
+    for key, efficiency_key, oracle in oracles:
+        if progress:
+            print(f"Scanning and bisecting the safe speed ({oracle.replace('_', ' ')}) "
+                  f"at {len(simulated)} posture(s) ...", file=sys.stderr)
+        safe = FindSimulatedSafeSpeeds(scenario_path, overrides, simulated,
+                                       num_workers=num_workers, scheduler=scheduler,
+                                       progress=progress, oracle=oracle)
+        for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
+            entry[key] = result.to_json()
+            entry[efficiency_key] = form_efficiencies(entry, result.contact_speed)
+    if braking and aware_qp:
+        if progress:
+            print("Scanning and bisecting the safe speed (braking) at the scenario's "
+                  "posture ...", file=sys.stderr)
+        (result,) = FindSimulatedSafeSpeeds(scenario_path, overrides, postures[:1],
+                                            num_workers=num_workers, scheduler=scheduler,
+                                            progress=progress, oracle="braking")
+        per_posture[0]["braking_safe_speed"] = result.to_json()
+        per_posture[0]["braking_efficiency"] = form_efficiencies(per_posture[0],
+                                                                 result.contact_speed)
+
+
 def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: int = 1,
                           num_workers: int = 1, scheduler: str | None = None,
                           simulate: bool = True, progress: bool = True,
@@ -140,33 +174,9 @@ def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: in
                   file=sys.stderr)
         optimized = OptimizedPostureBlock(scenario, scene, solver, q_impact, target,
                                           optimize_form)
-    simulated = postures + ([np.asarray(optimized["q"])] if optimized else [])
     if simulate:
-        # The closed loop of the form under test, and the reference baseline
-        # (a reference-controller scenario's closed loop is that baseline).
-        oracles = [("simulated_safe_speed", "efficiency", "closed_loop")]
-        if isinstance(scenario.controller, ImpactAwareQpConfig):
-            oracles.append(("reference_safe_speed", "reference_efficiency", "reference"))
-        for key, efficiency_key, oracle in oracles:
-            if progress:
-                print(f"Scanning and bisecting the safe speed ({oracle.replace('_', ' ')}) "
-                      f"at {len(simulated)} posture(s) ...", file=sys.stderr)
-            safe = FindSimulatedSafeSpeeds(scenario_path, tuple(overrides), simulated,
-                                           num_workers=num_workers, scheduler=scheduler,
-                                           progress=progress, oracle=oracle)
-            for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
-                entry[key] = result.to_json()
-                entry[efficiency_key] = form_efficiencies(entry, result.contact_speed)
-        if braking and isinstance(scenario.controller, ImpactAwareQpConfig):
-            if progress:
-                print("Scanning and bisecting the safe speed (braking) at the scenario's "
-                      "posture ...", file=sys.stderr)
-            (result,) = FindSimulatedSafeSpeeds(scenario_path, tuple(overrides), [q_impact],
-                                                num_workers=num_workers, scheduler=scheduler,
-                                                progress=progress, oracle="braking")
-            per_posture[0]["braking_safe_speed"] = result.to_json()
-            per_posture[0]["braking_efficiency"] = form_efficiencies(per_posture[0],
-                                                                     result.contact_speed)
+        _SimulateOracles(scenario_path, tuple(overrides), scenario, postures, per_posture,
+                         optimized, num_workers, scheduler, progress, braking)
     first = per_posture[0]
     study = {
         "scenario": scenario_path, "overrides": list(overrides),

@@ -37,13 +37,13 @@ import dataclasses
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import Context
 
 from impact_drake.control.solver import QpSolver
 from impact_drake.humanoid.floating_base import capture_region, centroidal_jump_rows
 from impact_drake.humanoid.kinematics import ArmChain
 from impact_drake.humanoid.model import ARM_JOINTS, FLOATING_BODY, SOLE_FRICTION, SoleSpheres
+from impact_drake.humanoid.qp_program import QpProgram
 from impact_drake.humanoid.scene import ActuatedIndices
 from impact_drake.impact.aware_constraints import (
     JointAccelerationBounds, normal_velocity_prediction, restitution_plane_rows,
@@ -152,47 +152,6 @@ BRAKING_ACCELERATION = 20.0
 ACCELERATION_CAP = 1.0e3
 
 
-class _Program:
-    """One tick's program as it is assembled: linear rows and weighted
-    least-squares costs over x, placed by the variable blocks' slices."""
-
-    def __init__(self, nx: int, slices: dict):
-        self._nx, self._slice = nx, slices
-        self._A, self._lower, self._upper, self._costs = [], [], [], []
-
-    def _placed(self, parts: dict, num_rows: int) -> np.ndarray:
-        A = np.zeros((num_rows, self._nx))
-        for key, block in parts.items():
-            A[:, self._slice[key]] = block
-        return A
-
-    def rows(self, parts: dict, lower, upper) -> None:
-        """lower <= sum_key parts[key] x[key] <= upper."""
-        self._A.append(self._placed(parts, len(lower)))
-        self._lower.append(np.asarray(lower, float))
-        self._upper.append(np.asarray(upper, float))
-
-    def task(self, J, b, weight, key="qdd") -> None:
-        """weight |J x[key] - b|^2."""
-        self._costs.append((self._placed({key: J}, len(b)), np.asarray(b, float), weight))
-
-    def Solve(self, solver: QpSolver):
-        """x, with the slacks' linear price SLACK_PRICE; None on a NaN in the
-        data (Drake aborts on a NaN bound) or the solver's failure."""
-        P = sum(2.0 * w * A.T @ A for A, _, w in self._costs)
-        c = sum(-2.0 * w * A.T @ b for A, b, w in self._costs)
-        c[self._slice["sigma"]] += SLACK_PRICE
-        A = np.vstack(self._A)
-        lower, upper = np.concatenate(self._lower), np.concatenate(self._upper)
-        if any(np.isnan(m).any() for m in (P, c, A, lower, upper)):
-            return None
-        prog = MathematicalProgram()
-        x = prog.NewContinuousVariables(self._nx, "x")
-        prog.AddQuadraticCost(P, c, x, is_convex=True)
-        prog.AddLinearConstraint(A, lower, upper, x)
-        return solver.Solve(prog, np.zeros(self._nx))
-
-
 class WholeBodyQp:
     """The program of one tick (see the module docstring) on the nominal
     plant `plant`, control period `dt`."""
@@ -243,7 +202,7 @@ class WholeBodyQp:
         (eq. 5)."""
         plant, S = self._plant, self._slice
         q, v = plant.GetPositions(context), plant.GetVelocities(context)
-        program = _Program(self._nx, S)
+        program = QpProgram(self._nx, S)
         palms = {side: CalcFrameKinematics(plant, context, self._chains[side].palm_frame)
                  for side in SIDES}
         dynamics = self._dynamics_rows(context, q, v, targets, palms, program)
@@ -258,7 +217,7 @@ class WholeBodyQp:
                              np.zeros(PALM_GENERATORS))
         program.rows({"sigma": np.eye(2)}, np.zeros(2),
                      np.full(2, np.inf) if aware else np.zeros(2))
-        solution = program.Solve(self._solver)
+        solution = program.Solve(self._solver, {"sigma": SLACK_PRICE})
         if solution is None:  # a failed tick: zeros, never a NaN
             return WholeBodySolution(np.zeros(len(v)), np.zeros(len(self._actuated_v)),
                                      np.zeros((8, 3)), {s: np.zeros(3) for s in SIDES},
