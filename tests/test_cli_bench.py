@@ -122,3 +122,20 @@ def test_a_dual_arm_table_names_its_figures(capsys):
     out = capsys.readouterr().out
     assert "experiment2_box.yaml" in out and "closed loop / plant only" in out
     assert "controller step, median" in out
+
+
+def test_a_humanoid_scenario_has_one_step_time_per_tick_from_its_log(capsys):
+    """The whole-body QP's tick times come from its logged qp_log (the
+    Context's state, not a list on the system): one per 5 ms tick."""
+    from impact_drake.humanoid.scenario import LoadHumanoidScenario
+    from impact_drake.humanoid.simulation import RunHumanoidSimulation
+    result = RunHumanoidSimulation(LoadHumanoidScenario(
+        DIAGRAMS_DIR / "experiment2_humanoid.yaml"), duration=0.05, progress=False)
+    step_ms = result.controller_step_ms
+    assert len(step_ms) == 10 and np.all(step_ms > 0.0) and np.all(np.isfinite(step_ms))
+    assert not hasattr(result.built.controller, "_step_ms")
+    assert main(["bench", "--scenario", str(DIAGRAMS_DIR / "experiment2_humanoid.yaml"),
+                 "--steps", "10", "--no-sweep", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["steps"] == 10 and figures["control_period_ms"] == 5.0
+    assert figures["controller_step_us_median"] > 0

@@ -13,6 +13,7 @@ from impact_drake.humanoid.grab_summary import (
 from impact_drake.humanoid.grasp import stage_times
 from impact_drake.humanoid.model import PALM_FRAMES
 from impact_drake.humanoid.whole_body_qp import SIDES
+from impact_drake.humanoid.whole_body_qp_controller import CONTROL_PERIOD, LOG_FIELDS
 from impact_drake.humanoid.scenario import HumanoidScenario, ValidateHumanoidScenario
 from impact_drake.running import AdvanceWithProgress
 from impact_drake.scenario import ScenarioError
@@ -45,8 +46,13 @@ class HumanoidResult:
 
     @property
     def controller_step_ms(self) -> np.ndarray:
-        """The whole-body QP's tick times of the run (ms)."""
-        return self.built.controller.StepTimesMs()
+        """The whole-body QP's tick times of the run (ms): its logged
+        `step_ms`, once per tick (the samples at the ticks' times; the tick at
+        t = 0 comes after the logger's first sample and is not counted)."""
+        log = self.built.loggers["qp"].FindLog(self.root_context)
+        ticks = log.sample_times() / CONTROL_PERIOD
+        step_ms = log.data()[LOG_FIELDS.index("step_ms")]
+        return step_ms[(np.abs(ticks - np.round(ticks)) < 1e-6) & (step_ms > 0.0)]
 
 
 def RunHumanoidSimulation(scenario: HumanoidScenario, meshcat=None, duration=None,

@@ -20,7 +20,7 @@ CONTROL_PERIOD = 1.0 / 200.0  # the HRP-4's control rate (QP paper Sec. 6.2.1)
 #: qp_log's entries, in order.
 LOG_FIELDS = ("aware", "success", "sigma_left", "sigma_right", "approach_left",
               "approach_right", "torque_ratio", "iota_left_x", "iota_left_y", "iota_left_z",
-              "iota_right_x", "iota_right_y", "iota_right_z", "box")
+              "iota_right_x", "iota_right_y", "iota_right_z", "box", "step_ms")
 #: The mode state's slots: the box being grabbed (0, 1, ...), whether its
 #: impacts were detected, the palms' positions then (2 x 3), the detection
 #: time, the admittance offsets (2) and the box's approach start time.
@@ -65,7 +65,6 @@ class WholeBodyQpController(LeafSystem):
         self._qp = WholeBodyQp(nominal, bounds, CONTROL_PERIOD, form, solver)
         self._references, self._detection_force = list(references), detection_force
         self._grasp = GraspConfig() if grasp is None else grasp
-        self._step_ms = []
         actuated_q, self._actuated_v = ActuatedIndices(nominal)
         self._actuated_q = actuated_q
         nu = len(self._actuated_v)
@@ -97,15 +96,13 @@ class WholeBodyQpController(LeafSystem):
         self.DeclareStateOutputPort("feedforward_torque", self._torque)
         self.DeclareStateOutputPort("qp_log", self._log)
 
-    def StepTimesMs(self) -> np.ndarray:
-        """The wall time of each tick so far (ms): this process's timing
-        record for `impact-drake bench`, never part of the controller's state."""
-        return np.array(self._step_ms)
-
     def _update(self, context, state):
+        """One tick (_tick), its wall time (ms) the log's last entry: the
+        timing record of `impact-drake bench`, in the state like the rest."""
         start = time.perf_counter()
         self._tick(context, state)
-        self._step_ms.append(1e3 * (time.perf_counter() - start))
+        log = state.get_mutable_vector(self._log)
+        log.SetAtIndex(len(LOG_FIELDS) - 1, 1e3 * (time.perf_counter() - start))
 
     def _tick(self, context, state):
         plant, plant_context, dt = self._plant, self._context, CONTROL_PERIOD
@@ -133,7 +130,8 @@ class WholeBodyQpController(LeafSystem):
                solution.sigma["right"], solution.approach_speed.get("left", np.nan),
                solution.approach_speed.get("right", np.nan),
                np.max(np.abs(solution.tau) / self._qp.effort_limits),
-               *solution.iota["left"], *solution.iota["right"], mode[BOX]]
+               *solution.iota["left"], *solution.iota["right"], mode[BOX],
+               0.0]  # step_ms: _update writes it
         state.get_mutable_vector(self._log).SetFromVector(log)
 
     def _advance_mode(self, mode, t, forces, plant_context) -> np.ndarray:
