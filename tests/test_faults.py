@@ -267,7 +267,8 @@ def test_the_headline_counts_safety_apart_from_the_polyhedron():
     from impulses outside their polyhedron, and how many are among the runs
     whose precondition holds."""
     from impact_drake.commands.faults import headline
-    impacts = [types.SimpleNamespace(violations=v, precondition_holds=p) for v, p in (
+    impacts = [types.SimpleNamespace(violations=v, precondition_holds=p, calibration_inside=None)
+               for v, p in (
         (("impulse_outside_polyhedron",), True),                      # the fault-free robust run
         (("impulse_outside_polyhedron",), True),
         (("impulsive_torque", "impulse_outside_polyhedron"), True),
@@ -278,3 +279,8 @@ def test_the_headline_counts_safety_apart_from_the_polyhedron():
     line = headline(results)
     assert "2 with a safety violation" in line and "1 of them among the 3 runs" in line
     assert "3 impulses outside their polyhedron, counted apart" in line
+    assert "calibrated" not in line  # no calibrated column
+    impacts[0].calibration_inside, impacts[1].calibration_inside = True, False
+    line = headline(results)
+    assert line.endswith("; 1 of the 2 calibrated runs measured an impulse outside their set "
+                         "(the next approach falls back to the predicted set)")

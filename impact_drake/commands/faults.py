@@ -5,27 +5,30 @@ import sys
 
 from impact_drake.commands.common import (
     add_batch_arguments, check_batch_arguments, check_batch_size)
+from impact_drake.faults.report import SAFETY_KINDS
 from impact_drake.output import OutputPath, OutputSet, to_json
 from impact_drake.scenario import ScenarioFiles
 
 
-#: The violation kinds (faults.records.VIOLATIONS) that break a bound the robot
-#: must keep; the polyhedron and a missing impact are reported apart.
-SAFETY_VIOLATIONS = {"impulsive_torque", "joint_velocity", "nan", "qp_failure"}
-
-
 def headline(results) -> str:
-    """The campaign's answer: its safety violations, those among the runs whose
-    precondition holds, and the impulses outside their polyhedron apart."""
-    safety = [r for r in results.impacts if set(r.violations) & SAFETY_VIOLATIONS]
+    """The campaign's answer: its safety violations (faults.report.SAFETY_KINDS),
+    those among the runs whose precondition holds, the impulses outside their
+    polyhedron apart, and the calibrated runs that fell back to the predicted
+    set (an impulse outside the calibrated set)."""
+    safety = [r for r in results.impacts if set(r.violations) & set(SAFETY_KINDS)]
     held = [r for r in results.impacts if r.precondition_holds]
     outside = sum("impulse_outside_polyhedron" in r.violations for r in results.impacts)
+    calibrated = [r for r in results.impacts if r.calibration_inside is not None]
+    fallbacks = [r for r in calibrated if r.calibration_inside is False]
     return (f"{results.run.num_impacts} impacts in {results.run.wall_time:.1f} s: "
             f"{len(safety)} with a safety violation (torque, q_dot, NaN or QP failure), "
             f"{sum(r.precondition_holds for r in safety)} of them among the {len(held)} runs "
             f"whose precondition holds (the aware zone starts before the wall and the aware "
             f"constraints held without slack); {outside} impulses outside their polyhedron, "
-            "counted apart")
+            "counted apart"
+            + (f"; {len(fallbacks)} of the {len(calibrated)} calibrated runs measured an "
+               "impulse outside their set (the next approach falls back to the predicted set)"
+               if calibrated else ""))
 
 
 def add_parser(sub):
