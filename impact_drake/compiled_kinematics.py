@@ -6,7 +6,9 @@ call (impact_drake.impact.compiled_multibody.tree_quantities) from (q, v).
 `CompiledTreeKinematics` reads the tree (joints, frame poses) and its
 parameters (inertias, reflected inertia, gravity) from the plant and a context
 once, at construction; tests/test_compiled_kinematics.py holds every output
-to Drake's at random states. It needs numba (the `fast` extra).
+to Drake's at random states. It needs numba (the `fast` extra). A plant it
+does not model raises UnsupportedTreeError, on which a caller can run its
+numpy path instead.
 """
 
 import dataclasses
@@ -17,8 +19,21 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, RevoluteJoint, WeldJoint
 from pydrake.systems.framework import Context
 
-from impact_drake.impact.compiled_multibody import tree_quantities
+from impact_drake.errors import ImpactDrakeError
+from impact_drake.impact.compiled_multibody import (
+    TreeModel, TreeOutputs, TreeWorkspace, tree_quantities)
 from impact_drake.robot import ImpactPointKinematics
+
+
+class UnsupportedTreeError(ImpactDrakeError):
+    """The plant or a point is outside what the kernels model (a joint other
+    than revolute or weld, a floating base, joints that are not a tree from
+    the world, a model instance without gravity, a point or composite rigid
+    body on the world body): Drake's own calls handle it, so a caller can
+    fall back to its numpy path (`controller.compiled: false` does that
+    everywhere). An ImpactDrakeError, not a ValueError, as the project's
+    expected failures are (impact_drake/errors.py); a caller's bug (a plant
+    not finalized, a state of the wrong size) stays a ValueError."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,13 +67,14 @@ class TreeKinematics:
 
 def _tree_order(plant):
     """(bodies parents first, each body's inboard joint), from the world down.
-    ValueError naming a joint that is neither revolute nor weld."""
+    UnsupportedTreeError naming a joint that is neither revolute nor weld."""
     inboard, children = {}, {}
     for joint_index in plant.GetJointIndices():
         joint = plant.get_joint(joint_index)
         if not isinstance(joint, (RevoluteJoint, WeldJoint)):
-            raise ValueError(f"joint {joint.name()!r} is a {joint.type_name()} joint; "
-                             "CompiledTreeKinematics models revolute and weld joints only")
+            raise UnsupportedTreeError(
+                f"joint {joint.name()!r} is a {joint.type_name()} joint; "
+                "CompiledTreeKinematics models revolute and weld joints only")
         inboard[joint.child_body().index()] = joint
         children.setdefault(joint.parent_body().index(), []).append(joint.child_body().index())
     order, queue = [], deque([plant.world_body().index()])
@@ -67,12 +83,12 @@ def _tree_order(plant):
             order.append(child)
             queue.append(child)
     if len(order) != plant.num_bodies() - 1:
-        raise ValueError("the plant's joints do not form a tree from the world")
+        raise UnsupportedTreeError("the plant's joints do not form a tree from the world")
     return order, inboard
 
 
 def _tree_arrays(plant, context, order, inboard, tree_index):
-    """tree_quantities' tree: parent, position_index, velocity_index, X_PF,
+    """TreeModel's first fields: parent, position_index, velocity_index, X_PF,
     axis_F, X_MB, mass, com_B, inertia_com_B (bodies in `order`) and the
     reflected inertia (nv), the parameters read from `context`."""
     nb = len(order)
@@ -106,15 +122,16 @@ def _tree_arrays(plant, context, order, inboard, tree_index):
 
 
 def _point_arrays(points, tree_index):
-    """tree_quantities' points: point_body, X_BF, crb_bodies."""
+    """TreeModel's points: point_body, X_BF, crb_bodies."""
     point_body = np.empty(len(points), dtype=np.int64)
     X_BF = np.empty((len(points), 3, 4))
     crb_bodies = np.zeros((len(points), len(tree_index)), dtype=np.int64)
     for i, (frame, bodies) in enumerate(points):
         for body in [frame.body().index(), *bodies]:
             if body not in tree_index:
-                raise ValueError(f"point {frame.name()!r}: body {int(body)} is the world "
-                                 "body; a point and its composite rigid body must be off it")
+                raise UnsupportedTreeError(
+                    f"point {frame.name()!r}: body {int(body)} is the world body; "
+                    "a point and its composite rigid body must be off it")
         point_body[i] = tree_index[frame.body().index()]
         X_BF[i] = frame.GetFixedPoseInBodyFrame().GetAsMatrix34()
         for body in bodies:
@@ -128,7 +145,8 @@ class CompiledTreeKinematics:
 
     Args:
       plant: a finalized MultibodyPlant (double) whose joints are revolute or
-        weld (ValueError naming any other joint, a floating base's included).
+        weld (UnsupportedTreeError naming any other joint, a floating base's
+        included; ValueError if it is not finalized).
       context: a context of `plant`, whose parameters are read once: each
         body's spatial inertia, each actuator's reflected inertia (as
         CalcMassMatrix adds it); gravity is the plant's gravity field.
@@ -142,17 +160,23 @@ class CompiledTreeKinematics:
         gravity_field = plant.gravity_field()
         for i in map(ModelInstanceIndex, range(plant.num_model_instances())):
             if not gravity_field.is_enabled(i):
-                raise ValueError(f"gravity is disabled for model instance "
-                                 f"{plant.GetModelInstanceName(i)!r}; "
-                                 "CompiledTreeKinematics applies it to every body")
+                raise UnsupportedTreeError(
+                    f"gravity is disabled for model instance "
+                    f"{plant.GetModelInstanceName(i)!r}; "
+                    "CompiledTreeKinematics applies it to every body")
         order, inboard = _tree_order(plant)
         tree_index = {body: k for k, body in enumerate(order)}
-        self._tree = (*_tree_arrays(plant, context, order, inboard, tree_index),
-                      np.array(gravity_field.gravity_vector()), *_point_arrays(points, tree_index))
+        point_body, X_BF, crb_bodies = _point_arrays(points, tree_index)
+        # The kernel's records (compiled_multibody.py), as the tuples it takes.
+        self._tree = tuple(TreeModel(
+            *_tree_arrays(plant, context, order, inboard, tree_index),
+            gravity=np.array(gravity_field.gravity_vector()), point_body=point_body, X_BF=X_BF,
+            crb_bodies=crb_bodies))
         nb, nv, npts = len(order), plant.num_velocities(), len(points)
-        self._workspace = (np.empty((nb, 3, 4)), np.empty((nb, 3, 4)), np.empty((nb, 6)),
-                           np.empty((nb, 6)), np.empty((nb, 6)), np.empty((nb, 6)),
-                           np.empty((nb, 6, 6)))
+        self._workspace = tuple(TreeWorkspace(
+            X_WM=np.empty((nb, 3, 4)), X_WB=np.empty((nb, 3, 4)), S=np.empty((nb, 6)),
+            V=np.empty((nb, 6)), A=np.empty((nb, 6)), f=np.empty((nb, 6)),
+            I=np.empty((nb, 6, 6))))
         X_WF = np.empty((npts, 3, 4))
         self.result = TreeKinematics(
             M=np.empty((nv, nv)), h=np.empty(nv), X_WF=X_WF, R_WF=X_WF[:, :, :3],
@@ -160,12 +184,14 @@ class CompiledTreeKinematics:
             mass=np.empty(npts), com_W=np.empty((npts, 3)),
             inertia_com_W=np.empty((npts, 3, 3)))
         r = self.result
-        self._outputs = (r.M, r.h, r.X_WF, r.J_V, r.bias_V, r.mass, r.com_W, r.inertia_com_W)
+        self._outputs = tuple(TreeOutputs(
+            M=r.M, h=r.h, X_WF=r.X_WF, J_V=r.J_V, bias_V=r.bias_V, crb_mass=r.mass,
+            crb_com=r.com_W, crb_inertia=r.inertia_com_W))
 
     def Calc(self, q: np.ndarray, v: np.ndarray) -> TreeKinematics:
         """Evaluates everything at (q, v) (float arrays, nv each) in one numba
         call; returns `result`, overwritten in place."""
-        tree_quantities(q, v, *self._tree, *self._workspace, *self._outputs)
+        tree_quantities(q, v, self._tree, self._workspace, self._outputs)
         return self.result
 
     def ImpactPoint(self, i: int, q: np.ndarray, v: np.ndarray,

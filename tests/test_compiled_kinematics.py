@@ -3,7 +3,10 @@ kernel impact/compiled_multibody.py) against Drake's own MultibodyPlant calls
 at seeded random states: Experiment 1's controller models (gaz, gaz_reflected,
 cad), the dual-arm controller model with a point per palm, and a branched
 tree with offset joint frames, damping, changed context parameters and a
-tilted gravity; its refusal of a prismatic joint and of a floating body."""
+tilted gravity; its refusal (UnsupportedTreeError, on which a caller can
+fall back to numpy) of a prismatic joint, a floating body, a model instance
+without gravity and a point on the world, and (ValueError, a caller's bug) of
+a plant not finalized and a state of the wrong size."""
 
 import numpy as np
 import pytest
@@ -16,7 +19,8 @@ from pydrake.multibody.tree import (  # noqa: E402
     FixedOffsetFrame, JacobianWrtVariable, PrismaticJoint, RevoluteJoint, RotationalInertia,
     SpatialInertia, WeldJoint)
 
-from impact_drake.compiled_kinematics import CompiledTreeKinematics  # noqa: E402
+from impact_drake.compiled_kinematics import (  # noqa: E402
+    CompiledTreeKinematics, UnsupportedTreeError)
 from impact_drake.dual_arm.scenario import LoadDualArmScenario  # noqa: E402
 from impact_drake.dual_arm.scene import MakeDualArmControllerModel  # noqa: E402
 from impact_drake.paths import DIAGRAMS_DIR  # noqa: E402
@@ -144,33 +148,54 @@ def test_a_branched_tree_with_offset_frames_and_context_parameters_matches_drake
     assert_matches_drake(plant, context, points, seed=3)
 
 
-def _plant_with(add_joint):
+def _plant_with(add_joint, finalize=True):
     plant = MultibodyPlant(time_step=0.0)
     body = plant.AddRigidBody("box", SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.2, 0.3))
     add_joint(plant, body)
-    plant.Finalize()
+    if finalize:
+        plant.Finalize()
     return plant
+
+
+def _hinge(plant, body):
+    plant.AddJoint(RevoluteJoint("hinge", plant.world_frame(), body.body_frame(), [0.0, 0.0, 1.0]))
 
 
 def test_a_prismatic_joint_is_refused_by_name():
     plant = _plant_with(lambda plant, body: plant.AddJoint(PrismaticJoint(
         "slider", plant.world_frame(), body.body_frame(), [1.0, 0.0, 0.0])))
-    with pytest.raises(ValueError, match="joint 'slider' is a prismatic joint"):
+    with pytest.raises(UnsupportedTreeError, match="joint 'slider' is a prismatic joint"):
         CompiledTreeKinematics(plant, plant.CreateDefaultContext(), [])
 
 
 def test_a_floating_body_is_refused_by_its_joint_name():
     plant = _plant_with(lambda plant, body: None)
-    with pytest.raises(ValueError, match="joint 'box' is a quaternion_floating joint"):
+    with pytest.raises(UnsupportedTreeError, match="joint 'box' is a quaternion_floating joint"):
+        CompiledTreeKinematics(plant, plant.CreateDefaultContext(), [])
+
+
+def test_a_model_instance_without_gravity_is_refused_by_name():
+    plant = _plant_with(_hinge, finalize=False)
+    plant.mutable_gravity_field().set_enabled(plant.GetModelInstanceByName("DefaultModelInstance"),
+                                              False)
+    plant.Finalize()
+    with pytest.raises(UnsupportedTreeError, match="'DefaultModelInstance'"):
         CompiledTreeKinematics(plant, plant.CreateDefaultContext(), [])
 
 
 def test_a_point_on_the_world_and_a_state_of_the_wrong_size_are_refused():
-    plant = _plant_with(lambda plant, body: plant.AddJoint(RevoluteJoint(
-        "hinge", plant.world_frame(), body.body_frame(), [0.0, 0.0, 1.0])))
+    plant = _plant_with(_hinge)
     context = plant.CreateDefaultContext()
-    with pytest.raises(ValueError, match="point 'world': body 0 is the world body"):
+    with pytest.raises(UnsupportedTreeError, match="point 'world': body 0 is the world body"):
         CompiledTreeKinematics(plant, context, [(plant.world_frame(), [])])
     compiled = CompiledTreeKinematics(plant, context, [])
-    with pytest.raises(ValueError, match="nv entries"):
+    with pytest.raises(ValueError, match="nv entries") as refused:
         compiled.Calc(np.zeros(2), np.zeros(2))
+    assert not isinstance(refused.value, UnsupportedTreeError)  # a caller's bug, no fallback
+
+
+def test_a_plant_not_finalized_is_a_callers_bug_not_an_unsupported_tree():
+    plant = _plant_with(_hinge, finalize=False)
+    with pytest.raises(ValueError, match="finalized plant"):  # before any context is read
+        CompiledTreeKinematics(plant, None, [])
+    assert not issubclass(UnsupportedTreeError, ValueError)  # no except ValueError takes it

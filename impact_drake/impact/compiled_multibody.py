@@ -11,10 +11,14 @@ Wo), a force vector [n_Wo; f], a spatial inertia the 6 x 6 matrix at Wo.
 Poses are 3 x 4 matrices [R | p]; the bodies are numbered parents first.
 
 As in compiled.py the kernels have explicit signatures and are compiled (or
-loaded from numba's cache) when this module is first imported; outputs and
-workspace are preallocated by the caller. Importing this module without
-numba raises ImportError (impact_drake.impact.COMPILED_KERNELS_AVAILABLE).
+loaded from numba's cache) when this module is first imported; the tree's
+model, the workspace and the outputs are small records (TreeModel,
+TreeWorkspace, TreeOutputs) built once by the caller, their arrays
+preallocated. Importing this module without numba raises ImportError
+(impact_drake.impact.COMPILED_KERNELS_AVAILABLE).
 """
+
+import typing
 
 import numba
 import numpy as np
@@ -29,6 +33,56 @@ R3 = numba.types.Array(numba.float64, 3, "A", readonly=True)
 I2 = numba.types.Array(numba.int64, 2, "A", readonly=True)
 
 _Vector3 = numba.types.UniTuple(numba.float64, 3)
+
+
+# As compiled.py's records: NamedTuples built once by the caller
+# (compiled_kinematics.CompiledTreeKinematics) and passed as tuple(record),
+# which numba converts element by element to the declared types.
+class TreeModel(typing.NamedTuple):
+    """The tree and its points, fixed for a plant (bodies parents first)."""
+    parent: np.ndarray             # body k's parent (-1: world), nb
+    position_index: np.ndarray     # q index of body k's revolute joint (-1: weld)
+    velocity_index: np.ndarray     # v index of it (-1: weld)
+    X_PF: np.ndarray               # the joint frame F in the parent (a weld: the whole pose)
+    axis_F: np.ndarray             # the revolute joint's unit axis in F (nb x 3)
+    X_MB: np.ndarray               # the body in the joint's child frame M (a weld: identity)
+    mass: np.ndarray               # nb
+    com_B: np.ndarray              # nb x 3
+    inertia_com_B: np.ndarray      # about the centre of mass, in B (nb x 3 x 3)
+    reflected_inertia: np.ndarray  # added to M's diagonal (nv)
+    gravity: np.ndarray            # in world (3)
+    point_body: np.ndarray         # point i's frame F is on body point_body[i]
+    X_BF: np.ndarray               # at pose X_BF[i] in it (npts x 3 x 4)
+    crb_bodies: np.ndarray         # 1 when body k is in point i's CRB (npts x nb)
+
+
+class TreeWorkspace(typing.NamedTuple):
+    """Per body (nb rows): the poses of M and B, motion subspace, velocity,
+    velocity-product acceleration, force and spatial inertia, all at Wo."""
+    X_WM: np.ndarray               # nb x 3 x 4
+    X_WB: np.ndarray               # nb x 3 x 4
+    S: np.ndarray                  # nb x 6
+    V: np.ndarray                  # nb x 6
+    A: np.ndarray                  # nb x 6
+    f: np.ndarray                  # nb x 6
+    I: np.ndarray                  # nb x 6 x 6
+
+
+class TreeOutputs(typing.NamedTuple):
+    """What tree_quantities writes (compiled_kinematics.TreeKinematics)."""
+    M: np.ndarray                  # nv x nv
+    h: np.ndarray                  # nv
+    X_WF: np.ndarray               # npts x 3 x 4
+    J_V: np.ndarray                # npts x 6 x nv
+    bias_V: np.ndarray             # npts x 6
+    crb_mass: np.ndarray           # npts
+    crb_com: np.ndarray            # npts x 3
+    crb_inertia: np.ndarray        # npts x 3 x 3
+
+
+TREE_MODEL = numba.types.Tuple((I1, I1, I1, R3, R2, R3, R1, R2, R3, R1, R1, I1, R3, I2))
+TREE_WORKSPACE = numba.types.Tuple((F3, F3, F2, F2, F2, F2, F3))
+TREE_OUTPUTS = numba.types.Tuple((F2, F1, F3, F3, F2, F1, F2, F3))
 
 
 @numba.njit(_Vector3(numba.float64, numba.float64, numba.float64,
@@ -102,53 +156,17 @@ def _spatial_inertia_at_origin(X_WB, mass, com_B, inertia_com_B, I):
     I[3, 1], I[3, 2], I[4, 2] = m2, -m1, m0
 
 
-@numba.njit(numba.void(
-    R1, R1, I1, I1, I1, R3, R2, R3, R1, R2, R3, R1, R1, I1, R3, I2,
-    F3, F3, F2, F2, F2, F2, F3,
-    F2, F1, F3, F3, F2, F1, F2, F3), cache=True)
-def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, X_MB,
-                    mass, com_B, inertia_com_B, reflected_inertia, gravity,
-                    point_body, X_BF, crb_bodies,
-                    X_WM, X_WB, S, V, A, f, I,
-                    M, h, X_WF, J_V, bias_V, crb_mass, crb_com, crb_inertia):
-    """The tree's M, h = C(q, v) v - tau_g and, for each point frame F, its pose,
-    spatial Jacobian, bias acceleration and its composite rigid body's inertia.
-
-    The tree: body k's parent (-1: world) and joint, a revolute joint about
-    axis_F[k] (unit, in its frame F) with angle q[position_index[k]] and rate
-    v[velocity_index[k]], or a weld (both indices -1); X_PF[k] the joint frame
-    F in the parent (for a weld, the whole parent-to-body pose), X_MB[k] the
-    body in the joint's child frame M (the identity for a weld); mass, com_B,
-    inertia_com_B (about the centre of mass, in B) the body's inertia;
-    reflected_inertia (nv) added to M's diagonal; gravity (3) in world.
-    The points: F's body point_body[i] and pose X_BF[i] in it; crb_bodies[i, k]
-    is 1 when body k belongs to point i's composite rigid body, else 0.
-
-    Workspace (nb rows): X_WM, X_WB (nb x 3 x 4), S, V, A, f (nb x 6),
-    I (nb x 6 x 6). Writes, in world coordinates:
-      M (nv x nv): the mass matrix, composite-rigid-body algorithm (Table 6.2);
-      h (nv): C(q, v) v - tau_g, recursive Newton-Euler (Table 5.1) with vdot = 0
-        and the base accelerating at -gravity (no joint damping: Drake's
-        CalcBiasTerm has none);
-      X_WF (npts x 3 x 4): F's pose [R_WF | p_WF], forward kinematics;
-      J_V (npts x 6 x nv): rows [angular; translational] of F's spatial velocity
-        at Fo, V_WF = J_V v;
-      bias_V (npts x 6): [alpha; a_Fo] at vdot = 0, A_WF = J_V vdot + bias_V;
-      crb_mass, crb_com (npts x 3), crb_inertia (npts x 3 x 3, about the CRB's
-        centre of mass): the CRB's inertia, its bodies' spatial inertias summed.
-    One kernel of about 160 lines on purpose: its four passes share the
-    workspace, and one compiled call a tick (CompiledTreeKinematics.Calc) runs them.
-    """
-    nb, nv, npts = len(parent), M.shape[0], len(point_body)
-    if len(q) != nv or len(v) != nv:
-        raise ValueError("q and v must each have nv entries")
-    M[:, :] = 0.0
-    crb_mass[:] = 0.0
-    crb_com[:, :] = 0.0
-    crb_inertia[:, :, :] = 0.0
-    # Forward pass: poses, motion subspaces S, velocities V, velocity-product
-    # accelerations A (vdot = 0, no gravity), each body's own force f (Table 5.1).
-    for k in range(nb):
+@numba.njit(numba.void(R1, R1, TREE_MODEL, TREE_WORKSPACE), cache=True)
+def _forward_pass(q, v, tree, work):
+    """Recursive Newton-Euler's forward pass (Featherstone Table 5.1), parents
+    first: each body's poses X_WM, X_WB (forward kinematics), motion subspace
+    S, velocity V, velocity-product acceleration A (vdot = 0, no gravity),
+    spatial inertia I at Wo and its own force f = I (A - [0; g]) + V x* (I V),
+    the base accelerating at -gravity."""
+    (parent, position_index, velocity_index, X_PF, axis_F, X_MB, mass, com_B, inertia_com_B,
+     _, gravity, _, _, _) = tree
+    X_WM, X_WB, S, V, A, f, I = work
+    for k in range(len(parent)):
         p, d = parent[k], velocity_index[k]
         if p < 0:
             X_WM[k, :, :] = X_PF[k]
@@ -195,7 +213,19 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
             for c in range(3):
                 value += I[k, r, c] * A[k, c] + I[k, r, 3 + c] * (A[k, 3 + c] - gravity[c])
             f[k, r] = value
-        for i in range(npts):
+
+
+@numba.njit(numba.void(R1, I2, R3, F1, F2, F3), cache=True)
+def _composite_body_inertias(mass, crb_bodies, I, crb_mass, crb_com, crb_inertia):
+    """Each point's composite rigid body: its bodies' spatial inertias at Wo
+    (I, each body's own, as _forward_pass leaves them) summed (Featherstone
+    ch. 2), as crb_mass, crb_com and crb_inertia, the rotational inertia
+    shifted from Wo to the centre of mass."""
+    for i in range(len(crb_mass)):
+        crb_mass[i] = 0.0
+        crb_com[i, :] = 0.0
+        crb_inertia[i, :, :] = 0.0
+        for k in range(len(mass)):
             if crb_bodies[i, k]:
                 crb_mass[i] += mass[k]
                 crb_com[i, 0] += I[k, 2, 4]  # m c
@@ -204,9 +234,23 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
                 for r in range(3):
                     for c in range(3):
                         crb_inertia[i, r, c] += I[k, r, c]  # about Wo
-    # Backward pass: h = S^T f (Table 5.1) and M from the composite inertias
-    # (Table 6.2), children before parents.
-    for k in range(nb - 1, -1, -1):
+        m = crb_mass[i]
+        for r in range(3):
+            crb_com[i, r] /= m
+        c_squared = crb_com[i, 0] ** 2 + crb_com[i, 1] ** 2 + crb_com[i, 2] ** 2
+        for r in range(3):
+            for c in range(3):
+                crb_inertia[i, r, c] -= m * ((c_squared if r == c else 0.0)
+                                             - crb_com[i, r] * crb_com[i, c])
+
+
+@numba.njit(numba.void(I1, I1, R2, F2, F1), cache=True)
+def _bias_forces(parent, velocity_index, S, f, h):
+    """Recursive Newton-Euler's backward pass (Featherstone Table 5.1),
+    children first: h = S^T f, each body's force then summed into its
+    parent's; with _forward_pass's f (vdot = 0, the base at -gravity),
+    h = C(q, v) v - tau_g (no joint damping: Drake's CalcBiasTerm has none)."""
+    for k in range(len(parent) - 1, -1, -1):
         p, d = parent[k], velocity_index[k]
         if d >= 0:
             value = 0.0
@@ -216,19 +260,30 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
         if p >= 0:
             for r in range(6):
                 f[p, r] += f[k, r]
+
+
+@numba.njit(numba.void(I1, I1, R1, R2, F2, F3, F2), cache=True)
+def _mass_matrix(parent, velocity_index, reflected_inertia, S, F, I, M):
+    """The composite-rigid-body algorithm (Featherstone Table 6.2), children
+    first: I[k] becomes body k's composite inertia, F[k] = I^c S (F a free
+    nb x 6 workspace), M[d, d_j] = S_j^T F[k] for each ancestor joint j, and
+    reflected_inertia on M's diagonal."""
+    M[:, :] = 0.0
+    for k in range(len(parent) - 1, -1, -1):
+        p, d = parent[k], velocity_index[k]
         if d >= 0:
-            for r in range(6):  # f[k] is free: F = I^c S
+            for r in range(6):
                 value = 0.0
                 for c in range(6):
                     value += I[k, r, c] * S[k, c]
-                f[k, r] = value
+                F[k, r] = value
             j = k
             while j >= 0:
                 dj = velocity_index[j]
                 if dj >= 0:
                     value = 0.0
                     for r in range(6):
-                        value += S[j, r] * f[k, r]
+                        value += S[j, r] * F[k, r]
                     M[d, dj] = M[dj, d] = value
                 j = parent[j]
             M[d, d] += reflected_inertia[d]
@@ -236,9 +291,17 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
             for r in range(6):
                 for c in range(6):
                     I[p, r, c] += I[k, r, c]
-    # The points: F's pose, Jacobian columns [s; s x (p_WF - p_joint)] and bias
-    # [alpha; a_Wo + alpha x p_WF + w x v_WF] (Fo's classical acceleration, ch. 2).
-    for i in range(npts):
+
+
+@numba.njit(numba.void(TREE_MODEL, TREE_WORKSPACE, F3, F3, F2), cache=True)
+def _point_kinematics(tree, work, X_WF, J_V, bias_V):
+    """Each point frame F: its pose X_WF (forward kinematics), its spatial
+    Jacobian J_V, columns [s; s x (p_WF - p_joint)] of its body's ancestor
+    joints, and its bias acceleration bias_V = [alpha; a_Wo + alpha x p_WF +
+    w x v_WF] at vdot = 0 (Fo's classical acceleration, Featherstone ch. 2)."""
+    parent, _, velocity_index, _, _, _, _, _, _, _, _, point_body, X_BF, _ = tree
+    _, X_WB, S, V, A, _, _ = work
+    for i in range(len(point_body)):
         b = point_body[i]
         _compose(X_WB[b], X_BF[i], X_WF[i])
         x, y, z = X_WF[i, 0, 3], X_WF[i, 1, 3], X_WF[i, 2, 3]
@@ -259,12 +322,33 @@ def tree_quantities(q, v, parent, position_index, velocity_index, X_PF, axis_F, 
         for r in range(3):
             bias_V[i, r] = A[b, r]
             bias_V[i, 3 + r] = A[b, 3 + r] + tangential[r] + centripetal[r]
-        # The CRB: centre of mass, then its inertia shifted from Wo to it.
-        m = crb_mass[i]
-        for r in range(3):
-            crb_com[i, r] /= m
-        c_squared = crb_com[i, 0] ** 2 + crb_com[i, 1] ** 2 + crb_com[i, 2] ** 2
-        for r in range(3):
-            for c in range(3):
-                crb_inertia[i, r, c] -= m * ((c_squared if r == c else 0.0)
-                                             - crb_com[i, r] * crb_com[i, c])
+
+
+@numba.njit(numba.void(R1, R1, TREE_MODEL, TREE_WORKSPACE, TREE_OUTPUTS), cache=True)
+def tree_quantities(q, v, tree, work, out):
+    """The tree's M, h = C(q, v) v - tau_g and, for each point frame F, its pose,
+    spatial Jacobian, bias acceleration and its composite rigid body's inertia,
+    in world coordinates; `tree` a TreeModel, `work` a TreeWorkspace, `out` the
+    TreeOutputs it writes, each as a tuple. The stages, in this order (each
+    reads what the ones before leave in `work`):
+      _forward_pass: poses, velocities, accelerations, inertias, forces;
+      _composite_body_inertias: crb_mass, crb_com, crb_inertia (npts), before
+        the mass matrix sums the bodies' inertias into composites;
+      _bias_forces: h (nv), recursive Newton-Euler (Table 5.1);
+      _mass_matrix: M (nv x nv), composite rigid bodies (Table 6.2), with
+        f as its workspace;
+      _point_kinematics: X_WF (npts x 3 x 4), J_V (npts x 6 x nv, rows
+        [angular; translational], V_WF = J_V v), bias_V (npts x 6,
+        A_WF = J_V vdot + bias_V).
+    One compiled call a tick (CompiledTreeKinematics.Calc) runs them all.
+    """
+    parent, _, velocity_index, _, _, _, mass, _, _, reflected_inertia, _, _, _, crb_bodies = tree
+    _, _, S, _, _, f, I = work
+    M, h, X_WF, J_V, bias_V, crb_mass, crb_com, crb_inertia = out
+    if len(q) != M.shape[0] or len(v) != M.shape[0]:
+        raise ValueError("q and v must each have nv entries")
+    _forward_pass(q, v, tree, work)
+    _composite_body_inertias(mass, crb_bodies, I, crb_mass, crb_com, crb_inertia)
+    _bias_forces(parent, velocity_index, S, f, h)
+    _mass_matrix(parent, velocity_index, reflected_inertia, S, f, I, M)
+    _point_kinematics(tree, work, X_WF, J_V, bias_V)
