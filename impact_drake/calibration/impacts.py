@@ -113,23 +113,30 @@ def RunApproach(scenario: Scenario, speed: float) -> tuple[CalibrationImpact, ob
 
 def RunCalibrationImpact(base: Scenario, speed: float) -> CalibrationImpact:
     """One calibration impact of `base` at the approach speed `speed`;
-    CalibrationRunError when it broke a bound (calibrating is then no longer
-    safe: the calibration stops there)."""
+    CalibrationRunError when it broke a bound (RequireSafe)."""
     impact, _ = RunApproach(CalibrationLoopScenario(base, speed), speed)
+    return RequireSafe(impact)
+
+
+def RequireSafe(impact: CalibrationImpact, who: str = "") -> CalibrationImpact:
+    """`impact`, or CalibrationRunError when it broke a bound (calibrating is
+    then no longer safe: the calibration stops there); `who` names the
+    palm."""
     if not impact.verdict["safe"]:
         worst = impact.verdict["tightest"]
         raise CalibrationRunError(
-            f"the calibration impact at {speed:.4g} m/s (met at {impact.contact_speed:.4g} "
-            f"m/s) broke {len(impact.verdict['broken'])} bound(s), worst joint "
-            f"{worst['joint']} {worst['quantity']} at {worst['ratio']:.2f}x: calibration "
-            "stopped, nothing written")
+            f"the calibration impact{who} at {impact.commanded_speed:.4g} m/s (met at "
+            f"{impact.contact_speed:.4g} m/s) broke {len(impact.verdict['broken'])} bound(s), "
+            f"worst joint {worst['joint']} {worst['quantity']} at {worst['ratio']:.2f}x: "
+            "calibration stopped, nothing written")
     return impact
 
 
-def speed_warnings(impacts: list) -> list:
-    """A warning per calibration impact that met the wall more than
-    SPEED_TOLERANCE above its calibration speed (the loop did not hold it)."""
-    return [f"calibration impact {i + 1} met the wall at {impact.contact_speed:.4g} m/s, "
+def speed_warnings(impacts: list, met: str = "the wall", label: str = "") -> list:
+    """A warning per calibration impact that met `met` more than
+    SPEED_TOLERANCE above its calibration speed (the loop did not hold it),
+    each prefixed by `label`."""
+    return [f"{label}calibration impact {i + 1} met {met} at {impact.contact_speed:.4g} m/s, "
             f"{impact.contact_speed / impact.commanded_speed - 1:.0%} above its calibration "
             f"speed {impact.commanded_speed:.4g} m/s: the loop did not hold it"
             for i, impact in enumerate(impacts)

@@ -29,7 +29,7 @@ from impact_drake.calibration.study import CalibratedSetOf, FindCalibrationPostu
 from impact_drake.feasible_speed.safe_speed import FindSimulatedSafeSpeeds
 from impact_drake.form_limits import CalcPostureLimits
 from impact_drake.impact.calibrated_impulses import MIN_IMPACTS
-from impact_drake.single_arm.calibration_check import FALLBACK_FORM
+from impact_drake.calibration_mismatch import FALLBACK_FORM
 
 def _hit_json(impact, form: str, limit: float | None, calibration: dict | None) -> dict:
     tightest = impact.verdict["tightest"]

@@ -93,13 +93,19 @@ def CalibrationOverlay(scenario_path: str, overrides, scenario, config) -> str:
                   "calibrated_set": dataclasses.asdict(config)}
     if scenario.controller.robust is not None:  # the deprecated spelling would contradict
         controller["robust"] = None
-    overlay = {"base": scenario_path}
-    _merge(overlay, overrides_mapping(overrides))
-    _merge(overlay, {"controller": controller})
-    text = ("# The calibrated form of the impact-aware QP, written by `impact-drake calibrate`"
-            " (docs/calibration.md).\n" + yaml.safe_dump(overlay, sort_keys=False))
+    text = overlay_text(scenario_path, overrides, {"controller": controller})
     LoadScenario(data=text)
     return text
+
+
+def overlay_text(scenario_path: str, overrides, form_block: dict) -> str:
+    """The text of a calibration.yaml: `base:` the scenario (absolute), the
+    --set overrides, then `form_block` (the calibrated form's keys)."""
+    overlay = {"base": scenario_path}
+    _merge(overlay, overrides_mapping(overrides))
+    _merge(overlay, form_block)
+    return ("# The calibrated form of the impact-aware QP, written by `impact-drake calibrate`"
+            " (docs/calibration.md).\n" + yaml.safe_dump(overlay, sort_keys=False))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,13 +137,34 @@ def CalibratedSetOf(runs: list, normal: np.ndarray, scenario, q_contact: np.ndar
     impulses = np.array([run.impulse_W for run in runs])
     speeds = np.array([run.contact_speed for run in runs])
     calibrated, fits = fit.FitCalibratedSet(impulses, speeds, normal)
+    # A dual-arm scenario has no wall: its sets keep CalibratedSetConfig's default.
+    wall = {"wall": scenario.wall} if hasattr(scenario, "wall") else {}
     return CalibratedSetConfig(
         normal_W=calibrated.normal.tolist(), tangent_W=calibrated.tangent.tolist(),
         offset_impulse=calibrated.offset.tolist(),
         impulse_per_speed=calibrated.per_speed.tolist(), max_speed=calibrated.max_speed,
-        q_contact=list(map(float, q_contact)), wall=scenario.wall,
+        q_contact=list(map(float, q_contact)), **wall,
         plant_drive_model=scenario.plant_drive_model, loop_form=loop_form,
         speeds=speeds.tolist(), impulses_W=impulses.tolist()), fits
+
+
+def SetReport(runs: list, normal: np.ndarray, config, fits) -> dict:
+    """calibration.json's keys of one fitted set: its impacts (each with its
+    restitution estimate), the bounds they broke, the fit and the set."""
+    calibrated = ResolveCalibratedSet(config)
+    restitution = fit.restitution_estimates(
+        np.array(config.impulses_W), np.array([run.compression_impulse_W for run in runs]),
+        normal)
+    return {
+        "impacts": [_impact_json(run, normal, c) for run, c in zip(runs, restitution)],
+        "bounds_broken": sum(len(run.verdict["broken"]) for run in runs),
+        "fit": {name: dataclasses.asdict(f) for name, f in zip(fit.AXES, fits)},
+        "set": {"axes": dict(zip(fit.AXES, calibrated.axes.tolist())),
+                "offset_impulse": calibrated.offset.tolist(),
+                "impulse_per_speed": calibrated.per_speed.tolist(),
+                "max_speed": calibrated.max_speed},
+        "restitution": {"min": float(restitution.min()), "max": float(restitution.max())},
+    }
 
 
 def RunCalibration(scenario_path: str, overrides: tuple, scenario, scene, impacts: int,
@@ -154,38 +181,36 @@ def RunCalibration(scenario_path: str, overrides: tuple, scenario, scene, impact
             print(f"calibration impact {i + 1}/{impacts} at {speed:.4f} m/s", file=sys.stderr)
         runs.append(RunCalibrationImpact(scenario, speed))
     config, fits = CalibratedSetOf(runs, n, scenario, q_contact, CALIBRATION_LOOP_FORM)
-    calibrated = ResolveCalibratedSet(config)
-    impulses = np.array(config.impulses_W)
-    restitution = fit.restitution_estimates(
-        impulses, np.array([run.compression_impulse_W for run in runs]), n)
     overlay = CalibrationOverlay(scenario_path, overrides, scenario, config)
     calibrated_limits = CalcPostureLimits(LoadScenario(data=overlay), scene, q_contact)
-    broken = sum(len(run.verdict["broken"]) for run in runs)
-    warnings = speed_warnings(runs)
     report = {
         "scenario": scenario_path, "overrides": list(overrides), "rules": RULES,
         "posture": {"q": q_contact.tolist(), "contact_point_W": target.point_W.tolist(),
                     "normal_W": n.tolist()},
         "plant_drive_model": scenario.plant_drive_model, "wall": dataclasses.asdict(scenario.wall),
         "ceiling": {"speed": ceiling, "limits": {f: limits[f] for f in CEILING_FORMS}},
-        "impacts": [_impact_json(run, n, c) for run, c in zip(runs, restitution)],
-        "bounds_broken": broken,
-        "fit": {name: dataclasses.asdict(f) for name, f in zip(fit.AXES, fits)},
-        "set": {"axes": dict(zip(fit.AXES, calibrated.axes.tolist())),
-                "offset_impulse": calibrated.offset.tolist(),
-                "impulse_per_speed": calibrated.per_speed.tolist(),
-                "max_speed": calibrated.max_speed},
-        "restitution": {"min": float(restitution.min()), "max": float(restitution.max())},
+        **SetReport(runs, n, config, fits),
         "model_limits": {**{f: limits[f] for f in CEILING_FORMS},
                          "calibrated": calibrated_limits["limits"]["calibrated"]},
-        "warnings": warnings,
+        "warnings": speed_warnings(runs),
     }
     return Calibration(report=report, overlay=overlay)
 
 
 def calibration_table(report: dict) -> str:
-    """The console's summary of a calibration (Markdown)."""
-    lines = [f"# Calibration: {Path(report['scenario']).name}", "",
+    """The console's summary of a calibration (Markdown): one table, or one
+    per arm of a dual-arm calibration (its `arms`)."""
+    title = f"# Calibration: {Path(report['scenario']).name}"
+    if "arms" not in report:
+        return set_table(title, report)
+    return "\n".join(set_table(f"{title}, {name} arm", arm)
+                     for name, arm in report["arms"].items())
+
+
+def set_table(title: str, report: dict) -> str:
+    """calibration_table's table of one set's `report` (SetReport's keys and
+    model_limits) under `title`."""
+    lines = [title, "",
              "| impact | commanded, m/s | contact, m/s | n . iota, N s | per speed, kg | "
              "c_r | verdict |", "|---|---|---|---|---|---|---|"]
     for i, impact in enumerate(report["impacts"]):

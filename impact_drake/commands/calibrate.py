@@ -7,6 +7,10 @@ from pathlib import Path
 
 from impact_drake.commands.common import (
     UsageError, add_set_argument, LoadCommandScenario, scenario_outputs)
+from impact_drake.dual_arm.kind import DUAL_ARM
+from impact_drake.dual_arm.scenario import IsDualArmScenarioFile
+from impact_drake.scenario import ImpactAwareQpConfig
+from impact_drake.scene import MakeScene
 from impact_drake.output import OutputPath
 from impact_drake.impact.calibrated_impulses import MIN_IMPACTS
 from impact_drake.scenario.calibrated_set import MAX_RECORDED_IMPACTS
@@ -54,25 +58,24 @@ def add_parser(sub):
 
 def run(args):
     # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
-    from impact_drake.scenario import ImpactAwareQpConfig
-    from impact_drake.scene import MakeScene
+    from impact_drake.calibration import dual_arm as dual_arm_study, study
 
-    scenario = LoadCommandScenario(
-        args, lacks="no single impact posture; calibrate each arm's scenario on its own")
-    config = scenario.controller
-    if not (isinstance(config, ImpactAwareQpConfig) and config.impact_aware):
+    dual_arm = IsDualArmScenarioFile(args.scenario)
+    scenario = LoadCommandScenario(args, DUAL_ARM if dual_arm else None,
+                                   lacks="no single impact posture to calibrate")
+    config = scenario.dual_arm if dual_arm else scenario.controller
+    if not (dual_arm or isinstance(config, ImpactAwareQpConfig)) or not config.impact_aware:
         raise UsageError(f"scenario '{args.scenario}': the calibrated form needs the "
-                         "impact-aware QP (controller: !ImpactAwareQpConfig with "
-                         "impact_aware: true)")
-    online = config.calibration == "online"
+                         "impact-aware QP (" + ("dual_arm.impact_aware: true" if dual_arm else
+                                                "controller: !ImpactAwareQpConfig with "
+                                                "impact_aware: true") + ")")
+    online = not dual_arm and config.calibration == "online"
     impacts = (DEFAULT_HITS if online else DEFAULT_IMPACTS) if args.impacts is None \
         else args.impacts
     if not MIN_IMPACTS <= impacts <= MAX_RECORDED_IMPACTS:
         raise UsageError(f"--impacts must be in [{MIN_IMPACTS}, {MAX_RECORDED_IMPACTS}] (the "
                          f"fit's line and its spread need {MIN_IMPACTS}), got {impacts}")
-    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
-    from impact_drake.calibration.study import overrides_mapping
-    overrides_mapping(args.overrides)  # each one recordable in calibration.yaml
+    study.overrides_mapping(args.overrides)  # each one recordable in calibration.yaml
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
     paths = {name: outputs.File("--out", out / name) for name in (
@@ -80,10 +83,19 @@ def run(args):
         else ("calibration.yaml", "calibration.json"))}
     if online:
         paths["plots"] = outputs.Directory("--out", out)
-    path = str(Path(args.scenario).resolve())
+    path, overrides = str(Path(args.scenario).resolve()), tuple(args.overrides)
     with outputs.Writing() as staged:
-        report, table = (_Learn if online else _Calibrate)(
-            staged, paths, path, args, scenario, MakeScene(scenario), impacts)
+        if online:
+            report, table = _Learn(staged, paths, path, overrides, scenario,
+                                   MakeScene(scenario), impacts)
+        else:
+            calibration = (
+                dual_arm_study.RunDualArmCalibration(path, overrides, scenario, impacts)
+                if dual_arm else
+                study.RunCalibration(path, overrides, scenario, MakeScene(scenario), impacts))
+            staged.WriteText(paths["calibration.yaml"], calibration.overlay)
+            staged.WriteJson(paths["calibration.json"], calibration.report)
+            report, table = calibration.report, study.calibration_table(calibration.report)
     for warning in report.get("warnings", ()):
         print(f"warning: {warning}", file=sys.stderr)
     if args.json:
@@ -96,27 +108,16 @@ def run(args):
     return 0
 
 
-def _Calibrate(staged, paths, path, args, scenario, scene, impacts) -> tuple:
-    """Runs the calibration and stages its files; returns (its report, its
-    table)."""
-    # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
-    from impact_drake.calibration.study import RunCalibration, calibration_table
-    calibration = RunCalibration(path, tuple(args.overrides), scenario, scene, impacts)
-    staged.WriteText(paths["calibration.yaml"], calibration.overlay)
-    staged.WriteJson(paths["calibration.json"], calibration.report)
-    return calibration.report, calibration_table(calibration.report)
-
-
-def _Learn(staged, paths, path, args, scenario, scene, hits) -> tuple:
+def _Learn(staged, paths, path, overrides, scenario, scene, hits) -> tuple:
     """Runs the online learning and stages its files; returns (its report,
     its table)."""
     # deferred: the command's modules (0.1-0.7 s) wait for run(); the parser imports all
     from impact_drake.calibration.learning import RunOnlineLearning, learning_table
     from impact_drake.calibration.plots import PlotLearning
     from impact_drake.calibration.study import CalibrationOverlay
-    learning, config = RunOnlineLearning(path, tuple(args.overrides), scenario, scene, hits)
+    learning, config = RunOnlineLearning(path, overrides, scenario, scene, hits)
     staged.WriteText(paths["calibration.yaml"],
-                     CalibrationOverlay(path, tuple(args.overrides), scenario, config))
+                     CalibrationOverlay(path, overrides, scenario, config))
     staged.WriteJson(paths["learning.json"], learning)
     with staged.Directory(paths["plots"]) as staging:
         PlotLearning(learning, staging / "learning.png")

@@ -6,8 +6,9 @@ program holds both arms (14 joints), so that a synchronisation task can couple
 them. The math is the same: the impulse polyhedron's vertices
 (impact.polyhedron.vertex_coefficients), the robust vertex form of eqs. 29-30
 (impact.aware_constraints.robust_form_rows) for each arm independently, as the
-paper formulates them (Sec. 6.2.2), the normal-velocity slack and the joint
-limits of aware_constraints.
+paper formulates them (Sec. 6.2.2), or the predicted or calibrated form's set
+(control/aware_forms.py, one form object per arm: each arm its own calibrated
+set), the normal-velocity slack and the joint limits of aware_constraints.
 
 x = [q_ddot (14); sigma_left / dt; sigma_right / dt].
 
@@ -62,8 +63,11 @@ class DualArmImpactAwareQp:
         self._plant, self._arms = plant, controller_model.arms
         self._context = plant.CreateDefaultContext()
         self._config, self._grasp, self._parameters = config, grasp, parameters
-        #: The aware form (control/aware_forms.py): robust or predicted.
-        self.form = ResolveAwareForm(config.form)
+        #: Per arm, the aware form (control/aware_forms.py): robust, predicted
+        #: or calibrated on the arm's set in config.calibrated_sets.
+        self.forms = [ResolveAwareForm(
+            config.form, getattr(config.calibrated_sets, arm.name, None),
+            config.max_approach_speed) for arm in self._arms]
         self.n = plant.num_velocities()
         self.dt = float(config.control_period)
         q0_arm = np.asarray(initial_q, float).reshape(7)
@@ -118,6 +122,7 @@ class DualArmImpactAwareQp:
         self.rest_torque = -plant.CalcGravityGeneralizedForces(self._context)
         self._approach_targets = [-config.reference_velocity * normal for normal in self._normals]
         self._posture_gains = {}
+        self._J_Delta = [None for _ in self._arms]  # each arm's last numpy aware block's maps
         self._build_program()
         self._kernels = self._load_kernels(compiled)
 
@@ -174,8 +179,9 @@ class DualArmImpactAwareQp:
         self._Q, self._b = np.zeros((self.num_x, self.num_x)), np.zeros(self.num_x)
         self._J_n = [np.zeros(n) for _ in self._arms]
         self._g = [np.zeros(len(arm.velocity_indices)) for arm in self._arms]
-        self._compiled_block = (self.form.robust_kernel
-                                and self._parameters.inverse_inertia == "crb")
+        self._compiled_block = (all(form.robust_kernel for form in self.forms)
+                                and self._parameters.inverse_inertia == "crb"
+                                and self._config.max_approach_speed is None)  # no cap there
         self._blocks = [rows.LinearRows(np.zeros((self._rows_per_arm, 7)),
                                         np.zeros(self._rows_per_arm),
                                         np.zeros(self._rows_per_arm),
@@ -234,8 +240,8 @@ class DualArmImpactAwareQp:
                     self._kernels.vertex_extremes_pair(plan.E, v_next[idx], speed, velocity,
                                                        torque)
                 else:
-                    velocity, torque = self.form.extremes(plan.E[:7], plan.E[7:], None,
-                                                          v_next[idx], speed)
+                    velocity, torque = self.forms[i].extremes(
+                        plan.E[:7], plan.E[7:], self._J_Delta[i], v_next[idx], speed)
             states.append(ArmTickState(plan.aware, bool(grasp.detected[i]), v_n,
                                        plan.distance, float(dt * x[n + i]),
                                        torque, velocity))
@@ -373,9 +379,9 @@ class DualArmImpactAwareQp:
             if status == self._kernels.OK:
                 plan.E, plan.compiled = self._compiled_E[i], True
                 return self._blocks[i]
-        block, plan.E = dual_arm_rows.aware_rows(
+        block, plan.E, self._J_Delta[i] = dual_arm_rows.aware_rows(
             point, self._normals[i], self._K[i], idx, v, plan.c0, plan.g, self._parameters,
-            self.form, self._maps_lower[i], self._maps_upper[i], self.dt)
+            self.forms[i], self._maps_lower[i], self._maps_upper[i], self.dt)
         return block
 
     def _solve(self, warm_start):

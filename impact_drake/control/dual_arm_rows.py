@@ -95,9 +95,11 @@ def arm_cost(point, palm, R_WP0, normal, face_point, idx, target, v, gains, weig
 def aware_rows(point, normal, K, idx, v, c0, g, parameters, form, maps_lower, maps_upper,
                dt):
     """Eqs. 29-30 at every impulse of `form`'s set (aware_forms.py: one arm's
-    polyhedron's vertices, robust, or its predicted set, predicted), in that
-    arm's 7 joint accelerations `idx`; returns (the LinearRows,
-    E = [J_dq; J^T a / dt] C)."""
+    polyhedron's vertices, robust, its predicted set, predicted, or its
+    calibrated set's vertices, the bounds moved by the offset box and the
+    approach held to max_speed, calibrated), in that arm's 7 joint
+    accelerations `idx`; returns (the LinearRows, E = [J_dq; J^T a / dt] C,
+    J_Delta = [J_dq; J^T a / dt])."""
     J = point.J[:, idx]
     W = (rigid_body_inverse_inertia_unchecked(point.mass, point.inertia_com_W,
                                               point.com_to_contact_W)
@@ -106,8 +108,9 @@ def aware_rows(point, normal, K, idx, v, c0, g, parameters, form, maps_lower, ma
     J_Delta = np.vstack([task_space_jump_map(J, W), J.T * parameters.peak_force_per_impulse])
     E = J_Delta @ C
     d = np.concatenate([v[idx], np.zeros(7)])
-    block = rows.robust_form_rows(d, E, c0, g, maps_lower, maps_upper, dt)
-    return block, E
+    lower, upper = form.bounds(J_Delta, maps_lower, maps_upper)
+    block = rows.robust_form_rows(d, E, c0, g, lower, upper, dt, max_speed=form.max_speed)
+    return block, E, J_Delta
 
 
 def synchronization_cost(J_n_left, J_n_right, error, rate, bias, kp, kd, weight, Q, b):

@@ -17,13 +17,24 @@ from impact_drake.impact.polyhedron_parameters import (
 from impact_drake.paths import PACKAGE_NAME
 from impact_drake.scenario import SOLVERS
 from impact_drake.scenario import (
-    MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD, MIN_PUBLISH_PERIOD, ImpactBoundsConfig,
+    CalibratedSetConfig, ResolveCalibratedSet, MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD, MIN_PUBLISH_PERIOD, ImpactBoundsConfig,
     LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles, ValidateDuration,
     ValidatePlantConfig, check_impact_duration, check_period, compose_yaml,
     describe_value, read_yaml_text, require_exact_keys)
 
 #: The arms, in the controller model's joint order.
 ARMS = ("left", "right")
+#: The dual-arm QP's forms of eqs. 29-30 (control/aware_forms.py).
+DUAL_ARM_FORMS = ("robust", "predicted", "calibrated")
+
+
+@dataclasses.dataclass
+class DualArmCalibratedSets:
+    """The calibrated form's set of each arm (`impact-drake calibrate` on a
+    dual-arm scenario writes them): each arm's palm impulse, as the single
+    arm's controller.calibrated_set."""
+    left: typing.Optional[CalibratedSetConfig] = None
+    right: typing.Optional[CalibratedSetConfig] = None
 
 
 @dataclasses.dataclass
@@ -37,7 +48,14 @@ class DualArmQpConfig(ImpactBoundsConfig):
     impact_aware: false drops the aware constraints (eqs. 29-30): the
       impact-unaware QP, for comparison;
     aware_distance: the aware constraints of an arm switch on when its palm is
-      this close to the expected box face (m).
+      this close to the expected box face (m);
+    form: robust (every vertex of each arm's polyhedron), predicted (every
+      impulse of each arm's predicted set, impact/predicted_impulses.py) or
+      calibrated (every impulse of each arm's set in `calibrated_sets`,
+      impact/calibrated_impulses.py, its approach held to the set's max_speed);
+    max_approach_speed: each arm's approach speed at the impact held to at most
+      this (m/s; None: no cap), as the single arm's controller.max_approach_speed
+      (the calibration grabs run so, calibration/dual_arm.py).
     """
     impact_aware: bool = True
     reference_velocity: float = 0.25
@@ -51,9 +69,9 @@ class DualArmQpConfig(ImpactBoundsConfig):
     friction: float = 0.79
     acceleration_limit: float = 15.0
     aware_distance: float = 0.05
-    # robust (every vertex of each arm's polyhedron) or predicted (every
-    # impulse of each arm's predicted set, impact/predicted_impulses.py).
     form: str = "robust"
+    calibrated_sets: typing.Optional[DualArmCalibratedSets] = None
+    max_approach_speed: typing.Optional[float] = None
     solver: str = "daqp"
     control_period: float = 0.001
 
@@ -186,8 +204,10 @@ def ValidateDualArmScenario(scenario: DualArmScenario, where: str = "scenario") 
         ("dual_arm.control_period", c.control_period, c.control_period > 0, "> 0"),
         ("dual_arm.acceleration_limit", c.acceleration_limit, c.acceleration_limit > 0, "> 0"),
         ("dual_arm.solver", c.solver, c.solver in SOLVERS, f"one of {list(SOLVERS)}"),
-        ("dual_arm.form", c.form, c.form in ("robust", "predicted"),
-         "robust or predicted (the lambda form has no dual-arm program)"),
+        ("dual_arm.form", c.form, c.form in DUAL_ARM_FORMS,
+         "robust, predicted or calibrated (the lambda form has no dual-arm program)"),
+        ("dual_arm.max_approach_speed", c.max_approach_speed,
+         c.max_approach_speed is None or c.max_approach_speed > 0, "> 0 or null"),
         ("grasp.squeeze_force", g.squeeze_force, g.squeeze_force > 0, "> 0"),
         ("grasp.admittance_gain", g.admittance_gain, g.admittance_gain > 0, "> 0"),
         ("grasp.lift_speed", g.lift_speed, g.lift_speed > 0, "> 0"),
@@ -219,10 +239,29 @@ def ValidateDualArmScenario(scenario: DualArmScenario, where: str = "scenario") 
                                 f"got {describe_value(value)}")
     ResolveDualArmPolyhedronParameters(scenario)
     try:
+        ArmCalibratedSets(c)
         check_impact_duration("'dual_arm.impact_duration'", c.impact_duration,
                               c.control_period)
     except ScenarioError as error:
         raise ScenarioError(f"{where}: {error}") from None
+
+
+def ArmCalibratedSets(config: DualArmQpConfig) -> dict:
+    """{arm: its CalibratedSetConfig} of the calibrated form, {} for another
+    form; ScenarioError naming the key of a missing or bad set, or of sets
+    given to another form."""
+    sets = config.calibrated_sets
+    if config.form != "calibrated":
+        if sets is not None:
+            raise ScenarioError(f"'dual_arm.calibrated_sets' needs 'dual_arm.form' calibrated, "
+                                f"got {config.form}")
+        return {}
+    if sets is None:
+        ResolveCalibratedSet(None, "dual_arm.calibrated_sets", "dual_arm.form")
+    for arm in ARMS:
+        ResolveCalibratedSet(getattr(sets, arm), f"dual_arm.calibrated_sets.{arm}",
+                             "dual_arm.form")
+    return {arm: getattr(sets, arm) for arm in ARMS}
 
 
 def ResolveDualArmPolyhedronParameters(scenario: DualArmScenario) -> PolyhedronParameters:

@@ -6,6 +6,10 @@ import typing
 import numpy as np
 
 from impact_drake.analysis import first_impact_interval, impact_transient, impact_window_impulse
+from impact_drake.calibration_mismatch import (
+    CalibrationBlock, block_warnings, drive_and_posture_differences)
+from impact_drake.dual_arm.scenario import ArmCalibratedSets
+from impact_drake.scenario import ResolveCalibratedSet
 from impact_drake.verdict import (
     JudgeBounds, JudgePolyhedron, SafetyVerdict, broken_bound_warnings)
 from impact_drake.impact.errors import ImpactValueError
@@ -131,6 +135,9 @@ class ContactSummary:
     verdict: typing.Optional[dict] = None
     polyhedron_verdict: typing.Optional[dict] = None
     peak_contact_force: typing.Optional[float] = None
+    # The calibrated form's check of this palm's impulse against its arm's
+    # set (calibration_mismatch.CalibrationBlock); None for another form.
+    calibration: typing.Optional[dict] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -222,6 +229,13 @@ def ContactRecord(result, i) -> ContactSummary:
     torque = J.T @ impulse * parameters.peak_force_per_impulse
     post_velocity = np.abs(v_arm[:, post]).max(axis=1)
     verdict = JudgeBounds(torque, record["impulsive_torque_bounds"], post_velocity, limits)
+    calibrated_set = ArmCalibratedSets(result.scenario.dual_arm).get(model.name)
+    if calibrated_set is not None:
+        q_arm = result.arm_state(i)[0][:, k0]
+        record["calibration"] = CalibrationBlock(
+            calibrated_set, impulse, float(-normal @ v_minus),
+            drive_and_posture_differences(calibrated_set, result.built.scene.drive_model,
+                                          q_arm))[0]
     record.update({
         "verdict": verdict.to_json(),
         "polyhedron_verdict": None if polyhedron_verdict is None
@@ -259,21 +273,25 @@ def ContactRecord(result, i) -> ContactSummary:
         "max_abs_post_impact_joint_velocity": post_velocity.tolist(),
         "feasible_speed": ArmFeasibleSpeedLimits(
             model, controller_state(result, k0)[0], kinematics, normal, parameters,
-            result.scenario.dual_arm.impulsive_torque_bounds).to_json(),
+            result.scenario.dual_arm.impulsive_torque_bounds,
+            None if calibrated_set is None else ResolveCalibratedSet(calibrated_set)).to_json(),
     })
     return ContactSummary(**record)
 
 
-def ArmFeasibleSpeedLimits(model, q, kinematics, normal, parameters, torque_bounds):
+def ArmFeasibleSpeedLimits(model, q, kinematics, normal, parameters, torque_bounds,
+                           calibrated=None):
     """One arm's model limits (form_limits.py) at its pre-impact posture,
-    the palm frame's Jacobian giving the approach's joint velocity."""
+    the palm frame's Jacobian giving the approach's joint velocity; the
+    calibrated form's too on its CalibratedSet `calibrated`."""
     context = model.plant.CreateDefaultContext()
     model.plant.SetPositions(context, q)
     _, J6 = CalcFramePoseAndJacobian(model.plant, context, model.palm_frame)
     lo, hi = joint_velocity_limits(model.plant)
     return CalcFeasibleSpeedLimits(kinematics, J6, normal, parameters,
                                    np.asarray(torque_bounds, float),
-                                   (lo[model.velocity_indices], hi[model.velocity_indices]))
+                                   (lo[model.velocity_indices], hi[model.velocity_indices]),
+                                   calibrated=calibrated)
 
 
 def SummarizeDualArm(result) -> DualArmSummary:
@@ -317,7 +335,9 @@ def SummarizeDualArm(result) -> DualArmSummary:
         "command_limiters": result.command_limiters or None,
         "warnings": [warning for c in contacts if c.verdict is not None
                      for warning in broken_bound_warnings(
-                         SafetyVerdict.FromJson(c.verdict), BOUND_SOURCES, f"{c.name} palm: ")],
+                         SafetyVerdict.FromJson(c.verdict), BOUND_SOURCES, f"{c.name} palm: ")]
+        + [warning for c in contacts if c.calibration is not None
+           for warning in block_warnings(c.calibration, f"{c.name} palm: ")],
     })
 
 

@@ -41,12 +41,13 @@ def _interval(name: str, value) -> tuple:
 
 
 def ResolveCalibratedSet(config: CalibratedSetConfig | None,
-                         prefix: str = "controller.calibrated_set") -> CalibratedSet:
+                         prefix: str = "controller.calibrated_set",
+                         form_key: str = "controller.form") -> CalibratedSet:
     """The CalibratedSet of `config`; ScenarioError naming the key when it
-    is missing or a value is bad (the provenance too: it says where the set
-    holds)."""
+    is missing (`form_key` the key that asked for it) or a value is bad (the
+    provenance too: it says where the set holds)."""
     if config is None:
-        raise ScenarioError(f"'controller.form' calibrated needs '{prefix}': run "
+        raise ScenarioError(f"'{form_key}' calibrated needs '{prefix}': run "
                             "`impact-drake calibrate SCENARIO` and simulate its "
                             "calibration.yaml")
     normal = _unit(f"{prefix}.normal_W", config.normal_W)
