@@ -151,32 +151,15 @@ def _row_extremes(E, i):
     return e_max, e_min
 
 
-@numba.njit(numba.int64(R2, _F, R2, R1, R1, _F, R1, ROBUST_POLYHEDRON, ROBUST_BLOCK),
-            cache=True)
-def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedron, out):
-    """The robust form's aware rows of eqs. 29-30 at the polyhedron's vertices,
-    as ImpactAwareQp._aware_rows writes them with numpy (no centroidal rows):
-
-      W = inverse_inertia.rigid_body_inverse_inertia_unchecked (eq. 20),
-      C = polyhedron.vertex_coefficients (eqs. 10-12; `scales` = 1 + c_lo, 1 + c_hi),
-      J_dq = predictions.task_space_jump_map (eq. 17), E = [J_dq; J^T a / dt] C^T,
-      rows = aware_constraints.robust_form_rows(d = [v; 0]): eq. 29's vertex
-        rows and eq. 30's merged into one approach-speed row.
-
-    At the impact point (J, mass, inertia_com, com_to_contact) and the tick's
-    v, c0 and g; `polyhedron` a RobustPolyhedron, `out` a RobustBlock, both
-    as tuples. Returns OK, or the code of the first check that fails (nothing
-    complete). One kernel of about 100 lines on purpose: one compiled call a
-    tick writes the whole block, and a failed check returns before the
-    caller reads it.
-    """
-    normal, K, scales, peak, dt, lower_maps, upper_maps = polyhedron
-    A, lower, upper, coefficient, E, W, J_dq = out
-    n, num_generators = J.shape[1], K.shape[1]
+@numba.njit(numba.boolean(_F, R2, R1, F2), cache=True)
+def _rigid_body_inverse_inertia(mass, inertia_com, com_to_contact, W):
+    """inverse_inertia.rigid_body_inverse_inertia_unchecked into W (eq. 20):
+    1/m + [r]^T I^-1 [r], r from the centre of mass to the contact; False,
+    W unwritten, unless the inertia is positive definite (Sylvester)."""
     P, det = _symmetric_3x3_inverse(inertia_com)
     if not (inertia_com[0, 0] > 0.0 and inertia_com[0, 0] * inertia_com[1, 1]
             - inertia_com[0, 1] * inertia_com[0, 1] > 0.0 and det > 0.0):
-        return INERTIA_NOT_POSITIVE
+        return False
     x, y, z = com_to_contact[0], com_to_contact[1], com_to_contact[2]
     p00, p01, p02, p11, p12, p22 = P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2]
     t01, t02 = p02 * x - p00 * z, p00 * y - p01 * x
@@ -189,24 +172,40 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedro
     W[1, 1] = inverse_mass + x * t21 - z * t01
     W[1, 2] = W[2, 1] = x * t22 - z * t02
     W[2, 2] = inverse_mass + y * t02 - x * t12
-    # C^T (3 x 2N): ray i meets n^T W iota = 1 + c at (1 + c) k_i / (n^T W k_i).
+    return True
+
+
+@numba.njit(numba.boolean(R2, R1, R2, R1, F2), cache=True)
+def _vertex_coefficients(W, normal, K, scales, C):
+    """polyhedron.vertex_coefficients into C^T (3 x 2N, eqs. 10-12): ray i
+    meets n^T W iota = 1 + c at (1 + c) k_i / (n^T W k_i); False if a ray
+    does not reach the plane (n^T W k_i <= 1e-12 |W| |k_i|)."""
+    num_generators = K.shape[1]
     norm_W = 0.0
     for r in range(3):
         for c in range(3):
             norm_W += W[r, c] * W[r, c]
     norm_W = np.sqrt(norm_W)
-    C = np.empty((3, 2 * num_generators))
     for i in range(num_generators):
         reach, norm_k = 0.0, 0.0
         for r in range(3):
             reach += (W[0, r] * normal[0] + W[1, r] * normal[1] + W[2, r] * normal[2]) * K[r, i]
             norm_k += K[r, i] * K[r, i]
         if reach <= 1e-12 * norm_W * np.sqrt(norm_k):
-            return RAY_NOT_REACHING
+            return False
         for r in range(3):
             per_speed = K[r, i] / reach
             C[r, i] = scales[0] * per_speed
             C[r, num_generators + i] = scales[1] * per_speed
+    return True
+
+
+@numba.njit(numba.boolean(R2, R2, R2, _F, F2, F2), cache=True)
+def _jump_map_vertices(J, W, C, peak, J_dq, E):
+    """predictions.task_space_jump_map into J_dq = J^T (J J^T)^-1 W (eq. 17)
+    and E = [J_dq; J^T a / dt] C^T (2 n x 2N); False, nothing written, when
+    cond(J J^T) may exceed MAX_CONDITION (tr^3 / (4 det) above it)."""
+    n = J.shape[1]
     JJt = np.zeros((3, 3))
     for r in range(3):
         for c in range(3):
@@ -215,7 +214,7 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedro
     inverse, det = _symmetric_3x3_inverse(JJt)
     trace = JJt[0, 0] + JJt[1, 1] + JJt[2, 2]
     if not (det > 0.0 and trace**3 <= 4.0 * det * MAX_CONDITION):
-        return JACOBIAN_BOUND_EXCEEDED
+        return False
     inverse_W = np.zeros((3, 3))  # (J J^T)^-1 W
     for r in range(3):
         for c in range(3):
@@ -225,11 +224,39 @@ def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedro
         for c in range(3):
             J_dq[col, c] = (J[0, col] * inverse_W[0, c] + J[1, col] * inverse_W[1, c]
                             + J[2, col] * inverse_W[2, c])
-        for j in range(2 * num_generators):
+        for j in range(C.shape[1]):
             E[col, j] = (J_dq[col, 0] * C[0, j] + J_dq[col, 1] * C[1, j]
                          + J_dq[col, 2] * C[2, j])
             E[n + col, j] = (J[0, col] * peak * C[0, j] + J[1, col] * peak * C[1, j]
                              + J[2, col] * peak * C[2, j])
+    return True
+
+
+@numba.njit(numba.int64(R2, _F, R2, R1, R1, _F, R1, ROBUST_POLYHEDRON, ROBUST_BLOCK),
+            cache=True)
+def robust_aware_block(J, mass, inertia_com, com_to_contact, v, c0, g, polyhedron, out):
+    """The robust form's aware rows of eqs. 29-30 at the polyhedron's vertices,
+    as ImpactAwareQp._aware_rows writes them with numpy (no centroidal rows):
+    W (_rigid_body_inverse_inertia, eq. 20), C (_vertex_coefficients, eqs.
+    10-12; `scales` = 1 + c_lo, 1 + c_hi), J_dq and E (_jump_map_vertices,
+    eq. 17), then rows = aware_constraints.robust_form_rows(d = [v; 0]): eq.
+    29's vertex rows and eq. 30's merged into one approach-speed row.
+
+    At the impact point (J, mass, inertia_com, com_to_contact) and the tick's
+    v, c0 and g; `polyhedron` a RobustPolyhedron, `out` a RobustBlock, both
+    as tuples. Returns OK, or the code of the first check that fails (nothing
+    complete), before the caller reads any of it.
+    """
+    normal, K, scales, peak, dt, lower_maps, upper_maps = polyhedron
+    A, lower, upper, coefficient, E, W, J_dq = out
+    n = J.shape[1]
+    if not _rigid_body_inverse_inertia(mass, inertia_com, com_to_contact, W):
+        return INERTIA_NOT_POSITIVE
+    C = np.empty((3, 2 * K.shape[1]))
+    if not _vertex_coefficients(W, normal, K, scales, C):
+        return RAY_NOT_REACHING
+    if not _jump_map_vertices(J, W, C, peak, J_dq, E):
+        return JACOBIAN_BOUND_EXCEEDED
     for i in range(n):  # eq. 29's vertex rows: the max row i, the min row n + i
         e_max, e_min = _row_extremes(E, i)
         for col in range(n):
