@@ -11,12 +11,16 @@ import numpy as np
 import pytest
 import yaml
 
+from impact_drake.calibration.dual_arm import DualArmCalibrationOverlay
 from impact_drake.calibration.study import CalibratedSetOf
 from impact_drake.control.dual_arm import DualArmImpactAwareQp
 from impact_drake.control.ticks import GraspInputs
 from impact_drake.dual_arm.scenario import (
-    DualArmCalibratedSets, DualArmScenario, ResolveDualArmPolyhedronParameters)
+    DualArmCalibratedSets, DualArmScenario, LoadDualArmScenario,
+    ResolveDualArmPolyhedronParameters)
 from impact_drake.dual_arm.scene import MakeDualArmControllerModel
+from impact_drake.dual_arm.simulation import RunDualArmSimulation
+from impact_drake.dual_arm.summary import SummarizeDualArm
 from impact_drake.impact.predictions import task_space_jump_map
 from impact_drake.impact_point import CalcInverseInertia
 from impact_drake.robot import CalcFramePoseAndJacobian, joint_velocity_limits
@@ -178,4 +182,60 @@ def test_calibrate_refuses_a_dual_arm_scenario_without_the_aware_qp(capsys, tmp_
     code, _, err = run(capsys, "calibrate", DIAGRAMS_DIR / "experiment2_box.yaml",
                        "--impacts", "2", "--out", out)
     assert_bad_input(code, err, "--impacts")
+    assert not out.exists()
+
+
+def test_the_overlay_records_each_arms_set_and_loads_back(tmp_path):
+    path = write_scenario(tmp_path, {})
+    overlay = DualArmCalibrationOverlay(path, ("duration=2.0",),
+                                        {"left": SETS.left, "right": SETS.right})
+    (tmp_path / "calibration.yaml").write_text(overlay)
+    loaded = LoadDualArmScenario(tmp_path / "calibration.yaml")
+    assert loaded.dual_arm.form == "calibrated" and loaded.duration == 2.0
+    assert "wall" not in overlay
+    for arm in ("left", "right"):
+        assert getattr(loaded.dual_arm.calibrated_sets, arm) == getattr(SETS, arm)
+
+
+@pytest.mark.slow
+def test_the_calibrated_grab_holds_each_arms_bounds_in_closed_loop():
+    """Experiment 2's grab with each arm on its own set, cut 0.1 s after the
+    impacts: every aware tick's predicted impulsive torque without slack (the
+    set's vertices at the commanded speed) within tau_bar, on most aware ticks, both palms meet the box no faster
+    than their sets' max_speed (5 % for the PD's lag), and each palm's
+    summary entry checks its impulse against its own set."""
+    scenario = LoadDualArmScenario(DIAGRAMS_DIR / "experiment2_box.yaml")
+    scenario = dataclasses.replace(scenario, duration=2.6, dual_arm=dataclasses.replace(
+        scenario.dual_arm, form="calibrated", calibrated_sets=SETS))
+    result = RunDualArmSimulation(scenario, progress=False)
+    summary = SummarizeDualArm(result)
+    bounds = np.asarray(scenario.dual_arm.impulsive_torque_bounds)
+    logs = result.controller_logs
+    phase, torque = logs["arm_phase"], logs["predicted_impulsive_torque"]
+    assert summary.qp_failures == 0
+    for i, contact in enumerate(summary.contacts):
+        aware = (phase[i] > 0.5) & (logs["normal_velocity_slack"][i] <= 1e-9)
+        assert aware.sum() > 0.5 * (phase[i] > 0.5).sum()
+        predicted = np.abs(torque[7 * i:7 * i + 7, aware]).max(axis=1)
+        assert np.all(predicted <= bounds + 1e-6), predicted
+        max_speed = getattr(SETS, contact.name).max_speed
+        assert contact.contact_velocity_at_impact <= 1.05 * max_speed
+        assert contact.feasible_speed["limits"]["calibrated"]["speed"] <= max_speed + 1e-12
+        block = contact.calibration
+        assert block["max_speed"] == max_speed
+        assert block["inside"] == (block["mismatch"] is None)
+        assert any(w.startswith(f"{contact.name} palm: calibration") for w in summary.warnings) \
+            == (not block["inside"] or bool(block["provenance_differences"]))
+
+
+@pytest.mark.slow
+def test_calibrate_stops_at_a_grab_that_breaks_a_bound_and_writes_nothing(capsys, tmp_path):
+    """Experiment 2's first calibration grab (0.5 x the ceiling) breaks joint
+    6 by the summary's verdict (the whole force transient, the squeeze
+    included: docs/calibration.md), so `calibrate --impacts 3` stops there."""
+    out = tmp_path / "cal"
+    code, _, err = run(capsys, "calibrate", DIAGRAMS_DIR / "experiment2_box.yaml",
+                       "--impacts", "3", "--out", out)
+    assert_bad_input(code, err, "calibration impact of the left palm", "joint 6",
+                     "nothing written")
     assert not out.exists()

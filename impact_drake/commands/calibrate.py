@@ -40,7 +40,9 @@ def add_parser(sub):
                     "the set refitted after each, a mismatch sending the next hit back to "
                     "the predicted set; it writes OUT/learning.json, OUT/learning.png (with "
                     "the closed-loop oracle's safe speed) and the last set's "
-                    "OUT/calibration.yaml.")
+                    "OUT/calibration.yaml. A dual-arm scenario calibrates both palms in N "
+                    "grabs of its own loop (dual_arm.max_approach_speed holding both), one "
+                    "set per arm, the overlay setting dual_arm.form: calibrated.")
     parser.add_argument("scenario", help="scenario YAML with the impact-aware QP, e.g. "
                                          "diagrams/experiment1_predicted.yaml")
     parser.add_argument("--impacts", type=int, default=None, metavar="N",
