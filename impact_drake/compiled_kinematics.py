@@ -12,6 +12,7 @@ numpy path instead.
 """
 
 import dataclasses
+import sys
 from collections import deque
 
 import numpy as np
@@ -209,3 +210,17 @@ class CompiledTreeKinematics:
             inertia_com_W=tree.inertia_com_W[i],
             actuated_velocity_indices=actuated_velocity_indices)
 
+
+
+def CompiledTreeKinematicsOrNone(plant: MultibodyPlant, plant_context: Context,
+                                 points) -> "CompiledTreeKinematics | None":
+    """CompiledTreeKinematics(plant, plant_context, points), or None with one
+    `warning:` line on stderr when the model is one it does not represent
+    (UnsupportedTreeError): the caller then runs its numpy path, the same
+    ticks through Drake's own calls."""
+    try:
+        return CompiledTreeKinematics(plant, plant_context, points)
+    except UnsupportedTreeError as error:
+        print(f"warning: the compiled kinematics cannot represent this model ({error}): "
+              "the controller runs its numpy path", file=sys.stderr)
+        return None

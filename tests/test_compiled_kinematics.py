@@ -20,7 +20,7 @@ from pydrake.multibody.tree import (  # noqa: E402
     SpatialInertia, WeldJoint)
 
 from impact_drake.compiled_kinematics import (  # noqa: E402
-    CompiledTreeKinematics, UnsupportedTreeError)
+    CompiledTreeKinematics, CompiledTreeKinematicsOrNone, UnsupportedTreeError)
 from impact_drake.dual_arm.scenario import LoadDualArmScenario  # noqa: E402
 from impact_drake.dual_arm.scene import MakeDualArmControllerModel  # noqa: E402
 from impact_drake.paths import DIAGRAMS_DIR  # noqa: E402
@@ -166,6 +166,21 @@ def test_a_prismatic_joint_is_refused_by_name():
         "slider", plant.world_frame(), body.body_frame(), [1.0, 0.0, 0.0])))
     with pytest.raises(UnsupportedTreeError, match="joint 'slider' is a prismatic joint"):
         CompiledTreeKinematics(plant, plant.CreateDefaultContext(), [])
+
+
+def test_a_model_the_kernels_do_not_represent_gives_none_and_one_warning(capsys):
+    """The controllers' constructor of the compiled kinematics: None, and one
+    `warning:` line naming why, so that they run their numpy path (Drake's own
+    calls) instead of stopping."""
+    plant = _plant_with(lambda plant, body: plant.AddJoint(PrismaticJoint(
+        "slider", plant.world_frame(), body.body_frame(), [1.0, 0.0, 0.0])))
+    assert CompiledTreeKinematicsOrNone(plant, plant.CreateDefaultContext(), []) is None
+    err = capsys.readouterr().err
+    assert err.startswith("warning: the compiled kinematics cannot represent this model ")
+    assert "'slider' is a prismatic joint" in err and err.count("\n") == 1
+    hinge = _plant_with(_hinge)
+    assert isinstance(CompiledTreeKinematicsOrNone(hinge, hinge.CreateDefaultContext(), []),
+                      CompiledTreeKinematics)
 
 
 def test_a_floating_body_is_refused_by_its_joint_name():

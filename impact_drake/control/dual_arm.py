@@ -165,13 +165,15 @@ class DualArmImpactAwareQp:
         if not (compiled and COMPILED_KERNELS_AVAILABLE):
             return None
         # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
-        from impact_drake.compiled_kinematics import CompiledTreeKinematics
+        from impact_drake.compiled_kinematics import CompiledTreeKinematicsOrNone
         from impact_drake.impact import compiled as kernels  # loads numba's cache once
         from impact_drake.impact import compiled_dual_arm
-        self._dual_kernels = compiled_dual_arm
-        self._tree = CompiledTreeKinematics(
+        self._tree = CompiledTreeKinematicsOrNone(
             self._plant, self._context,
             [(arm.palm_frame, arm.impact_model.moving_body_indices) for arm in self._arms])
+        if self._tree is None:  # a model the kernels do not represent: numpy
+            return None
+        self._dual_kernels = compiled_dual_arm
         tree = self._tree.result  # the palms' views of its buffers, made once
         self._tree_palms = [dual_arm_rows.PalmKinematics(tree.J_V[i], tree.bias_V[i], tree.R_WF[i],
                                             tree.p_WF[i]) for i in range(len(self._arms))]

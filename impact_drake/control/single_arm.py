@@ -160,11 +160,13 @@ class ImpactAwareQp:
         if not (c.compiled and COMPILED_KERNELS_AVAILABLE):
             return None
         # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
-        from impact_drake.compiled_kinematics import CompiledTreeKinematics
+        from impact_drake.compiled_kinematics import CompiledTreeKinematicsOrNone
         from impact_drake.impact import compiled  # compiles or loads numba's cache once
-        self._tree = CompiledTreeKinematics(
+        self._tree = CompiledTreeKinematicsOrNone(
             self._plant, self._plant_context,
             [(self._tool_frame, self._impact_model.moving_body_indices)])
+        if self._tree is None:  # a model the kernels do not represent: numpy
+            return None
         self._compiled_block = (c.impact_aware and self.form.robust_kernel
                                 and not c.centroidal_constraints
                                 and self._parameters.inverse_inertia == "crb"

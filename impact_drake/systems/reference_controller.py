@@ -75,12 +75,12 @@ class ToolVelocityReferenceController(LeafSystem):
         if config.compiled and COMPILED_KERNELS_AVAILABLE and \
                 plant.num_positions() == self._n == plant.num_velocities():
             # deferred: numba: its compile or cache load (0.8 s) only where the compiled kernels run
-            from impact_drake.compiled_kinematics import CompiledTreeKinematics
+            from impact_drake.compiled_kinematics import CompiledTreeKinematicsOrNone
             from impact_drake.impact import compiled_commands  # compiles or loads numba's cache
-            self._kernels = compiled_commands
             # The tool frame's pose and Jacobian (its CRB, one body, goes unread).
-            self._tree = CompiledTreeKinematics(plant, self._plant_context,
-                                                [(tool_frame, [tool_frame.body().index()])])
+            self._tree = CompiledTreeKinematicsOrNone(
+                plant, self._plant_context, [(tool_frame, [tool_frame.body().index()])])
+            self._kernels = None if self._tree is None else compiled_commands
             self._zero_v = np.zeros(self._n)
         default = self.MakeApproach(initial_q, approach_direction_W, config.approach_speed)
         self._approach = self.DeclareAbstractParameter(AbstractValue.Make(default))
