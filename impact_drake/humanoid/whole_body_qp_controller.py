@@ -161,10 +161,10 @@ class WholeBodyQpController(LeafSystem):
         position, velocity, acceleration, palm_force = {}, {}, {}, None
         orientation = self._targets.palm_orientation
         if aware and t < mode[APPROACH_START] and box > 0:
-            since = t - (mode[APPROACH_START] - SETTLE_TIME - REPOSITION_TIME)
+            s, s_dot, s_ddot = cosine_profile(
+                t - (mode[APPROACH_START] - SETTLE_TIME - REPOSITION_TIME), REPOSITION_TIME, 1.0)
             for side in SIDES:
                 move = reference.start[side] - first_start[side]
-                s, s_dot, s_ddot = cosine_profile(since, REPOSITION_TIME, 1.0)
                 position[side], velocity[side], acceleration[side] = (
                     first_start[side] + s * move, s_dot * move, s_ddot * move)
         elif aware:
