@@ -359,3 +359,18 @@ def test_solve_in_place_is_numpys_solve():
     singular[3] = singular[1]
     singular[5] = 0.0
     assert not compiled_commands._solve_in_place(singular, np.ones(6))
+
+
+def test_a_model_the_kinematics_refuse_runs_the_numpy_path(scene, monkeypatch):
+    """When the compiled kinematics refuse the model (CompiledTreeKinematicsOrNone
+    gives None after its warning), the QP runs without the kernels: the same
+    ticks as with compiled: false."""
+    import impact_drake.compiled_kinematics as kinematics
+    monkeypatch.setattr(kinematics, "CompiledTreeKinematicsOrNone", lambda *args: None)
+    refused, numpy_qp = make_qp(scene, True), make_qp(scene, False)
+    assert not refused.uses_compiled_kernels
+    with np.load(QP_TICKS) as data:
+        recorded = {key: data[key] for key in data.files}
+    for t in list(ticks(recorded, "robust_daqp"))[::10]:
+        inputs = (t["q"], t["v"], float(t["now"]), float(t["retract_start"]), t["warm_start"])
+        np.testing.assert_array_equal(refused.Step(*inputs).x, numpy_qp.Step(*inputs).x)
