@@ -22,7 +22,8 @@ from impact_drake.figures import (  # noqa: E402
 from impact_drake.humanoid.grab_summary import BoxWindows, contact_of  # noqa: E402
 from impact_drake.humanoid.snapshots import DrawSnapshots  # noqa: E402
 from impact_drake.humanoid.whole_body_qp import SIDES  # noqa: E402
-from impact_drake.humanoid.whole_body_qp_controller import LOG_FIELDS  # noqa: E402
+from impact_drake.humanoid.whole_body_qp_controller import (  # noqa: E402
+    LOG_FIELDS, later_approach_start)
 
 #: After first contact, the COM velocity of the "after" point (s).
 AFTER_IMPACT = 0.02
@@ -66,8 +67,9 @@ def _Fig13(built, root_context, summary, tracks):
         ax.plot(times, tracks.approach_speed[side], label="palm, measured")
         for box, (start, end) in enumerate(windows):
             reference = built.references[box]
-            if box:  # a later box's approach starts with its window
-                reference = dataclasses.replace(reference, start_time=start)
+            if box:  # a later box's approach: its turn starts with its window
+                reference = dataclasses.replace(reference,
+                                                start_time=later_approach_start(start))
             inside = times[(times >= start) & (times < end)]
             ax.plot(inside, [reference.direction[side] @ reference.At(t, side)[1]
                              for t in inside], "k--", label=None if box else "reference")

@@ -111,10 +111,11 @@ def SummarizeHumanoid(result: HumanoidResult, scenario_warnings=()) -> dict:
                                    and difference <= H22_TIME_DIFFERENCE + 1e-9,  # 1 ms grid
                                    "impact_time_difference": difference,
                                    "required_at_most": H22_TIME_DIFFERENCE}}
-    for box, figures in enumerate(grab["boxes"]):
+    windows = BoxWindows(result.built, result.root_context)
+    for box, (figures, window) in enumerate(zip(grab["boxes"], windows)):
         contacts = [c for c in grab["contacts"] if c["box"] == box + 1]
-        figures["grasp"] = _grasp_figures(result, contacts, box)
-        figures["toss"] = _toss_figures(result, contacts, box)
+        figures["grasp"] = _grasp_figures(result, contacts, box, window)
+        figures["toss"] = _toss_figures(result, contacts, box, window)
     summary["grasp"], summary["toss"] = grab["boxes"][0]["grasp"], grab["boxes"][0]["toss"]
     summary["warnings"] = [*scenario_warnings, *_run_warnings(summary)]
     return summary
@@ -134,17 +135,19 @@ RAMP_HALF_SIZE = np.array([0.20, 0.15])
 RAMP_MARGIN = 0.05
 
 
-def _toss_figures(result: HumanoidResult, contacts: list, box: int) -> dict | None:
-    """The toss of box `box` (grasp.py stages 3-5), None without a swing: when
-    the release began, whether the box landed on the ramp, where it ended,
-    and how far each palm ended from where its return went (the next box's
-    approach start, or the first's), at the end of the box's window."""
+def _toss_figures(result: HumanoidResult, contacts: list, box: int, window: tuple
+                  ) -> dict | None:
+    """The toss of box `box` (grasp.py stages 3-5) within its BoxWindows
+    `window`, None without a swing: when the release began, whether the box
+    landed on the ramp, where it ended, and how far each palm ended from
+    where every return goes (the first box's approach start), at the end of
+    the window (before a next box's turn)."""
     built, plan = result.built, result.scenario.grasp
     if built.ramp_pose is None:
         return None
     detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
     log = built.loggers["state"].FindLog(result.root_context)
-    end = BoxWindows(built, result.root_context)[box][1]
+    end = window[1]
     plant = built.plant
     context = plant.CreateDefaultContext()
     body, ramp_inverse = built.box_body(box), built.ramp_pose.inverse()
@@ -159,16 +162,16 @@ def _toss_figures(result: HumanoidResult, contacts: list, box: int) -> dict | No
         local = ramp_inverse @ box_W
         landed |= bool(release is not None and t >= release and 0.0 < local[2] < LANDED_DISTANCE
                        and np.all(np.abs(local[:2]) <= RAMP_HALF_SIZE + RAMP_MARGIN))
-    returns_to = built.reference.start
     return {"release_time": release, "box_landed_on_ramp": landed,
             "box_final_position": box_W.tolist(),
             "palm_return_error": [float(np.linalg.norm(
-                frames[side].CalcPoseInWorld(context).translation() - returns_to[side]))
+                frames[side].CalcPoseInWorld(context).translation() - built.reference.start[side]))
                 for side in SIDES]}
 
 
-def _grasp_figures(result: HumanoidResult, contacts: list, box: int) -> dict:
-    """The grasp of box `box` after its impacts, at the end of its window or,
+def _grasp_figures(result: HumanoidResult, contacts: list, box: int, window: tuple) -> dict:
+    """The grasp of box `box` after its impacts, at the end of its BoxWindows
+    `window` or,
     with a swing, as the swing begins: the box's rise, each palm's normal
     force (n . f, n out of the box) then and its range over the 100 ms
     before, and whether the box is held (HELD_FRACTION, HOLD_FORCE)."""
@@ -176,7 +179,7 @@ def _grasp_figures(result: HumanoidResult, contacts: list, box: int) -> dict:
     detections = [c["detection_time"] for c in contacts if c.get("detection_time") is not None]
     state = built.loggers["state"].FindLog(result.root_context)
     times = state.sample_times()
-    start, end = BoxWindows(built, result.root_context)[box]
+    start, end = window
     end = min(end, times[-1])
     if detections and plan.swing_yaw != 0.0:
         end = min(end, min(detections) + stage_times(plan)["swing"])

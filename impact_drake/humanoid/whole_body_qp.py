@@ -166,12 +166,10 @@ class WholeBodyQp:
                                  for i in plant.GetJointActuatorIndices()])
         self._actuated_q, self._actuated_v = ActuatedIndices(plant)
         self._actuated_selector = np.eye(plant.num_velocities())[self._actuated_v]
-        joints = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
+        q_a, v_a = self._actuated_q, self._actuated_v
         self._joint_bounds = JointAccelerationBounds(
-            [np.array([getattr(j, f"position_{end}_limits")()[0] for j in joints])
-             for end in ("lower", "upper")],
-            [np.array([getattr(j, f"velocity_{end}_limits")()[0] for j in joints])
-             for end in ("lower", "upper")],
+            (plant.GetPositionLowerLimits()[q_a], plant.GetPositionUpperLimits()[q_a]),
+            (plant.GetVelocityLowerLimits()[v_a], plant.GetVelocityUpperLimits()[v_a]),
             ACCELERATION_CAP, dt, BRAKING_ACCELERATION / ACCELERATION_CAP)
         self._arm_v = {side: np.array([plant.GetJointByName(n).velocity_start()
                                        for n in ARM_JOINTS[side]]) for side in SIDES}

@@ -32,6 +32,12 @@ BOX, DETECTED, HOLD, DETECTION_TIME, OFFSETS, APPROACH_START = 0, 1, slice(2, 8)
 REPOSITION_TIME = 0.6
 
 
+def later_approach_start(turn_start: float) -> float:
+    """When a later box's approach leaves its start (s): REPOSITION_TIME and
+    SETTLE_TIME after its turn began (the controller's `box` log steps then)."""
+    return turn_start + REPOSITION_TIME + SETTLE_TIME
+
+
 class WholeBodyQpController(LeafSystem):
     """Each tick: the nominal plant at the measured state, the tasks'
     targets (the palms on `reference` until detection, then `grasp`'s
@@ -147,7 +153,7 @@ class WholeBodyQpController(LeafSystem):
         if mode[DETECTED] and mode[BOX] + 1 < len(self._references) and t >= next_start:
             mode[BOX] += 1
             mode[DETECTED], mode[OFFSETS] = 0.0, 0.0
-            mode[APPROACH_START] = next_start + REPOSITION_TIME + SETTLE_TIME
+            mode[APPROACH_START] = later_approach_start(next_start)
         return mode
 
     def _task_targets(self, mode, t, forces, aware) -> TaskTargets:
