@@ -211,7 +211,6 @@ class CompiledTreeKinematics:
             actuated_velocity_indices=actuated_velocity_indices)
 
 
-
 def CompiledTreeKinematicsOrNone(plant: MultibodyPlant, plant_context: Context,
                                  points) -> "CompiledTreeKinematics | None":
     """CompiledTreeKinematics(plant, plant_context, points), or None with one

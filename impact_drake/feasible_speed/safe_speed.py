@@ -143,8 +143,15 @@ def braking_time(speed: float, base: Scenario, start_gap: float) -> float:
     then through it at `speed`."""
     config = base.controller
     aware = min(config.aware_distance, start_gap)
-    return (QP_SETTLING_TIME_CONSTANTS / config.task_gains["contact_velocity"]
-            + (start_gap - aware) / config.reference_velocity + aware / speed)
+    return (qp_settling_time(config) + (start_gap - aware) / config.reference_velocity
+            + aware / speed)
+
+
+def qp_settling_time(config: ImpactAwareQpConfig) -> float:
+    """How long the QP's first-order velocity task (gain
+    task_gains.contact_velocity) takes to reach its commanded speed (s):
+    QP_SETTLING_TIME_CONSTANTS time constants."""
+    return QP_SETTLING_TIME_CONSTANTS / config.task_gains["contact_velocity"]
 
 
 def approach_gap(speed: float, base: Scenario, oracle: str) -> tuple[float, float]:
@@ -153,7 +160,7 @@ def approach_gap(speed: float, base: Scenario, oracle: str) -> tuple[float, floa
     QP_SETTLING_TIME_CONSTANTS) plus the full-speed run."""
     config = base.controller
     if oracle == "closed_loop" and isinstance(config, ImpactAwareQpConfig):
-        settle = QP_SETTLING_TIME_CONSTANTS / config.task_gains["contact_velocity"]
+        settle = qp_settling_time(config)
         gap = speed * settle + max(FULL_SPEED_DISTANCE, speed * QP_FULL_SPEED_TIME)
         return gap, settle + gap / speed
     gap = speed * RAMP_TIME / 2.0 + max(FULL_SPEED_DISTANCE, speed * FULL_SPEED_TIME)
