@@ -48,10 +48,12 @@ def form_efficiencies(limits: dict, safe_speed: float | None) -> dict:
     return out
 
 
-#: Each oracle's keys in the study (safe speed, efficiencies) and its name.
-ORACLE_KEYS = (("simulated_safe_speed", "efficiency", "closed loop"),
-               ("reference_safe_speed", "reference_efficiency", "reference baseline"),
-               ("braking_safe_speed", "braking_efficiency", "braking approach"))
+#: Per oracle (safe_speed.ORACLES): its keys in the study (safe speed,
+#: efficiencies) and its name in the warnings.
+ORACLE_KEYS = {"closed_loop": ("simulated_safe_speed", "efficiency", "closed loop"),
+               "reference": ("reference_safe_speed", "reference_efficiency",
+                             "reference baseline"),
+               "braking": ("braking_safe_speed", "braking_efficiency", "braking approach")}
 
 
 def StudyWarnings(study: dict) -> list[str]:
@@ -60,7 +62,7 @@ def StudyWarnings(study: dict) -> list[str]:
     baseline's or the braking approach's), and every unsafe speed found
     below a safe one."""
     warnings = []
-    for key, efficiency_key, loop in ORACLE_KEYS:
+    for key, efficiency_key, loop in ORACLE_KEYS.values():
         oracle = study.get(key)
         if not oracle:
             continue
@@ -119,30 +121,22 @@ def _SimulateOracles(scenario_path, overrides, scenario, postures, per_posture, 
     scenario's closed loop is that baseline) and, with `braking`, the
     braking oracle at the first posture."""
     simulated = postures + ([np.asarray(optimized["q"])] if optimized else [])
-    oracles = [("simulated_safe_speed", "efficiency", "closed_loop")]
-    aware_qp = isinstance(scenario.controller, ImpactAwareQpConfig)
-    if aware_qp:
-        oracles.append(("reference_safe_speed", "reference_efficiency", "reference"))
-    for key, efficiency_key, oracle in oracles:
+    entries = per_posture + ([optimized] if optimized else [])
+    runs = [("closed_loop", simulated, entries)]
+    if isinstance(scenario.controller, ImpactAwareQpConfig):
+        runs.append(("reference", simulated, entries))
+        if braking:
+            runs.append(("braking", simulated[:1], entries[:1]))
+    for oracle, qs, targets in runs:
+        key, efficiency_key, _ = ORACLE_KEYS[oracle]
         if progress:
             print(f"Scanning and bisecting the safe speed ({oracle.replace('_', ' ')}) "
-                  f"at {len(simulated)} posture(s) ...", file=sys.stderr)
-        safe = FindSimulatedSafeSpeeds(scenario_path, overrides, simulated,
-                                       num_workers=num_workers, scheduler=scheduler,
-                                       progress=progress, oracle=oracle)
-        for entry, result in zip(per_posture + ([optimized] if optimized else []), safe):
+                  f"at {len(qs)} posture(s) ...", file=sys.stderr)
+        safe = FindSimulatedSafeSpeeds(scenario_path, overrides, qs, num_workers=num_workers,
+                                       scheduler=scheduler, progress=progress, oracle=oracle)
+        for entry, result in zip(targets, safe):
             entry[key] = result.to_json()
             entry[efficiency_key] = form_efficiencies(entry, result.contact_speed)
-    if braking and aware_qp:
-        if progress:
-            print("Scanning and bisecting the safe speed (braking) at the scenario's "
-                  "posture ...", file=sys.stderr)
-        (result,) = FindSimulatedSafeSpeeds(scenario_path, overrides, postures[:1],
-                                            num_workers=num_workers, scheduler=scheduler,
-                                            progress=progress, oracle="braking")
-        per_posture[0]["braking_safe_speed"] = result.to_json()
-        per_posture[0]["braking_efficiency"] = form_efficiencies(per_posture[0],
-                                                                 result.contact_speed)
 
 
 def RunFeasibleSpeedStudy(scenario_path: str, overrides: tuple, num_postures: int = 1,
