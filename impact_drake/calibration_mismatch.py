@@ -35,7 +35,7 @@ def drive_and_posture_differences(config, drive_name: str, q_impact: np.ndarray)
 
 def CalibrationBlock(config, impulse_W, contact_speed: float,
                      differences: list) -> tuple[dict, list]:
-    """(the `calibration` block, its warnings, block_warnings) of a measured
+    """(the `calibration` block, its warnings by block_warnings) of a measured
     impulse `impulse_W` (N s, world) at approach speed `contact_speed`
     against the set `config` (CalibratedSetConfig), with the run's
     provenance `differences`."""

@@ -201,9 +201,10 @@ def test_the_overlay_records_each_arms_set_and_loads_back(tmp_path):
 def test_the_calibrated_grab_holds_each_arms_bounds_in_closed_loop():
     """Experiment 2's grab with each arm on its own set, cut 0.1 s after the
     impacts: every aware tick's predicted impulsive torque without slack (the
-    set's vertices at the commanded speed) within tau_bar, on most aware ticks, both palms meet the box no faster
-    than their sets' max_speed (5 % for the PD's lag), and each palm's
-    summary entry checks its impulse against its own set."""
+    set's vertices at the commanded speed) within tau_bar, on most aware ticks,
+    both palms meet the box no faster than their sets' max_speed (5 % for the
+    PD's lag), and each palm's summary entry checks its impulse against its
+    own set."""
     scenario = LoadDualArmScenario(DIAGRAMS_DIR / "experiment2_box.yaml")
     scenario = dataclasses.replace(scenario, duration=2.6, dual_arm=dataclasses.replace(
         scenario.dual_arm, form="calibrated", calibrated_sets=SETS))

@@ -215,7 +215,8 @@ def set_table(title: str, report: dict) -> str:
              "c_r | verdict |", "|---|---|---|---|---|---|---|"]
     for i, impact in enumerate(report["impacts"]):
         t = impact["tightest"]
-        verdict = ("safe" if impact["safe"] else "UNSAFE") + f", joint {t['joint']} {t['ratio']:.2f}"
+        verdict = (("safe" if impact["safe"] else "UNSAFE")
+                   + f", joint {t['joint']} {t['ratio']:.2f}")
         normal = impact["normal_impulse_per_speed"] * impact["contact_speed"]
         lines.append(f"| {i + 1} | {impact['commanded_speed']:.4f} | "
                      f"{impact['contact_speed']:.4f} | {normal:.4f} | "

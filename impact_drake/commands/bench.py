@@ -228,8 +228,8 @@ def _single_arm_figures(scenario, duration):
         impact_model.Calc(q, v), normal, v_minus, parameters), 500)
     figures["polyhedron_math_us_median"] = median_us(lambda: CalcPolyhedronSnapshot(
         kinematics, normal, v_minus, parameters), 500)
-    prediction = TimePrediction(built.controller_model.impact_model, q, v_minus, built.scene.wall_normal_W,
-                                 repeats=500)
+    prediction = TimePrediction(built.controller_model.impact_model, q, v_minus,
+                                built.scene.wall_normal_W, repeats=500)
     figures.update({f"prediction_{k.removesuffix('_us')}_us_median": v
                     for k, v in prediction.items()})
     return figures

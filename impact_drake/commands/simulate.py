@@ -210,8 +210,9 @@ def run(args):
                             warnings)
         plots = StageOutputs(staged, paths, meshcat, run.summary,
                              lambda directory: run.write_plots(directory, name),
-                             SaveScenario(scenario if args.duration is None else dataclasses.replace(
-                                 scenario, duration=args.duration), args.scenario))
+                             SaveScenario(scenario if args.duration is None else
+                                          dataclasses.replace(scenario, duration=args.duration),
+                                          args.scenario))
     for line in run.lines:
         print(line)
     for warning in run.warnings:  # the run's, after the scenario's

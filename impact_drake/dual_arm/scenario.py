@@ -17,7 +17,8 @@ from impact_drake.impact.polyhedron_parameters import (
 from impact_drake.paths import PACKAGE_NAME
 from impact_drake.scenario import SOLVERS
 from impact_drake.scenario import (
-    CalibratedSetConfig, ResolveCalibratedSet, MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD, MIN_PUBLISH_PERIOD, ImpactBoundsConfig,
+    CalibratedSetConfig, ResolveCalibratedSet, MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD,
+    MIN_PUBLISH_PERIOD, ImpactBoundsConfig,
     LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles, ValidateDuration,
     ValidatePlantConfig, check_impact_duration, check_period, compose_yaml,
     describe_value, read_yaml_text, require_exact_keys)

@@ -299,8 +299,8 @@ def SummarizeDualArm(result) -> DualArmSummary:
     contacts = [ContactRecord(result, i) for i in range(2)]
     p_box, v_box, _ = result.box_pose_and_velocity()
     lift = float(p_box[2, -1] - p_box[2, 0])
-    squeeze = [float(result.built.controller.program.normals_W[i] @ result.contact_force_W[i][:, -1])
-               for i in range(2)]
+    normals = result.built.controller.program.normals_W
+    squeeze = [float(normals[i] @ result.contact_force_W[i][:, -1]) for i in range(2)]
     held = bool(lift >= LIFT_REQUIRED and min(squeeze) > HOLD_FORCE)
     times = [c.impact_time for c in contacts]
     status = result.controller_logs["qp_status"]

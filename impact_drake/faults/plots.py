@@ -93,7 +93,8 @@ def WriteMarginPlot(results: CampaignResults, path: Path) -> Path:
     and |post-impact q_dot| over its bound (max over the joints) against the
     fault's value, on a log axis where 1 is the bound; hollow markers where the
     precondition does not hold, a ring where the impulse lies outside its
-    polyhedron, a cross where it lies outside the calibrated set, the fault-free run's torque ratio as a dotted line."""
+    polyhedron, a cross where it lies outside the calibrated set, the
+    fault-free run's torque ratio as a dotted line."""
     faults = list(dict.fromkeys(r.fault for r in results.impacts if r.fault != NOMINAL))
     forms = [f for f in FORM_COLORS if any(r.form == f for r in results.impacts)]
     columns = min(3, len(faults))

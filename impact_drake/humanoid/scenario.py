@@ -16,8 +16,8 @@ from impact_drake.humanoid.grab import APPROACH_SPEED, DETECTION_FORCE
 from impact_drake.humanoid.grasp import GraspConfig
 from impact_drake.humanoid.whole_body_qp import AWARE_FORMS
 from impact_drake.scenario import (
-    MAX_DURATION, MIN_PUBLISH_PERIOD, SOLVERS, LoadOverlaidFile, MeshcatConfig, ScenarioError, ScenarioFiles,
-    ValidateDuration, check_period, compose_yaml, describe_value, read_yaml_text)
+    MAX_DURATION, MIN_PUBLISH_PERIOD, SOLVERS, LoadOverlaidFile, MeshcatConfig, ScenarioError,
+    ScenarioFiles, ValidateDuration, check_period, compose_yaml, describe_value, read_yaml_text)
 
 #: The box's mass bounds (kg): the G1's arms carry a few kg (Unitree gives
 #: no payload figure for the 29-DoF arm; 5 kg is beyond both of the QP

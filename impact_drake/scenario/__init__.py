@@ -7,8 +7,8 @@ names."""
 from impact_drake.scenario.schema import (  # noqa: F401
     CalibratedSetConfig, CONTROLLER_FORMS, CONTROLLER_MODEL_NAMES, DRIVE_MODELS, ELASTIC,
     MAX_YAML_BYTES, NUM_JOINTS, SINGLE_ARM_DRIVE_MODELS, SOLVERS, FaultInjectionConfig,
-    ImpactAwareQpConfig, ImpactBoundsConfig, ImpactDetectorConfig, MeshcatConfig, ReferenceControllerConfig,
-    Scenario, ScenarioError, WallConfig)
+    ImpactAwareQpConfig, ImpactBoundsConfig, ImpactDetectorConfig, MeshcatConfig,
+    ReferenceControllerConfig, Scenario, ScenarioError, WallConfig)
 from impact_drake.scenario.calibrated_set import ResolveCalibratedSet  # noqa: F401
 from impact_drake.scenario.checks import describe_value, shorten  # noqa: F401
 from impact_drake.scenario.variants import (  # noqa: F401
