@@ -90,10 +90,12 @@ def run(args):
                     "(impact-drake simulate) carries its arm's feasible_speed block")
     if args.form != "predicted" and not args.optimize_posture:
         raise UsageError(f"--form {args.form} needs --optimize-posture")
-    if args.braking and (args.no_simulation or not isinstance(scenario.controller,
-                                                                ImpactAwareQpConfig)):
-        raise UsageError("--braking needs the simulation (no --no-simulation) and an "
-                         "impact-aware QP scenario (its aware zone and reference velocity)")
+    if args.braking and args.no_simulation:
+        raise UsageError("--braking simulates the braking approach: it cannot go with "
+                         "--no-simulation")
+    if args.braking and not isinstance(scenario.controller, ImpactAwareQpConfig):
+        raise UsageError(f"--braking needs an impact-aware QP scenario (its aware zone and "
+                         f"reference velocity); '{args.scenario}' runs the reference controller")
     out = OutputPath("--out", args.out)
     outputs = scenario_outputs(args.scenario, scenario)
     json_path = outputs.File("--out", out / "feasible_speed.json")
